@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(fsrl VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Decentralized RL over finite-support basis functions for real-time robot behaviours")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FSRL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(FSRL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(FSRL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+
+# Build tree mirrors the install tree: lib/ holds the runtime, lib/fsrl/plugins the kernels,
+# so plugin discovery relative to the runtime library works in both.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+set(FSRL_PLUGIN_SUBDIR ${CMAKE_INSTALL_LIBDIR}/fsrl/plugins)
+set(FSRL_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/${FSRL_PLUGIN_SUBDIR})
+
+add_library(fsrl_warnings INTERFACE)
+target_compile_options(fsrl_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion $<$<BOOL:${FSRL_WERROR}>:-Werror>
+                       # GCC 12 reports false positives on std::string concatenation at -O3.
+                       $<$<C_COMPILER_ID:GNU>:-Wno-restrict>)
+
+# Dependencies, all from Debian packages (see README).
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Lua 5.3 EXACT REQUIRED)
+find_package(Simbody REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(plugins)
+add_subdirectory(runtime)
+
+if(FSRL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

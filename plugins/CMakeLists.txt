@@ -1,0 +1,14 @@
+# One shared library per 1-D basis kernel. Each depends on the ABI header only.
+function(fsrl_add_basis_plugin name)
+  add_library(fsrl_basis_${name} MODULE ${name}.c)
+  target_include_directories(fsrl_basis_${name} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
+  target_link_libraries(fsrl_basis_${name} PRIVATE fsrl_warnings m)
+  set_target_properties(fsrl_basis_${name} PROPERTIES
+    PREFIX "lib" C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${FSRL_PLUGIN_BUILD_DIR})
+  install(TARGETS fsrl_basis_${name} LIBRARY DESTINATION ${FSRL_PLUGIN_SUBDIR})
+endfunction()
+
+foreach(kernel gaussian gaussian3sigma epanechnikov cosine triangular)
+  fsrl_add_basis_plugin(${kernel})
+endforeach()

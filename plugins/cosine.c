@@ -1,0 +1,13 @@
+/* Cosine kernel scaled to 1 at its centre: cos(pi x / (2 r)) for |x| < r = width / 2. */
+#include <math.h>
+
+#include "fsrl/basis_plugin_define.h"
+
+static double radius(const fsrl_basis_shape* s) { return 0.5 * s->width; }
+
+static double kernel(const fsrl_basis_shape* s, double x) {
+  const double u = x / radius(s);
+  return fabs(u) >= 1.0 ? 0.0 : cos(0.5 * M_PI * u);
+}
+
+FSRL_DEFINE_BASIS_PLUGIN("cosine", "1.0.0", radius, kernel)

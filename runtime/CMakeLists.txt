@@ -1,0 +1,43 @@
+# The deployable runtime: links only HDF5 and libdl (Eigen is header-only and private).
+add_library(fsrl_runtime SHARED
+  src/basis_plugin.cc
+  src/c_api.cc
+  src/feature_map.cc
+  src/h5.cc
+  src/model.cc
+  src/model_builder.cc
+  src/model_file.cc
+  src/policy.cc)
+add_library(fsrl::runtime ALIAS fsrl_runtime)
+target_include_directories(fsrl_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(fsrl_runtime SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS} fsrl_warnings)
+target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
+set_target_properties(fsrl_runtime PROPERTIES
+  OUTPUT_NAME fsrl_runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  CXX_VISIBILITY_PRESET default)
+target_compile_features(fsrl_runtime PUBLIC cxx_std_20)
+
+add_subdirectory(cli)
+add_subdirectory(examples)
+if(FSRL_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# Install: library, headers, plugins (plugins/CMakeLists.txt), CMake package config.
+install(TARGETS fsrl_runtime EXPORT fsrlTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/fsrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT fsrlTargets NAMESPACE fsrl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fsrl)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/fsrlConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/fsrlConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fsrl)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/fsrlConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/fsrlConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/fsrlConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fsrl)

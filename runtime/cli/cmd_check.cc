@@ -1,0 +1,39 @@
+// fsrl-runtime check: exit 0 if the model is valid and its plugin reproduces its golden examples.
+#include <cstdio>
+
+#include "commands.h"
+#include "fsrl/error.h"
+
+namespace fsrl::cli {
+
+void add_check(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand(
+      "check", "Validate a model file and its basis plugin (golden examples included). Exit code "
+               "0: valid, 1: invalid.");
+  auto model = std::make_shared<std::string>();
+  auto plugin = std::make_shared<std::string>();
+  auto mismatch = std::make_shared<bool>(false);
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_option("model", *model, "model file (.h5)")->required();
+  cmd->add_option("--plugin", *plugin, "plugin file or kernel name (default: the model's kernel)");
+  cmd->add_flag("--allow-kernel-mismatch", *mismatch,
+                "accept a plugin whose kernel differs from the model's (golden check skipped)");
+  cmd->add_flag("-q,--quiet", *quiet, "print nothing on success");
+  cmd->callback([=, &exit_code] {
+    try {
+      const auto policy = load_policy(*model, *plugin, *mismatch);
+      if (!*quiet) {
+        std::printf("valid: %s (%zu features, %zu agents, kernel '%s' from %s)\n", model->c_str(),
+                    policy->features().num_features(), policy->num_agents(),
+                    policy->features().plugin().name().c_str(),
+                    policy->features().plugin().path().c_str());
+      }
+      exit_code = kExitOk;
+    } catch (const Error& e) {
+      std::fprintf(stderr, "invalid: %s\n", e.what());
+      exit_code = kExitInvalid;
+    }
+  });
+}
+
+}  // namespace fsrl::cli

@@ -1,0 +1,122 @@
+// fsrl-runtime inspect: what a model file holds, as text or JSON.
+#include <algorithm>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "fsrl/error.h"
+#include "fsrl/model_file.h"
+
+namespace fsrl::cli {
+namespace {
+
+nlohmann::json to_json(const Model& m) {
+  using nlohmann::json;
+  json j;
+  j["schema"] = kModelSchemaName;
+  j["schema_version"] = kModelSchemaVersion;
+  for (const StateDim& d : m.state) {
+    json s{{"name", d.name}, {"unit", d.unit}, {"count", d.count}};
+    s["kind"] = d.kind == StateDim::Kind::kContinuous ? "continuous" : "discrete";
+    if (d.kind == StateDim::Kind::kContinuous) {
+      s["min"] = d.min;
+      s["max"] = d.max;
+    }
+    j["state"].push_back(s);
+  }
+  j["basis"] = {{"kernel", m.basis.kernel},
+                {"sigma", m.basis.sigma},
+                {"width", m.basis.width},
+                {"normalised", m.basis.normalised}};
+  std::size_t bytes = 0;
+  for (const Agent& a : m.agents) {
+    json aj{{"name", a.name}, {"outputs", a.outputs}, {"output_units", a.output_units},
+            {"actions", a.num_actions()}};
+    for (std::size_t p = 0; p < a.num_outputs(); ++p) {
+      double lo = a.action_values[p], hi = lo;
+      for (std::size_t k = 0; k < a.num_actions(); ++k) {
+        lo = std::min(lo, a.action_values[k * a.num_outputs() + p]);
+        hi = std::max(hi, a.action_values[k * a.num_outputs() + p]);
+      }
+      aj["ranges"].push_back({lo, hi});
+    }
+    bytes += a.weights.size() * sizeof(float);
+    j["agents"].push_back(aj);
+  }
+  j["features"] = m.num_features();
+  j["weights_bytes"] = bytes;
+  for (const auto& [k, v] : m.provenance) {
+    std::visit([&, key = k](const auto& x) { j["provenance"][key] = x; }, v);
+  }
+  j["golden_examples"] = m.golden.count(m.state.size());
+  return j;
+}
+
+void print_text(const std::string& path, const nlohmann::json& j) {
+  std::printf("model %s (%s v%d)\n", path.c_str(), kModelSchemaName, kModelSchemaVersion);
+  std::printf("state space: %zu dimensions, %zu features\n", j["state"].size(),
+              j["features"].get<std::size_t>());
+  for (const auto& s : j["state"]) {
+    if (s["kind"] == "continuous") {
+      std::printf("  %-12s continuous %10g .. %-10g %-6s %3d cores\n",
+                  s["name"].get<std::string>().c_str(), s["min"].get<double>(),
+                  s["max"].get<double>(), s["unit"].get<std::string>().c_str(),
+                  s["count"].get<int>());
+    } else {
+      std::printf("  %-12s discrete   %d values\n", s["name"].get<std::string>().c_str(),
+                  s["count"].get<int>());
+    }
+  }
+  const auto& b = j["basis"];
+  std::printf("basis: kernel '%s', sigma %g, width %g (units of centre spacing), %s\n",
+              b["kernel"].get<std::string>().c_str(), b["sigma"].get<double>(),
+              b["width"].get<double>(), b["normalised"].get<bool>() ? "normalised" : "unnormalised");
+  std::printf("agents: %zu (%s)\n", j["agents"].size(),
+              j["agents"].size() == 1 ? "centralized" : "decentralized");
+  for (const auto& a : j["agents"]) {
+    std::printf("  %-8s %5zu actions:", a["name"].get<std::string>().c_str(),
+                a["actions"].get<std::size_t>());
+    for (std::size_t p = 0; p < a["outputs"].size(); ++p) {
+      std::printf(" %s %g..%g %s", a["outputs"][p].get<std::string>().c_str(),
+                  a["ranges"][p][0].get<double>(), a["ranges"][p][1].get<double>(),
+                  a["output_units"][p].get<std::string>().c_str());
+    }
+    std::printf("\n");
+  }
+  std::printf("weights: %.3f MB float32\n",
+              static_cast<double>(j["weights_bytes"].get<std::size_t>()) / 1e6);
+  std::printf("golden examples: %zu\n", j["golden_examples"].get<std::size_t>());
+  if (j.contains("provenance")) {
+    std::printf("provenance:\n");
+    for (const auto& [k, v] : j["provenance"].items()) {
+      std::printf("  %-16s %s\n", k.c_str(), v.is_string() ? v.get<std::string>().c_str()
+                                                           : v.dump().c_str());
+    }
+  }
+}
+
+}  // namespace
+
+void add_inspect(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("inspect", "Show what a model file holds.");
+  auto model = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("model", *model, "model file (.h5)")->required();
+  cmd->add_flag("--json", *json, "print JSON instead of text");
+  cmd->callback([=, &exit_code] {
+    try {
+      const auto j = to_json(read_model_file(*model));
+      if (*json) {
+        std::printf("%s\n", j.dump(2).c_str());
+      } else {
+        print_text(*model, j);
+      }
+      exit_code = kExitOk;
+    } catch (const Error& e) {
+      std::fprintf(stderr, "invalid: %s\n", e.what());
+      exit_code = kExitInvalid;
+    }
+  });
+}
+
+}  // namespace fsrl::cli

@@ -1,0 +1,34 @@
+#pragma once
+// Subcommands of fsrl-runtime. Each registers itself on the app and returns the exit code
+// through the function it installs.
+
+#include <CLI/CLI.hpp>
+
+#include <memory>
+#include <string>
+
+#include "fsrl/basis_plugin.h"
+#include "fsrl/model.h"
+#include "fsrl/policy.h"
+
+namespace fsrl::cli {
+
+// Exit codes that scripts can trust.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitInvalid = 1;  // the input (model, plugin, state) is invalid
+inline constexpr int kExitUsage = 2;    // wrong command line
+
+void add_inspect(CLI::App& app, int& exit_code);
+void add_check(CLI::App& app, int& exit_code);
+void add_decide(CLI::App& app, int& exit_code);
+void add_make_model(CLI::App& app, int& exit_code);
+
+// --plugin: a plugin file (contains '/') or a kernel name; empty: the model's kernel.
+std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model);
+// Loads the model and binds it to the --plugin choice (a different kernel needs
+// --allow-kernel-mismatch). @throws Error
+std::shared_ptr<const Policy> load_policy(const std::string& model_path,
+                                          const std::string& plugin_option,
+                                          bool allow_kernel_mismatch);
+
+}  // namespace fsrl::cli

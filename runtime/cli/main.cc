@@ -1,0 +1,23 @@
+// fsrl-runtime: the deployable runtime's command line.
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fsrl-runtime: inspect, validate and run fsrl policy models (HDF5) with basis plugins.\n"
+      "Plugins are found on $FSRL_PLUGIN_PATH, then beside the runtime library."};
+  app.require_subcommand(1);
+  int exit_code = fsrl::cli::kExitOk;
+  fsrl::cli::add_inspect(app, exit_code);
+  fsrl::cli::add_check(app, exit_code);
+  fsrl::cli::add_decide(app, exit_code);
+  fsrl::cli::add_make_model(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : fsrl::cli::kExitUsage;
+  }
+  return exit_code;
+}

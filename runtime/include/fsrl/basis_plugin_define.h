@@ -1,0 +1,23 @@
+/* Helper for writing a basis plugin in a few lines: supply a scalar kernel and a support radius,
+ * get the batched evaluate function and the exported entry symbol. See plugins/ for examples. */
+#ifndef FSRL_BASIS_PLUGIN_DEFINE_H_
+#define FSRL_BASIS_PLUGIN_DEFINE_H_
+
+#include "fsrl/basis_abi.h"
+
+/* KERNEL_FN: double f(const fsrl_basis_shape*, double x), x in units of delta.
+ * RADIUS_FN: double r(const fsrl_basis_shape*). */
+#define FSRL_DEFINE_BASIS_PLUGIN(NAME, VERSION, RADIUS_FN, KERNEL_FN)                            \
+  static int fsrl_plugin_evaluate_(const fsrl_basis_shape* shape, const double* x, double* out, \
+                                   size_t n) {                                                  \
+    for (size_t i = 0; i < n; ++i) out[i] = KERNEL_FN(shape, x[i]);                             \
+    return 0;                                                                                   \
+  }                                                                                             \
+  static const fsrl_basis_plugin fsrl_plugin_descriptor_ = {                                    \
+      sizeof(fsrl_basis_plugin), FSRL_BASIS_ABI_MAJOR, FSRL_BASIS_ABI_MINOR, NAME, VERSION,     \
+      RADIUS_FN, fsrl_plugin_evaluate_};                                                        \
+  FSRL_BASIS_EXPORT const fsrl_basis_plugin* fsrl_basis_plugin_entry(void) {                    \
+    return &fsrl_plugin_descriptor_;                                                            \
+  }
+
+#endif /* FSRL_BASIS_PLUGIN_DEFINE_H_ */

@@ -1,0 +1,90 @@
+#pragma once
+/// @file
+/// From a state to its sparse feature vector (the paper's equation 3): the separable product of
+/// 1-D kernels, one per continuous dimension, times a one-hot indicator per discrete dimension.
+/// Only features whose product is non-zero are produced; with a finite-support kernel of width
+/// 3 spacings that is at most 3 per continuous dimension (27 for the paper's layout).
+///
+/// Feature index: row-major over the state dimensions in their declared order, the last varying
+/// fastest. Normalised bases divide each dimension's 1-D values by their sum, which makes the
+/// features sum to 1 exactly as equation 2 divides by the sum of all features.
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "fsrl/basis_plugin.h"
+#include "fsrl/model.h"
+
+namespace fsrl {
+
+/// Outcome of a real-time call. Never an exception on the decision path.
+enum class DecideStatus : int {
+  kOk = 0,
+  kWrongStateSize = 1,      ///< state has a different number of values than the model's dims
+  kNonFiniteState = 2,      ///< a state value is NaN or infinite
+  kBadDiscreteValue = 3,    ///< a discrete value is not an integer in [0, count)
+  kWorkspaceMismatch = 4,   ///< the workspace was sized for a different layout
+  kPluginFailed = 5,        ///< the basis plugin returned an error or no coverage
+};
+
+/// A short, static description of a status ("state value is NaN or infinite").
+const char* to_string(DecideStatus status);
+
+/// Caller-owned buffers for one feature computation. Sized once; reused without allocating.
+struct SparseFeatures {
+  std::vector<std::uint32_t> index;  ///< capacity: max_active() of the FeatureMap
+  std::vector<float> value;
+  std::size_t count = 0;             ///< number of valid entries in index/value
+  std::vector<double> scratch_x;     ///< per-dimension kernel arguments
+  std::vector<double> scratch_k;     ///< per-dimension kernel values
+};
+
+/// Immutable once built; compute() is thread-safe on a shared FeatureMap with per-thread
+/// SparseFeatures.
+class FeatureMap {
+ public:
+  /// @throws Error if the basis does not fit (see BasisPlugin::validate_shape).
+  FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
+             std::shared_ptr<const BasisPlugin> plugin);
+
+  std::size_t num_dims() const { return dims_.size(); }
+  std::size_t num_features() const { return num_features_; }
+  /// Upper bound of SparseFeatures::count over all states.
+  std::size_t max_active() const { return max_active_; }
+  const BasisPlugin& plugin() const { return *plugin_; }
+  const std::shared_ptr<const BasisPlugin>& plugin_ptr() const { return plugin_; }
+
+  /// Buffers sized for this map.
+  SparseFeatures make_buffers() const;
+
+  /// Computes the active features of `state`. Continuous values outside [min, max] are clamped
+  /// to the range. Real-time safe: no allocation, no lock, no exception.
+  DecideStatus compute(std::span<const double> state, SparseFeatures& out) const noexcept;
+
+ private:
+  struct Dim {
+    bool continuous;
+    double min, max, inv_spacing;
+    std::int32_t count;
+    std::size_t stride;    // index stride of this dimension
+    std::size_t capacity;  // most active cores of this dimension
+    std::size_t offset;    // offset into the scratch buffers
+  };
+  std::vector<Dim> dims_;
+  fsrl_basis_shape shape_;
+  double radius_;
+  bool normalised_;
+  std::size_t num_features_ = 1;
+  std::size_t max_active_ = 1;
+  std::size_t scratch_size_ = 0;
+  std::shared_ptr<const BasisPlugin> plugin_;
+};
+
+/// q[a] = sum over active features f of value[f] * weights[index[f] * row_stride + a], for
+/// a < n. The one Q-value kernel, shared by the runtime and the trainer. Real-time safe.
+void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
+                  std::size_t n, float* q) noexcept;
+
+}  // namespace fsrl

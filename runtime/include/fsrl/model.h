@@ -1,0 +1,102 @@
+#pragma once
+/// @file
+/// The in-memory form of a policy model (file format v1, docs/model-format.md): plain data that
+/// the trainer fills and the runtime validates. A Model says nothing about how to evaluate a
+/// kernel; a Policy (policy.h) binds it to a basis plugin.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace fsrl {
+
+inline constexpr const char* kModelSchemaName = "fsrl.policy";
+inline constexpr std::int32_t kModelSchemaVersion = 1;
+
+/// One dimension of the state space.
+struct StateDim {
+  enum class Kind { kContinuous, kDiscrete };
+  std::string name;  ///< e.g. "rho"
+  std::string unit;  ///< e.g. "mm"; empty for discrete dimensions
+  Kind kind = Kind::kContinuous;
+  double min = 0.0;  ///< continuous: lowest centre; discrete: 0
+  double max = 0.0;  ///< continuous: highest centre; discrete: count - 1
+  /// continuous: number of cores (1-D basis functions) evenly spaced on [min, max], >= 2;
+  /// discrete: number of values 0..count-1, >= 1.
+  std::int32_t count = 0;
+
+  /// Centre spacing delta of a continuous dimension: (max - min) / (count - 1).
+  double spacing() const { return (max - min) / static_cast<double>(count - 1); }
+};
+
+/// The basis: which 1-D kernel, and its shape in units of the centre spacing.
+struct BasisSpec {
+  std::string kernel;     ///< plugin kernel name, e.g. "epanechnikov"
+  double sigma = 0.5;     ///< the paper's Table 2: 0.5 delta
+  double width = 3.0;     ///< the paper's Table 2: 3 delta
+  bool normalised = true; ///< equations 2 and 3: divide by the sum of the features
+};
+
+/// One learning agent: its actions and weights. A D-RL agent drives one output (vx); a C-RL agent
+/// drives several at once, each action being a row of the action table.
+struct Agent {
+  std::string name;                       ///< e.g. "vx", or "joint" for C-RL
+  std::vector<std::string> outputs;       ///< names of the outputs this agent sets, P >= 1
+  std::vector<std::string> output_units;  ///< one unit per output
+  /// Action table, row-major [num_actions x P]: action a sets output p to values[a * P + p].
+  std::vector<double> action_values;
+  /// Weights, row-major [num_features x num_actions], float32 as in the paper's Table 3.
+  std::vector<float> weights;
+
+  std::size_t num_outputs() const { return outputs.size(); }
+  std::size_t num_actions() const {
+    return outputs.empty() ? 0 : action_values.size() / outputs.size();
+  }
+};
+
+/// Typed, free-form provenance values.
+using ProvenanceValue = std::variant<std::string, std::int64_t, double>;
+
+/// States with the Q-values and greedy actions the model's producer computed for them; a loader
+/// recomputes them to prove that a plugin evaluates this model as its producer did.
+struct GoldenExamples {
+  std::vector<double> states;        ///< [G x num_dims]
+  std::vector<double> q_values;      ///< [G x total actions of all agents, agent after agent]
+  std::vector<std::int32_t> actions; ///< [G x num_agents], greedy action indices
+  std::size_t count(std::size_t num_dims) const {
+    return num_dims == 0 ? 0 : states.size() / num_dims;
+  }
+};
+
+/// Checks the state-space rules of the format alone. @throws Error naming the field.
+void validate_state_space(const std::vector<StateDim>& state);
+
+struct Model {
+  std::vector<StateDim> state;
+  BasisSpec basis;
+  std::vector<Agent> agents;
+  std::map<std::string, ProvenanceValue> provenance;
+  GoldenExamples golden;
+
+  /// Number of features: the product over dimensions of their counts (row-major layout, the last
+  /// dimension varying fastest).
+  std::size_t num_features() const;
+  /// Sum of the agents' action counts: the length of the fused Q-value vector.
+  std::size_t total_actions() const;
+
+  /// Checks every invariant of the format (docs/model-format.md, "Validation"), naming the field
+  /// that breaks one. @throws Error
+  void validate() const;
+};
+
+/// Limits that keep a hostile file from making the loader allocate absurd amounts.
+inline constexpr std::size_t kMaxStateDims = 16;
+inline constexpr std::size_t kMaxAgents = 64;
+inline constexpr std::size_t kMaxFeatures = std::size_t{1} << 24;
+inline constexpr std::size_t kMaxWeights = std::size_t{1} << 28;  // 1 GiB of float32
+inline constexpr std::size_t kMaxGolden = 1024;
+inline constexpr std::size_t kMaxStringLength = 256;
+
+}  // namespace fsrl

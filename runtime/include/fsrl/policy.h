@@ -1,0 +1,118 @@
+#pragma once
+/// @file
+/// A loaded policy (immutable snapshot: model + basis plugin + fused weights) and the
+/// per-caller Workspace that a decision writes into. The MuJoCo mjModel/mjData split.
+///
+/// Thread safety: a Policy is immutable after create(); any number of threads may decide() on
+/// one Policy at once, each with its own Workspace. A Workspace must not be shared between
+/// threads that decide at the same time.
+///
+/// Real-time safety: decide() allocates nothing, takes no lock, throws nothing and performs no
+/// I/O (tests/runtime/decide_alloc_test.cc counts malloc and mutex calls to prove it). Loading
+/// and create() are not real-time safe.
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fsrl/feature_map.h"
+#include "fsrl/model.h"
+
+namespace fsrl {
+
+class Workspace;
+
+class Policy {
+ public:
+  struct Options {
+    /// Accept a plugin whose kernel name differs from the model's (e.g. to try a kernel the
+    /// model was not trained with). The golden examples are then not checked.
+    bool allow_kernel_mismatch = false;
+    /// Recompute the model's golden examples and refuse the policy if they differ.
+    bool verify_golden = true;
+    /// Golden Q-values must match within tolerance * max(1, largest |weight|).
+    double golden_tolerance = 1e-5;
+  };
+
+  /// Validates `model`, binds it to `plugin` and, by default, proves with the golden examples
+  /// that the plugin evaluates the model as its producer did.
+  /// @throws Error naming what does not fit.
+  static std::shared_ptr<const Policy> create(Model model,
+                                              std::shared_ptr<const BasisPlugin> plugin,
+                                              const Options& options);
+  static std::shared_ptr<const Policy> create(Model model,
+                                              std::shared_ptr<const BasisPlugin> plugin) {
+    return create(std::move(model), std::move(plugin), Options{});
+  }
+  /// Reads `model_path` and finds the plugin of the model's kernel on the plugin path.
+  /// @throws Error
+  static std::shared_ptr<const Policy> load(const std::string& model_path);
+
+  const Model& model() const { return model_; }
+  const FeatureMap& features() const { return features_; }
+  std::size_t num_agents() const { return model_.agents.size(); }
+  std::size_t total_actions() const { return total_actions_; }
+  /// Offset of agent k's Q-values in the fused Q-value vector.
+  std::size_t q_offset(std::size_t agent) const { return q_offset_[agent]; }
+  /// Value of output p of agent k's action a (e.g. vx in mm/s).
+  double action_value(std::size_t agent, std::size_t action, std::size_t output) const {
+    const Agent& a = model_.agents[agent];
+    return a.action_values[action * a.num_outputs() + output];
+  }
+  /// Row stride of the fused weight matrix (total_actions rounded up to 16 floats).
+  std::size_t row_stride() const { return row_stride_; }
+  const float* fused_weights() const { return fused_.get(); }
+
+ private:
+  Policy(Model model, std::shared_ptr<const BasisPlugin> plugin);
+  void verify_golden(double tolerance) const;
+
+  struct AlignedFree {
+    void operator()(float* p) const;
+  };
+  Model model_;
+  FeatureMap features_;
+  std::size_t total_actions_;
+  std::size_t row_stride_;
+  std::vector<std::size_t> q_offset_;
+  std::unique_ptr<float[], AlignedFree> fused_;  // [num_features x row_stride], 64-byte aligned
+};
+
+/// Caller-owned buffers of one decision. Construct once per thread (allocates), reuse forever.
+class Workspace {
+ public:
+  explicit Workspace(const Policy& policy);
+
+  /// True if this workspace was sized for a policy with the same layout as `policy`.
+  bool fits(const Policy& policy) const;
+
+  /// Results of the last successful decide().
+  std::span<const std::int32_t> actions() const { return actions_; }
+  std::span<const float> q_values() const { return {q_.data(), total_actions_}; }
+  std::span<const float> q_values(const Policy& policy, std::size_t agent) const {
+    return {q_.data() + policy.q_offset(agent), policy.model().agents[agent].num_actions()};
+  }
+  const SparseFeatures& features() const { return features_; }
+
+ private:
+  friend DecideStatus decide(const Policy&, std::span<const double>, Workspace&) noexcept;
+  std::size_t num_dims_;
+  std::size_t num_features_;
+  std::size_t total_actions_;
+  std::vector<std::int32_t> actions_;
+  std::vector<float> q_;
+  SparseFeatures features_;
+};
+
+/// One decision: features once, Q-values of every agent in one fused sparse pass, the greedy
+/// action of each agent (lowest index among equal maxima). Results land in `ws`.
+/// Real-time safe and thread-safe as stated at the top of this file.
+DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
+
+/// Golden examples for `states` ([G x dims]) as `policy` computes them, for model producers.
+/// @throws Error if a state is invalid.
+GoldenExamples compute_golden_examples(const Policy& policy, std::span<const double> states);
+
+}  // namespace fsrl

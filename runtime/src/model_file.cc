@@ -1,0 +1,335 @@
+#include "fsrl/model_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+
+#include "fsrl/error.h"
+#include "h5.h"
+
+namespace fsrl {
+namespace {
+
+using h5::Id;
+
+// Holds the HDF5 lock for one file operation and silences HDF5's own error printing on this
+// thread (errors become fsrl::Error messages instead).
+class H5Session {
+ public:
+  H5Session() : lock_(h5::h5_mutex()) { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+ private:
+  std::lock_guard<std::mutex> lock_;
+};
+
+const char* kind_name(StateDim::Kind k) {
+  return k == StateDim::Kind::kContinuous ? "continuous" : "discrete";
+}
+
+// ----------------------------------------------------------------------------------- writing
+
+void write_state(hid_t file, const Model& m) {
+  Id g(H5Gcreate2(file, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  std::vector<std::string> names, units, kinds;
+  std::vector<double> mins, maxs;
+  std::vector<std::int32_t> counts;
+  for (const StateDim& d : m.state) {
+    names.push_back(d.name);
+    units.push_back(d.unit);
+    kinds.push_back(kind_name(d.kind));
+    mins.push_back(d.min);
+    maxs.push_back(d.max);
+    counts.push_back(d.count);
+  }
+  const hsize_t n = m.state.size();
+  h5::write_strings(g.get(), "name", names);
+  h5::write_strings(g.get(), "unit", units);
+  h5::write_strings(g.get(), "kind", kinds);
+  h5::write_f64(g.get(), "min", mins, {n});
+  h5::write_f64(g.get(), "max", maxs, {n});
+  h5::write_i32(g.get(), "count", counts, {n});
+}
+
+void write_basis(hid_t file, const BasisSpec& b) {
+  Id g(H5Gcreate2(file, "basis", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  h5::write_string_attr(g.get(), "kernel", b.kernel);
+  h5::write_f64_attr(g.get(), "sigma", b.sigma);
+  h5::write_f64_attr(g.get(), "width", b.width);
+  h5::write_i32_attr(g.get(), "normalised", b.normalised ? 1 : 0);
+}
+
+void write_agents(hid_t file, const Model& m) {
+  Id g(H5Gcreate2(file, "agents", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const hsize_t features = m.num_features();
+  for (std::size_t k = 0; k < m.agents.size(); ++k) {
+    const Agent& a = m.agents[k];
+    Id ag(H5Gcreate2(g.get(), std::to_string(k).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    h5::write_string_attr(ag.get(), "name", a.name);
+    h5::write_strings(ag.get(), "outputs", a.outputs);
+    h5::write_strings(ag.get(), "output_units", a.output_units);
+    h5::write_f64(ag.get(), "action_values", a.action_values, {a.num_actions(), a.num_outputs()});
+    h5::write_f32(ag.get(), "weights", a.weights, {features, a.num_actions()});
+  }
+}
+
+void write_provenance(hid_t file, const Model& m) {
+  Id g(H5Gcreate2(file, "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  for (const auto& [key, value] : m.provenance) {
+    if (const auto* s = std::get_if<std::string>(&value)) h5::write_string_attr(g.get(), key, *s);
+    if (const auto* i = std::get_if<std::int64_t>(&value)) h5::write_i64_attr(g.get(), key, *i);
+    if (const auto* d = std::get_if<double>(&value)) h5::write_f64_attr(g.get(), key, *d);
+  }
+}
+
+void write_golden(hid_t file, const Model& m) {
+  Id g(H5Gcreate2(file, "golden", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const hsize_t rows = m.golden.count(m.state.size());
+  h5::write_f64(g.get(), "states", m.golden.states, {rows, m.state.size()});
+  h5::write_f64(g.get(), "q_values", m.golden.q_values, {rows, m.total_actions()});
+  h5::write_i32(g.get(), "actions", m.golden.actions, {rows, m.agents.size()});
+}
+
+void fsync_path(const std::string& path, int flags, const std::string& what) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) throw Error(path + ": cannot open " + what + " for fsync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw Error(path + ": fsync of " + what + " failed: " + std::strerror(err));
+}
+
+// ----------------------------------------------------------------------------------- reading
+
+std::vector<StateDim> read_state(hid_t file) {
+  const std::string p = "/state";
+  Id g = h5::open_group(file, "state", "/");
+  h5::expect_exactly(h5::link_names(g.get(), p), {"count", "kind", "max", "min", "name", "unit"},
+                     p, "dataset");
+  h5::expect_exactly(h5::attribute_names(g.get(), p), {}, p, "attribute");
+  const hsize_t n = h5::dataset_dims(g.get(), "name", p, 1)[0];
+  if (n == 0 || n > kMaxStateDims) {
+    throw Error("/state/name: " + std::to_string(n) + " dimensions, expected 1 to " +
+                std::to_string(kMaxStateDims));
+  }
+  const auto names = h5::read_strings(g.get(), "name", p, n);
+  const auto units = h5::read_strings(g.get(), "unit", p, n);
+  const auto kinds = h5::read_strings(g.get(), "kind", p, n);
+  const auto mins = h5::read_f64(g.get(), "min", p, {n});
+  const auto maxs = h5::read_f64(g.get(), "max", p, {n});
+  const auto counts = h5::read_i32(g.get(), "count", p, {n});
+  std::vector<StateDim> dims(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    StateDim& d = dims[i];
+    d.name = names[i];
+    d.unit = units[i];
+    if (kinds[i] == "continuous") {
+      d.kind = StateDim::Kind::kContinuous;
+    } else if (kinds[i] == "discrete") {
+      d.kind = StateDim::Kind::kDiscrete;
+    } else {
+      throw Error("/state/kind[" + std::to_string(i) + "]: '" + kinds[i] +
+                  "' is neither 'continuous' nor 'discrete'");
+    }
+    d.min = mins[i];
+    d.max = maxs[i];
+    d.count = counts[i];
+  }
+  return dims;
+}
+
+BasisSpec read_basis(hid_t file) {
+  const std::string p = "/basis";
+  Id g = h5::open_group(file, "basis", "/");
+  h5::expect_exactly(h5::link_names(g.get(), p), {}, p, "dataset");
+  h5::expect_exactly(h5::attribute_names(g.get(), p), {"kernel", "normalised", "sigma", "width"},
+                     p, "attribute");
+  BasisSpec b;
+  b.kernel = h5::read_string_attr(g.get(), "kernel", p);
+  b.sigma = h5::read_f64_attr(g.get(), "sigma", p);
+  b.width = h5::read_f64_attr(g.get(), "width", p);
+  const std::int64_t normalised = h5::read_int_attr(g.get(), "normalised", p);
+  if (normalised != 0 && normalised != 1) {
+    throw Error("/basis.normalised: " + std::to_string(normalised) + " is neither 0 nor 1");
+  }
+  b.normalised = normalised == 1;
+  return b;
+}
+
+std::vector<Agent> read_agents(hid_t file, std::size_t features) {
+  const std::string p = "/agents";
+  Id g = h5::open_group(file, "agents", "/");
+  h5::expect_exactly(h5::attribute_names(g.get(), p), {}, p, "attribute");
+  const auto links = h5::link_names(g.get(), p);
+  if (links.empty() || links.size() > kMaxAgents) {
+    throw Error(p + ": " + std::to_string(links.size()) + " agents, expected 1 to " +
+                std::to_string(kMaxAgents));
+  }
+  std::vector<std::string> expected;
+  for (std::size_t k = 0; k < links.size(); ++k) expected.push_back(std::to_string(k));
+  h5::expect_exactly(links, expected, p, "group");
+
+  std::vector<Agent> agents(links.size());
+  std::size_t total_weights = 0;
+  for (std::size_t k = 0; k < agents.size(); ++k) {
+    const std::string ap = p + "/" + std::to_string(k);
+    Id ag = h5::open_group(g.get(), std::to_string(k), p);
+    h5::expect_exactly(h5::link_names(ag.get(), ap),
+                       {"action_values", "output_units", "outputs", "weights"}, ap, "dataset");
+    h5::expect_exactly(h5::attribute_names(ag.get(), ap), {"name"}, ap, "attribute");
+    Agent& a = agents[k];
+    a.name = h5::read_string_attr(ag.get(), "name", ap);
+    const hsize_t outputs = h5::dataset_dims(ag.get(), "outputs", ap, 1)[0];
+    if (outputs == 0 || outputs > kMaxStateDims) {
+      throw Error(ap + "/outputs: " + std::to_string(outputs) + " outputs, expected 1 to " +
+                  std::to_string(kMaxStateDims));
+    }
+    a.outputs = h5::read_strings(ag.get(), "outputs", ap, outputs);
+    a.output_units = h5::read_strings(ag.get(), "output_units", ap, outputs);
+    const hsize_t actions = h5::dataset_dims(ag.get(), "action_values", ap, 2)[0];
+    if (actions == 0 || actions > kMaxWeights / features) {
+      throw Error(ap + "/action_values: " + std::to_string(actions) +
+                  " actions, expected 1 to " + std::to_string(kMaxWeights / features) +
+                  " for " + std::to_string(features) + " features");
+    }
+    total_weights += features * actions;
+    if (total_weights > kMaxWeights) {
+      throw Error(ap + "/weights: all agents together exceed " + std::to_string(kMaxWeights) +
+                  " weights");
+    }
+    a.action_values = h5::read_f64(ag.get(), "action_values", ap, {actions, outputs});
+    a.weights = h5::read_f32(ag.get(), "weights", ap, {features, actions});
+  }
+  return agents;
+}
+
+std::map<std::string, ProvenanceValue> read_provenance(hid_t file) {
+  const std::string p = "/provenance";
+  Id g = h5::open_group(file, "provenance", "/");
+  h5::expect_exactly(h5::link_names(g.get(), p), {}, p, "dataset");
+  std::map<std::string, ProvenanceValue> out;
+  for (const std::string& key : h5::attribute_names(g.get(), p)) {
+    switch (h5::attribute_kind(g.get(), key, p)) {
+      case h5::Scalar::kString: out[key] = h5::read_string_attr(g.get(), key, p); break;
+      case h5::Scalar::kInt: out[key] = h5::read_int_attr(g.get(), key, p); break;
+      case h5::Scalar::kFloat: out[key] = h5::read_f64_attr(g.get(), key, p); break;
+    }
+  }
+  return out;
+}
+
+GoldenExamples read_golden(hid_t file, const Model& m) {
+  const std::string p = "/golden";
+  Id g = h5::open_group(file, "golden", "/");
+  h5::expect_exactly(h5::link_names(g.get(), p), {"actions", "q_values", "states"}, p, "dataset");
+  h5::expect_exactly(h5::attribute_names(g.get(), p), {}, p, "attribute");
+  const hsize_t rows = h5::dataset_dims(g.get(), "states", p, 2)[0];
+  if (rows == 0 || rows > kMaxGolden) {
+    throw Error("/golden/states: " + std::to_string(rows) + " examples, expected 1 to " +
+                std::to_string(kMaxGolden));
+  }
+  GoldenExamples ex;
+  ex.states = h5::read_f64(g.get(), "states", p, {rows, m.state.size()});
+  ex.q_values = h5::read_f64(g.get(), "q_values", p, {rows, m.total_actions()});
+  ex.actions = h5::read_i32(g.get(), "actions", p, {rows, m.agents.size()});
+  return ex;
+}
+
+Model read_open_file(hid_t file) {
+  h5::expect_exactly(h5::link_names(file, "/"),
+                     {"agents", "basis", "golden", "provenance", "state"}, "/", "group");
+  h5::expect_exactly(h5::attribute_names(file, "/"), {"schema", "schema_version"}, "/",
+                     "attribute");
+  const std::string schema = h5::read_string_attr(file, "schema", "/");
+  if (schema != kModelSchemaName) {
+    throw Error("/.schema: '" + schema + "' is not '" + kModelSchemaName + "'");
+  }
+  const std::int64_t version = h5::read_int_attr(file, "schema_version", "/");
+  if (version != kModelSchemaVersion) {
+    throw Error("/.schema_version: unknown schema version " + std::to_string(version) +
+                " (this runtime reads version " + std::to_string(kModelSchemaVersion) + ")");
+  }
+  Model m;
+  m.state = read_state(file);
+  // The state bounds every allocation that follows: validate it before reading more.
+  validate_state_space(m.state);
+  m.basis = read_basis(file);
+  m.agents = read_agents(file, m.num_features());
+  m.provenance = read_provenance(file);
+  m.golden = read_golden(file, m);
+  m.validate();
+  return m;
+}
+
+}  // namespace
+
+Model read_model_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) {
+    throw Error(path + ": cannot open model file: no such file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    throw Error(path + ": cannot open model file: not a regular file");
+  }
+  if (std::filesystem::file_size(path, ec) == 0) {
+    throw Error(path + ": not a model file: the file is empty");
+  }
+  H5Session session;
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    throw Error(path + ": not a model file: no HDF5 signature (not HDF5 at all, or truncated)");
+  }
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  // A model file never needs another file: refuse to follow external links.
+  H5Pset_elink_file_cache_size(fapl.get(), 0);
+  Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()));
+  if (!file.valid()) throw Error(path + ": cannot open as HDF5 (corrupt or truncated file)");
+  try {
+    return read_open_file(file.get());
+  } catch (const Error& e) {
+    throw Error(path + ": " + e.what());
+  }
+}
+
+void write_model_file(const std::string& path, const Model& model) {
+  model.validate();
+  if (model.golden.states.empty()) {
+    throw Error(path + ": /golden/states: a model file needs at least one golden example");
+  }
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(path);
+  const fs::path dir = target.parent_path();
+  static std::atomic<unsigned> counter{0};
+  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp-" +
+                              std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  try {
+    {
+      H5Session session;
+      Id file(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT));
+      if (!file.valid()) throw Error(tmp.string() + ": cannot create temporary file");
+      h5::write_string_attr(file.get(), "schema", kModelSchemaName);
+      h5::write_i32_attr(file.get(), "schema_version", kModelSchemaVersion);
+      write_state(file.get(), model);
+      write_basis(file.get(), model.basis);
+      write_agents(file.get(), model);
+      write_provenance(file.get(), model);
+      write_golden(file.get(), model);
+      h5::check_status(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), tmp.string(), "flush failed");
+    }
+    fsync_path(tmp.string(), O_RDONLY, "temporary file");
+    if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+      throw Error(target.string() + ": rename from temporary file failed: " +
+                  std::strerror(errno));
+    }
+    fsync_path(dir.string(), O_RDONLY | O_DIRECTORY, "folder");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace fsrl
