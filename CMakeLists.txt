@@ -16,6 +16,8 @@ option(FSRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FSRL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 include(GNUInstallDirs)
+# Installed programs find the installed runtime library.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # Build tree mirrors the install tree: lib/ holds the runtime, lib/fsrl/plugins the kernels,
 # so plugin discovery relative to the runtime library works in both.

@@ -16,7 +16,7 @@ target_include_directories(fsrl_runtime SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS} fsrl_warnings)
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 set_target_properties(fsrl_runtime PROPERTIES
-  OUTPUT_NAME fsrl_runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)
 target_compile_features(fsrl_runtime PUBLIC cxx_std_20)
 

@@ -1,0 +1,70 @@
+include(GoogleTest)
+
+# Deliberately broken plugins, one per violated rule, plus one good control built the same way.
+set(FSRL_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/plugins)
+set(bad_variants GOOD RADIUS_ZERO RADIUS_NEGATIVE RADIUS_ABSURD NAN INF CENTRE OUTSIDE ASYMMETRIC
+    EVALUATE_FAILS STRUCT_SIZE ABI_MAJOR NAME NULL_EVALUATE NO_ENTRY NULL_DESCRIPTOR)
+set(test_plugins)
+foreach(variant ${bad_variants})
+  string(TOLOWER ${variant} lower)
+  add_library(test_plugin_${lower} MODULE plugins/bad_plugin.c)
+  target_include_directories(test_plugin_${lower} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
+  target_compile_definitions(test_plugin_${lower} PRIVATE BAD_${variant} BAD_KERNEL_NAME="${lower}")
+  target_link_libraries(test_plugin_${lower} PRIVATE m)
+  set_target_properties(test_plugin_${lower} PROPERTIES PREFIX "lib" OUTPUT_NAME bad_${lower}
+    C_VISIBILITY_PRESET hidden LIBRARY_OUTPUT_DIRECTORY ${FSRL_TEST_PLUGIN_DIR})
+  list(APPEND test_plugins test_plugin_${lower})
+endforeach()
+
+add_library(fsrl_test_util STATIC runtime/test_util.cc)
+target_include_directories(fsrl_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
+target_include_directories(fsrl_test_util SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(fsrl_test_util PUBLIC fsrl::runtime GTest::gtest GTest::gmock
+                      ${HDF5_C_LIBRARIES} fsrl_warnings)
+target_compile_definitions(fsrl_test_util PUBLIC
+  FSRL_TEST_PLUGIN_DIR="${FSRL_TEST_PLUGIN_DIR}"
+  FSRL_BUILD_PLUGIN_DIR="${FSRL_PLUGIN_BUILD_DIR}"
+  FSRL_CLI="$<TARGET_FILE:fsrl_runtime_cli>"
+  FSRL_EXAMPLE_C="$<TARGET_FILE:fsrl_example_c>"
+  FSRL_EXAMPLE_CPP="$<TARGET_FILE:fsrl_example_cpp>")
+add_dependencies(fsrl_test_util ${test_plugins})
+
+add_executable(fsrl_runtime_tests
+  runtime/basis_plugin_test.cc
+  runtime/c_api_test.cc
+  runtime/cli_test.cc
+  runtime/feature_map_test.cc
+  runtime/model_file_test.cc
+  runtime/policy_test.cc)
+target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util GTest::gtest_main)
+gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# Interposes malloc and pthread_mutex_lock, so it is its own executable.
+add_executable(fsrl_decide_alloc_test runtime/decide_alloc_test.cc)
+target_link_libraries(fsrl_decide_alloc_test PRIVATE fsrl_test_util GTest::gtest_main)
+gtest_discover_tests(fsrl_decide_alloc_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The runtime library must not depend on Simbody or Lua (nor the trainer).
+add_test(NAME runtime_dependencies
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_dependencies.cmake)
+set_tests_properties(runtime_dependencies PROPERTIES LABELS unit)
+
+# A reader with only h5py and numpy computes the runtime's Q-values from docs/model-format.md.
+find_program(FSRL_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(FSRL_SYSTEM_PYTHON)
+  add_test(NAME model_format_reference_reader
+    COMMAND ${FSRL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/runtime/reference_reader.py
+            --cli $<TARGET_FILE:fsrl_runtime_cli> --workdir ${CMAKE_CURRENT_BINARY_DIR}/reader)
+  set_tests_properties(model_format_reference_reader PROPERTIES LABELS unit
+    ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
+endif()
+
+# cmake --install, then a tiny robot project does find_package(fsrl) and decides.
+add_test(NAME install_and_find_package
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+          -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+          -DCLI=$<TARGET_FILE:fsrl_runtime_cli>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_and_find_package PROPERTIES LABELS install)

@@ -70,7 +70,10 @@ void write_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_t
 void write_dataset(hid_t group, const std::string& name, hid_t file_type, hid_t mem_type,
                    const void* data, const std::vector<hsize_t>& dims) {
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
-  Id set = check(H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+  // No timestamps in object headers: the same model gives the same bytes.
+  Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_obj_track_times(dcpl.get(), 0);
+  Id set = check(H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(),
                             H5P_DEFAULT),
                  name, "cannot create dataset");
   check_status(H5Dwrite(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name,
@@ -140,6 +143,7 @@ Id open_dataset(hid_t group, const std::string& name, const std::string& path) {
   if (H5Pget_external_count(plist.get()) != 0) {
     throw Error(where + ": external storage is not allowed");
   }
+  expect_exactly(attribute_names(set.get(), where), {}, where, "attribute");
   return set;
 }
 
@@ -194,6 +198,13 @@ std::vector<T> read_numeric(hid_t group, const std::string& name, const std::str
 }
 
 }  // namespace
+
+Id create_group(hid_t parent, const std::string& name) {
+  Id gcpl(H5Pcreate(H5P_GROUP_CREATE));
+  H5Pset_obj_track_times(gcpl.get(), 0);
+  return check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), name,
+               "cannot create group");
+}
 
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value) {
   Id t = string_type(value.size());

@@ -36,6 +36,7 @@ Id check(hid_t id, const std::string& where, const std::string& what);
 void check_status(herr_t status, const std::string& where, const std::string& what);
 
 // --- writing ---
+Id create_group(hid_t parent, const std::string& name);  // without timestamps
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value);
 void write_i32_attr(hid_t obj, const std::string& name, std::int32_t value);
 void write_i64_attr(hid_t obj, const std::string& name, std::int64_t value);

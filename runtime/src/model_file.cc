@@ -33,7 +33,7 @@ const char* kind_name(StateDim::Kind k) {
 // ----------------------------------------------------------------------------------- writing
 
 void write_state(hid_t file, const Model& m) {
-  Id g(H5Gcreate2(file, "state", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Id g = h5::create_group(file, "state");
   std::vector<std::string> names, units, kinds;
   std::vector<double> mins, maxs;
   std::vector<std::int32_t> counts;
@@ -55,7 +55,7 @@ void write_state(hid_t file, const Model& m) {
 }
 
 void write_basis(hid_t file, const BasisSpec& b) {
-  Id g(H5Gcreate2(file, "basis", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Id g = h5::create_group(file, "basis");
   h5::write_string_attr(g.get(), "kernel", b.kernel);
   h5::write_f64_attr(g.get(), "sigma", b.sigma);
   h5::write_f64_attr(g.get(), "width", b.width);
@@ -63,11 +63,11 @@ void write_basis(hid_t file, const BasisSpec& b) {
 }
 
 void write_agents(hid_t file, const Model& m) {
-  Id g(H5Gcreate2(file, "agents", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Id g = h5::create_group(file, "agents");
   const hsize_t features = m.num_features();
   for (std::size_t k = 0; k < m.agents.size(); ++k) {
     const Agent& a = m.agents[k];
-    Id ag(H5Gcreate2(g.get(), std::to_string(k).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Id ag = h5::create_group(g.get(), std::to_string(k));
     h5::write_string_attr(ag.get(), "name", a.name);
     h5::write_strings(ag.get(), "outputs", a.outputs);
     h5::write_strings(ag.get(), "output_units", a.output_units);
@@ -77,7 +77,7 @@ void write_agents(hid_t file, const Model& m) {
 }
 
 void write_provenance(hid_t file, const Model& m) {
-  Id g(H5Gcreate2(file, "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Id g = h5::create_group(file, "provenance");
   for (const auto& [key, value] : m.provenance) {
     if (const auto* s = std::get_if<std::string>(&value)) h5::write_string_attr(g.get(), key, *s);
     if (const auto* i = std::get_if<std::int64_t>(&value)) h5::write_i64_attr(g.get(), key, *i);
@@ -86,7 +86,7 @@ void write_provenance(hid_t file, const Model& m) {
 }
 
 void write_golden(hid_t file, const Model& m) {
-  Id g(H5Gcreate2(file, "golden", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Id g = h5::create_group(file, "golden");
   const hsize_t rows = m.golden.count(m.state.size());
   h5::write_f64(g.get(), "states", m.golden.states, {rows, m.state.size()});
   h5::write_f64(g.get(), "q_values", m.golden.q_values, {rows, m.total_actions()});

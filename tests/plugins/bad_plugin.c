@@ -1,0 +1,83 @@
+/* Deliberately broken basis plugins for the loader's negative tests. One source, one variant per
+ * BAD_* macro (see tests/CMakeLists.txt). Each variant breaks exactly one rule of the ABI. */
+#include <math.h>
+
+#include "fsrl/basis_abi.h"
+
+static double radius(const fsrl_basis_shape* s) {
+#if defined(BAD_RADIUS_ZERO)
+  (void)s;
+  return 0.0;
+#elif defined(BAD_RADIUS_NEGATIVE)
+  (void)s;
+  return -1.0;
+#elif defined(BAD_RADIUS_ABSURD)
+  (void)s;
+  return 1e9;
+#else
+  return 0.5 * s->width;
+#endif
+}
+
+static double kernel(const fsrl_basis_shape* s, double x) {
+  const double u = fabs(x) / radius(s);
+#if defined(BAD_NAN)
+  if (u > 0.25 && u < 0.5) return NAN;
+#elif defined(BAD_INF)
+  if (u > 0.25 && u < 0.5) return INFINITY;
+#elif defined(BAD_CENTRE)
+  return u >= 1.0 ? 0.0 : 0.5 * (1.0 - u);
+#elif defined(BAD_OUTSIDE)
+  return u >= 2.0 ? 0.0 : fmax(0.0, 1.0 - 0.5 * u);
+#elif defined(BAD_ASYMMETRIC)
+  if (x > 0.1 && u < 1.0) return 0.9 * (1.0 - u);
+#endif
+  return u >= 1.0 ? 0.0 : 1.0 - u;
+}
+
+static int evaluate(const fsrl_basis_shape* s, const double* x, double* out, size_t n) {
+#if defined(BAD_EVALUATE_FAILS)
+  (void)s; (void)x; (void)out; (void)n;
+  return 7;
+#else
+  for (size_t i = 0; i < n; ++i) out[i] = kernel(s, x[i]);
+  return 0;
+#endif
+}
+
+static const fsrl_basis_plugin descriptor = {
+#if defined(BAD_STRUCT_SIZE)
+    sizeof(fsrl_basis_plugin) - 8,
+#else
+    sizeof(fsrl_basis_plugin),
+#endif
+#if defined(BAD_ABI_MAJOR)
+    FSRL_BASIS_ABI_MAJOR + 1,
+#else
+    FSRL_BASIS_ABI_MAJOR,
+#endif
+    FSRL_BASIS_ABI_MINOR,
+#if defined(BAD_NAME)
+    "Not A Name!",
+#else
+    BAD_KERNEL_NAME,
+#endif
+    "0.0.1", radius,
+#if defined(BAD_NULL_EVALUATE)
+    NULL
+#else
+    evaluate
+#endif
+};
+
+#if !defined(BAD_NO_ENTRY)
+FSRL_BASIS_EXPORT const fsrl_basis_plugin* fsrl_basis_plugin_entry(void) {
+#if defined(BAD_NULL_DESCRIPTOR)
+  return NULL;
+#else
+  return &descriptor;
+#endif
+}
+#else
+FSRL_BASIS_EXPORT int some_other_symbol(void) { return descriptor.abi_major; }
+#endif

@@ -1,0 +1,139 @@
+// The five kernels have the shapes of the paper's Figure 1 (sigma 0.5, width 3); every broken
+// plugin is refused with a message naming the broken rule, and the host keeps running.
+#include "fsrl/basis_plugin.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "fsrl/error.h"
+#include "test_util.h"
+
+namespace fsrl {
+namespace {
+
+using ::testing::HasSubstr;
+
+const fsrl_basis_shape kPaper{0.5, 3.0};
+
+double eval(const BasisPlugin& p, double x, fsrl_basis_shape shape = kPaper) {
+  double out = -1;
+  EXPECT_EQ(p.evaluate(shape, &x, &out, 1), 0);
+  return out;
+}
+
+TEST(BasisPluginTest, GaussianHasFullSupport) {
+  const auto p = test::build_plugin("gaussian");
+  EXPECT_EQ(p->name(), "gaussian");
+  EXPECT_TRUE(std::isinf(p->support_radius(kPaper)));
+  EXPECT_DOUBLE_EQ(eval(*p, 0.0), 1.0);
+  EXPECT_NEAR(eval(*p, 0.5), std::exp(-0.5), 1e-15);  // one sigma
+  EXPECT_GT(eval(*p, 4.0), 0.0);                       // never exactly zero
+}
+
+TEST(BasisPluginTest, TruncatedGaussianStopsAtThreeSigma) {
+  const auto p = test::build_plugin("gaussian3sigma");
+  EXPECT_DOUBLE_EQ(p->support_radius(kPaper), 1.5);
+  EXPECT_NEAR(eval(*p, 1.0), std::exp(-2.0), 1e-15);
+  EXPECT_GT(eval(*p, 1.49), 0.0);
+  EXPECT_EQ(eval(*p, 1.5), 0.0);
+  EXPECT_EQ(eval(*p, -2.0), 0.0);
+}
+
+TEST(BasisPluginTest, FiniteKernelsMatchTheirFormulas) {
+  const double r = 1.5;
+  for (double x : {0.0, 0.3, -0.75, 1.2, 1.49}) {
+    const double u = std::abs(x) / r;
+    EXPECT_NEAR(eval(*test::build_plugin("epanechnikov"), x), 1 - u * u, 1e-15) << x;
+    EXPECT_NEAR(eval(*test::build_plugin("cosine"), x), std::cos(M_PI / 2 * u), 1e-15) << x;
+    EXPECT_NEAR(eval(*test::build_plugin("triangular"), x), 1 - u, 1e-15) << x;
+  }
+  for (const char* k : {"epanechnikov", "cosine", "triangular"}) {
+    const auto p = test::build_plugin(k);
+    EXPECT_DOUBLE_EQ(p->support_radius(kPaper), 1.5) << k;
+    EXPECT_EQ(eval(*p, 1.5), 0.0) << k;
+    EXPECT_EQ(eval(*p, 3.0), 0.0) << k;
+  }
+}
+
+TEST(BasisPluginTest, ShapeParametersComeFromTheModel) {
+  const auto p = test::build_plugin("epanechnikov");
+  EXPECT_DOUBLE_EQ(p->support_radius({0.5, 5.0}), 2.5);
+  EXPECT_NEAR(eval(*p, 1.25, {0.5, 5.0}), 0.75, 1e-15);
+  EXPECT_NO_THROW(p->validate_shape({0.5, 5.0}));
+  // Support narrower than one spacing leaves points between centres uncovered.
+  EXPECT_THAT([&] { p->validate_shape({0.5, 0.8}); },
+              testing::ThrowsMessage<Error>(HasSubstr("does not cover the space between centres")));
+}
+
+TEST(BasisPluginTest, FindsPluginsByNameOnThePluginPath) {
+  setenv("FSRL_PLUGIN_PATH", FSRL_TEST_PLUGIN_DIR ":" FSRL_BUILD_PLUGIN_DIR, 1);
+  const auto dirs = BasisPlugin::search_path();
+  ASSERT_GE(dirs.size(), 3u);
+  EXPECT_EQ(dirs[0], FSRL_TEST_PLUGIN_DIR);
+  EXPECT_EQ(dirs[1], FSRL_BUILD_PLUGIN_DIR);
+  EXPECT_EQ(BasisPlugin::find("cosine")->name(), "cosine");
+  unsetenv("FSRL_PLUGIN_PATH");
+  // Without the variable, the folder beside the runtime library (build tree here) is searched.
+  EXPECT_EQ(BasisPlugin::find("triangular")->name(), "triangular");
+  EXPECT_THAT([] { BasisPlugin::find("nosuchkernel"); },
+              testing::ThrowsMessage<Error>(AllOf(HasSubstr("libfsrl_basis_nosuchkernel.so"),
+                                                  HasSubstr("FSRL_PLUGIN_PATH"))));
+  EXPECT_THAT([] { BasisPlugin::find("../evil"); },
+              testing::ThrowsMessage<Error>(HasSubstr("not a kernel name")));
+}
+
+TEST(BasisPluginTest, ControlPluginBuiltLikeTheBrokenOnesLoads) {
+  // The negative tests below differ from this one in exactly one rule each.
+  EXPECT_EQ(BasisPlugin::load(test::test_plugin_path("good"))->name(), "good");
+}
+
+TEST(BasisPluginTest, RefusesMissingFile) {
+  EXPECT_THAT([] { BasisPlugin::load("/nonexistent/libx.so"); },
+              testing::ThrowsMessage<Error>(HasSubstr("no such file")));
+}
+
+TEST(BasisPluginTest, RefusesAFileThatIsNotASharedLibrary) {
+  test::TempDir dir;
+  std::ofstream(dir.file("libfake.so")) << "this is text, not ELF\n";
+  EXPECT_THAT([&] { BasisPlugin::load(dir.file("libfake.so")); },
+              testing::ThrowsMessage<Error>(HasSubstr("cannot load shared library")));
+}
+
+struct BadCase {
+  const char* variant;
+  const char* message;
+};
+
+class BadPluginTest : public testing::TestWithParam<BadCase> {};
+
+TEST_P(BadPluginTest, IsRefusedWithAClearMessage) {
+  const auto& c = GetParam();
+  const std::string path = test::test_plugin_path(c.variant);
+  EXPECT_THAT([&] { BasisPlugin::load(path); },
+              testing::ThrowsMessage<Error>(AllOf(HasSubstr(path), HasSubstr(c.message))));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Rules, BadPluginTest,
+    testing::Values(BadCase{"no_entry", "missing entry symbol 'fsrl_basis_plugin_entry'"},
+                    BadCase{"null_descriptor", "returned no descriptor"},
+                    BadCase{"abi_major", "ABI major version 2, this host needs 1"},
+                    BadCase{"struct_size", "struct_size 32 is smaller than the ABI 1.0"},
+                    BadCase{"name", "kernel_name must be"},
+                    BadCase{"null_evaluate", "evaluate function is missing"},
+                    BadCase{"radius_zero", "support radius 0 must be positive"},
+                    BadCase{"radius_negative", "support radius -1 must be positive"},
+                    BadCase{"radius_absurd", "support radius 1e+09 must be positive and at most 64"},
+                    BadCase{"nan", "non-finite output nan"},
+                    BadCase{"inf", "non-finite output inf"},
+                    BadCase{"centre", "kernel is not 1 at its centre"},
+                    BadCase{"outside", "is not 0 outside its support"},
+                    BadCase{"asymmetric", "not symmetric"},
+                    BadCase{"evaluate_fails", "evaluate() reported failure"}),
+    [](const testing::TestParamInfo<BadCase>& p) { return std::string(p.param.variant); });
+
+}  // namespace
+}  // namespace fsrl

@@ -1,0 +1,16 @@
+# Fails if the runtime library needs Simbody, Lua or any trainer library at load time.
+# Usage: cmake -DLIBRARY=path/to/libfsrl_runtime.so -P check_dependencies.cmake
+execute_process(COMMAND readelf -d ${LIBRARY} OUTPUT_VARIABLE dyn RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "readelf failed on ${LIBRARY}")
+endif()
+string(REGEX MATCHALL "Shared library: \\[[^]]+\\]" needed "${dyn}")
+message(STATUS "${LIBRARY} needs: ${needed}")
+if(NOT needed MATCHES "libhdf5")
+  message(FATAL_ERROR "expected the runtime to link HDF5; readelf found: ${needed}")
+endif()
+foreach(forbidden simbody SimTK lua fsrl_sim fsrl_trainer)
+  if(needed MATCHES "${forbidden}")
+    message(FATAL_ERROR "the runtime must not depend on ${forbidden}: ${needed}")
+  endif()
+endforeach()

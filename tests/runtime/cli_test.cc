@@ -1,0 +1,80 @@
+// fsrl-runtime end to end: exit codes, output formats, error lines; and both API examples.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "test_util.h"
+
+namespace fsrl {
+namespace {
+
+using ::testing::HasSubstr;
+
+const std::string kCli = FSRL_CLI;
+
+TEST(CliTest, HelpListsEveryCommand) {
+  const auto r = test::run_command(kCli + " --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* c : {"inspect", "check", "decide", "make-model"}) EXPECT_THAT(r.output, HasSubstr(c));
+  EXPECT_EQ(test::run_command(kCli + " frobnicate 2>/dev/null").exit_code, 2);
+}
+
+TEST(CliTest, MakeInspectCheckDecide) {
+  test::TempDir dir;
+  const std::string m = dir.file("m.h5");
+  ASSERT_EQ(test::run_command(kCli + " make-model -o " + m + " --kernel cosine --seed 5").exit_code, 0);
+  const auto inspect = test::run_command(kCli + " inspect " + m);
+  EXPECT_EQ(inspect.exit_code, 0);
+  EXPECT_THAT(inspect.output, HasSubstr("4290 features"));
+  EXPECT_THAT(inspect.output, HasSubstr("0.824 MB"));
+  EXPECT_THAT(inspect.output, HasSubstr("kernel 'cosine'"));
+  const auto json = test::run_command(kCli + " inspect --json " + m);
+  EXPECT_THAT(json.output, HasSubstr("\"weights_bytes\": 823680"));
+  EXPECT_EQ(test::run_command(kCli + " check -q " + m).exit_code, 0);
+
+  std::ofstream(dir.file("states.csv")) << "# rho,gamma,phi,phaseType\n400,10,-20,1\nnan,0,0,0\n"
+                                           "1,2\n0,0,0,1\n";
+  const auto d = test::run_command(kCli + " decide " + m + " -i " + dir.file("states.csv") +
+                                   " 2>" + dir.file("err.txt"));
+  EXPECT_EQ(d.exit_code, 1);  // two bad lines
+  EXPECT_EQ(std::count(d.output.begin(), d.output.end(), '\n'), 2);
+  std::ifstream err(dir.file("err.txt"));
+  const std::string errors((std::istreambuf_iterator<char>(err)), {});
+  EXPECT_THAT(errors, HasSubstr("line 3: state value is NaN or infinite"));
+  EXPECT_THAT(errors, HasSubstr("line 4: state has the wrong number of values"));
+
+  const auto j = test::run_command("echo '{\"rho\":400,\"gamma\":10,\"phi\":-20,\"phaseType\":1}' | " +
+                                   kCli + " decide --format jsonl --q " + m);
+  EXPECT_EQ(j.exit_code, 0);
+  EXPECT_THAT(j.output, HasSubstr("\"actions\":{"));
+  EXPECT_THAT(j.output, HasSubstr("\"q\":{"));
+  const auto bad_json = test::run_command("echo '{\"rho\":1,\"speed\":2}' | " + kCli +
+                                          " decide --format jsonl " + m + " 2>&1");
+  EXPECT_EQ(bad_json.exit_code, 1);
+  EXPECT_THAT(bad_json.output, HasSubstr("missing state value 'gamma'"));
+}
+
+TEST(CliTest, CheckFailsWithExitCodeOneAndAReason) {
+  test::TempDir dir;
+  std::ofstream(dir.file("bad.h5")) << "garbage";
+  const auto r = test::run_command(kCli + " check " + dir.file("bad.h5") + " 2>&1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("invalid: "));
+  EXPECT_THAT(r.output, HasSubstr("no HDF5 signature"));
+}
+
+TEST(CliTest, ExamplesDecide) {
+  test::TempDir dir;
+  const std::string m = dir.file("m.h5");
+  ASSERT_EQ(test::run_command(kCli + " make-model -o " + m).exit_code, 0);
+  const auto cpp = test::run_command(std::string(FSRL_EXAMPLE_CPP) + " " + m);
+  EXPECT_EQ(cpp.exit_code, 0);
+  EXPECT_THAT(cpp.output, HasSubstr("vx: vx="));
+  const auto c = test::run_command(std::string(FSRL_EXAMPLE_C) + " " + m);
+  EXPECT_EQ(c.exit_code, 0);
+  EXPECT_THAT(c.output, HasSubstr("agent 2: action"));
+}
+
+}  // namespace
+}  // namespace fsrl

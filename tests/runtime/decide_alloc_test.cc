@@ -1,0 +1,152 @@
+// Proves that a decision allocates nothing and takes no lock: this executable interposes the C
+// allocator and pthread_mutex_lock, counting calls made on the current thread while a guard is
+// active (Drake's LimitMalloc idea). Controls show that the counters do see allocations and
+// locks, so a zero is meaningful.
+#include <dlfcn.h>
+#include <malloc.h>
+#include <pthread.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <mutex>
+#include <vector>
+
+#include "fsrl/fsrl.h"
+#include "fsrl/model_builder.h"
+#include "fsrl/model_file.h"
+#include "fsrl/policy.h"
+#include "test_util.h"
+
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+}
+
+namespace {
+thread_local bool g_counting = false;
+thread_local long g_allocations = 0;
+thread_local long g_locks = 0;
+void count_allocation() {
+  if (g_counting) ++g_allocations;
+}
+}  // namespace
+
+extern "C" {
+void* malloc(size_t n) {
+  count_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t m) {
+  count_allocation();
+  return __libc_calloc(n, m);
+}
+void* realloc(void* p, size_t n) {
+  count_allocation();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(size_t a, size_t n) {
+  count_allocation();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, size_t a, size_t n) {
+  count_allocation();
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : 12;
+}
+void free(void* p) { __libc_free(p); }
+
+int pthread_mutex_lock(pthread_mutex_t* m) {
+  using Fn = int (*)(pthread_mutex_t*);
+  static Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
+  if (g_counting) ++g_locks;
+  return real(m);
+}
+}
+
+namespace fsrl {
+namespace {
+
+class Guard {
+ public:
+  Guard() {
+    g_allocations = 0;
+    g_locks = 0;
+    g_counting = true;
+  }
+  ~Guard() { g_counting = false; }
+};
+
+TEST(DecideAllocTest, CountersSeeAllocationsAndLocks) {
+  long allocations, locks;
+  {
+    Guard g;
+    std::vector<int> v(100);
+    std::mutex m;
+    m.lock();
+    m.unlock();
+    allocations = g_allocations;
+    locks = g_locks;
+  }
+  EXPECT_GE(allocations, 1);
+  EXPECT_GE(locks, 1);
+}
+
+class DecideAllocKernelTest : public testing::TestWithParam<const char*> {};
+
+TEST_P(DecideAllocKernelTest, DecideAllocatesNothingAndLocksNothing) {
+  const auto policy = Policy::create(test::valid_model(GetParam()), test::build_plugin(GetParam()));
+  Workspace ws(*policy);
+  const auto states = random_states(policy->model(), 200, 3);
+  long allocations, locks;
+  int failures = 0;
+  {
+    Guard g;
+    for (std::size_t r = 0; r < 200; ++r) {
+      failures += decide(*policy, {states.data() + 4 * r, 4}, ws) != DecideStatus::kOk;
+    }
+    const double bad[] = {NAN, 0, 0, 0};  // error paths too
+    failures += decide(*policy, bad, ws) == DecideStatus::kOk;
+    allocations = g_allocations;
+    locks = g_locks;
+  }
+  EXPECT_EQ(failures, 0);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(locks, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, DecideAllocKernelTest,
+                         testing::Values("gaussian", "gaussian3sigma", "epanechnikov", "cosine",
+                                         "triangular"));
+
+TEST(DecideAllocTest, CApiDecideAllocatesNothing) {
+  test::TempDir dir;
+  write_model_file(dir.file("m.h5"), test::valid_model("cosine"));
+  char err[256];
+  fsrl_policy* p = fsrl_policy_load(dir.file("m.h5").c_str(), nullptr, err, sizeof err);
+  ASSERT_NE(p, nullptr) << err;
+  fsrl_workspace* w = fsrl_workspace_create(p);
+  const double s[] = {100, 5, 5, 0};
+  int32_t actions[3];
+  long allocations, locks;
+  int rc;
+  size_t n;
+  {
+    Guard g;
+    rc = fsrl_decide(p, w, s, 4, actions, 3);
+    fsrl_workspace_q_values(w, p, 0, &n);
+    allocations = g_allocations;
+    locks = g_locks;
+  }
+  EXPECT_EQ(rc, FSRL_OK);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(locks, 0);
+  fsrl_workspace_free(w);
+  fsrl_policy_free(p);
+}
+
+}  // namespace
+}  // namespace fsrl

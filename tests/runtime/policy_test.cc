@@ -1,0 +1,114 @@
+// Policies: golden examples prove a plugin fits its model; kernels need an explicit override;
+// decisions on one shared policy from several threads equal single-threaded ones.
+#include "fsrl/policy.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "fsrl/error.h"
+#include "fsrl/model_builder.h"
+#include "fsrl/model_file.h"
+#include "test_util.h"
+
+namespace fsrl {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(PolicyTest, GoldenExamplesAreReproduced) {
+  const auto policy = Policy::create(test::valid_model("triangular"), test::build_plugin("triangular"));
+  Workspace ws(*policy);
+  const GoldenExamples& g = policy->model().golden;
+  for (std::size_t r = 0; r < g.count(4); ++r) {
+    ASSERT_EQ(decide(*policy, {g.states.data() + 4 * r, 4}, ws), DecideStatus::kOk);
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(ws.actions()[k], g.actions[3 * r + k]);
+  }
+}
+
+TEST(PolicyTest, TamperedGoldenQValuesAreRefused) {
+  Model m = test::valid_model("cosine");
+  m.golden.q_values[7] += 0.01;
+  EXPECT_THAT([&] { Policy::create(m, test::build_plugin("cosine")); },
+              testing::ThrowsMessage<Error>(AllOf(HasSubstr("/golden example 0"),
+                                                  HasSubstr("gives Q[7]"),
+                                                  HasSubstr("the model expects"))));
+}
+
+TEST(PolicyTest, APluginThatComputesDifferentlyIsCaughtByTheGoldenExamples) {
+  // The "good" test plugin is a triangular kernel under another name: relabel the model's kernel
+  // so the names match, and the golden values (made with epanechnikov) expose the difference.
+  Model m = test::valid_model("epanechnikov");
+  m.basis.kernel = "good";
+  EXPECT_THAT([&] { Policy::create(m, BasisPlugin::load(test::test_plugin_path("good"))); },
+              testing::ThrowsMessage<Error>(HasSubstr("the model expects")));
+}
+
+TEST(PolicyTest, ADifferentKernelNeedsAnExplicitOverride) {
+  const Model m = test::valid_model("epanechnikov");
+  EXPECT_THAT([&] { Policy::create(m, test::build_plugin("cosine")); },
+              testing::ThrowsMessage<Error>(AllOf(
+                  HasSubstr("trained with kernel 'epanechnikov'"), HasSubstr("provides 'cosine'"),
+                  HasSubstr("explicit kernel override"))));
+  Policy::Options opt;
+  opt.allow_kernel_mismatch = true;
+  const auto policy = Policy::create(m, test::build_plugin("cosine"), opt);
+  EXPECT_EQ(policy->features().plugin().name(), "cosine");
+}
+
+TEST(PolicyTest, LoadFindsThePluginOfTheModelsKernel) {
+  test::TempDir dir;
+  write_model_file(dir.file("m.h5"), test::valid_model("gaussian3sigma"));
+  const auto policy = Policy::load(dir.file("m.h5"));
+  EXPECT_EQ(policy->features().plugin().name(), "gaussian3sigma");
+  EXPECT_EQ(policy->total_actions(), 48u);
+  EXPECT_EQ(policy->row_stride(), 48u);
+  EXPECT_EQ(policy->action_value(0, 15, 0), 120.0);
+  EXPECT_EQ(policy->action_value(2, 0, 0), -30.0);
+}
+
+TEST(PolicyTest, WorkspaceOfAnotherLayoutIsRefused) {
+  const auto drl = Policy::create(test::valid_model("cosine"), test::build_plugin("cosine"));
+  Model c = make_paper_model(Decomposition::kCentralized, "cosine");
+  Policy::Options opt;
+  opt.verify_golden = false;
+  const auto crl = Policy::create(c, test::build_plugin("cosine"), opt);
+  Workspace ws(*crl);
+  const double s[] = {1, 2, 3, 0};
+  EXPECT_EQ(decide(*drl, s, ws), DecideStatus::kWorkspaceMismatch);
+  EXPECT_EQ(decide(*crl, s, ws), DecideStatus::kOk);
+}
+
+TEST(PolicyTest, ConcurrentDecisionsOnOnePolicyEqualSequentialOnes) {
+  const auto policy = Policy::create(test::valid_model("epanechnikov"), test::build_plugin("epanechnikov"));
+  const auto states = random_states(policy->model(), 500, 17);
+  std::vector<std::vector<float>> expected;
+  {
+    Workspace ws(*policy);
+    for (std::size_t r = 0; r < 500; ++r) {
+      ASSERT_EQ(decide(*policy, {states.data() + 4 * r, 4}, ws), DecideStatus::kOk);
+      expected.emplace_back(ws.q_values().begin(), ws.q_values().end());
+    }
+  }
+  std::vector<int> mismatches(4, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      Workspace ws(*policy);
+      for (int rep = 0; rep < 20; ++rep) {
+        for (std::size_t r = 0; r < 500; ++r) {
+          if (decide(*policy, {states.data() + 4 * r, 4}, ws) != DecideStatus::kOk ||
+              !std::equal(expected[r].begin(), expected[r].end(), ws.q_values().begin())) {
+            ++mismatches[t];
+          }
+        }
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_THAT(mismatches, testing::Each(0));
+}
+
+}  // namespace
+}  // namespace fsrl

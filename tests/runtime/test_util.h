@@ -1,0 +1,46 @@
+#pragma once
+// Shared helpers of the runtime tests: temporary folders, valid models, plugins from the build.
+
+#include <hdf5.h>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "fsrl/basis_plugin.h"
+#include "fsrl/model.h"
+
+namespace fsrl::test {
+
+// A fresh folder under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A plugin built by this project (plugins/), loaded by path.
+std::shared_ptr<const BasisPlugin> build_plugin(const std::string& kernel);
+// Path of a test plugin variant built from tests/plugins/bad_plugin.c ("good", "nan", ...).
+std::string test_plugin_path(const std::string& variant);
+
+// The paper's D-RL layout with random weights and golden examples for `kernel`.
+Model valid_model(const std::string& kernel = "epanechnikov", std::uint64_t seed = 7);
+
+// Opens an HDF5 file read-write, runs `edit` on it, closes it.
+void edit_h5(const std::string& path, const std::function<void(hid_t file)>& edit);
+
+// Runs a shell command; returns its exit status and captures stdout (and stderr if asked).
+struct CommandResult {
+  int exit_code;
+  std::string output;
+};
+CommandResult run_command(const std::string& command);
+
+}  // namespace fsrl::test
