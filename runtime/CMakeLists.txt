@@ -15,6 +15,10 @@ target_include_directories(fsrl_runtime PUBLIC
 target_include_directories(fsrl_runtime SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS} fsrl_warnings)
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
+# Calls inside the library need not go through the PLT: nothing may interpose them.
+target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
+# Same bits from every SIMD clone of the Q-value kernel (see feature_map.cc).
+set_source_files_properties(src/feature_map.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(fsrl_runtime PROPERTIES
   OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)

@@ -111,40 +111,83 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
       for (std::size_t k = 0; k < n_active[i]; ++k) kv[d.offset + k] *= inv;
     }
   }
-  // Odometer over the product of the active ranges.
-  std::size_t digit[kMaxStateDims] = {};
-  std::size_t count = 0;
-  const std::size_t n_dims = dims_.size();
-  for (;;) {
-    std::size_t index = 0;
-    double value = 1.0;
-    for (std::size_t i = 0; i < n_dims; ++i) {
-      const Dim& d = dims_[i];
-      index += (first[i] + digit[i]) * d.stride;
-      if (d.continuous) value *= kv[d.offset + digit[i]];
+  // Expand the product dimension by dimension, in place from the back: after dimension i the
+  // list holds every combination of the active cores of dimensions 0..i (dimension 0 slowest).
+  std::uint32_t* idx = out.index.data();
+  float* val = out.value.data();
+  idx[0] = 0;
+  val[0] = 1.0f;
+  std::size_t count = 1;
+  for (std::size_t i = 0; i < dims_.size(); ++i) {
+    const Dim& d = dims_[i];
+    const std::size_t n = n_active[i];
+    const auto base = static_cast<std::uint32_t>(first[i] * d.stride);
+    const auto stride = static_cast<std::uint32_t>(d.stride);
+    if (!d.continuous) {
+      for (std::size_t j = 0; j < count; ++j) idx[j] += base;
+      continue;
     }
-    out.index[count] = static_cast<std::uint32_t>(index);
-    out.value[count] = static_cast<float>(value);
-    ++count;
-    std::size_t i = n_dims;
-    while (i-- > 0) {
-      if (++digit[i] < n_active[i]) break;
-      digit[i] = 0;
+    const double* w = kv + d.offset;
+    for (std::size_t j = count; j-- > 0;) {
+      const std::uint32_t ij = idx[j] + base;
+      const float vj = val[j];
+      for (std::size_t k = n; k-- > 0;) {
+        idx[j * n + k] = ij + static_cast<std::uint32_t>(k) * stride;
+        val[j * n + k] = vj * static_cast<float>(w[k]);
+      }
     }
-    if (i == static_cast<std::size_t>(-1)) break;
+    count *= n;
   }
   out.count = count;
   return DecideStatus::kOk;
 }
 
-void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
-                  std::size_t n, float* __restrict q) noexcept {
-  for (std::size_t a = 0; a < n; ++a) q[a] = 0.0f;
-  for (std::size_t f = 0; f < features.count; ++f) {
-    const float v = features.value[f];
-    const float* __restrict row = weights + static_cast<std::size_t>(features.index[f]) * row_stride;
-    for (std::size_t a = 0; a < n; ++a) q[a] += v * row[a];
+namespace {
+
+// One full tile of W actions: the accumulators stay in registers and each row chunk is read
+// once. Per action the sum runs feature after feature, exactly as a plain loop would.
+template <std::size_t W>
+inline void accumulate_tile(const std::uint32_t* index, const float* value, std::size_t count,
+                            const float* weights, std::size_t row_stride, float* q) noexcept {
+  float acc[W] = {};
+  for (std::size_t f = 0; f < count; ++f) {
+    const float v = value[f];
+    const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
+    for (std::size_t a = 0; a < W; ++a) acc[a] += v * row[a];
   }
+  for (std::size_t a = 0; a < W; ++a) q[a] = acc[a];
+}
+
+void accumulate_tail(const std::uint32_t* index, const float* value, std::size_t count,
+                     const float* weights, std::size_t row_stride, std::size_t width,
+                     float* q) noexcept {
+  float acc[16] = {};
+  for (std::size_t f = 0; f < count; ++f) {
+    const float v = value[f];
+    const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
+    for (std::size_t a = 0; a < width; ++a) acc[a] += v * row[a];
+  }
+  for (std::size_t a = 0; a < width; ++a) q[a] = acc[a];
+}
+
+}  // namespace
+
+// An AVX2 clone is picked at load time where the CPU has it. The file is compiled without
+// floating-point contraction, so every clone computes the same bits (IEEE multiply, then add).
+__attribute__((target_clones("avx2", "default"))) void accumulate_q(
+    const SparseFeatures& features, const float* weights, std::size_t row_stride, std::size_t n,
+    float* q) noexcept {
+  const std::uint32_t* index = features.index.data();
+  const float* value = features.value.data();
+  const std::size_t count = features.count;
+  std::size_t a0 = 0;
+  for (; a0 + 64 <= n; a0 += 64) {
+    accumulate_tile<64>(index, value, count, weights + a0, row_stride, q + a0);
+  }
+  for (; a0 + 16 <= n; a0 += 16) {
+    accumulate_tile<16>(index, value, count, weights + a0, row_stride, q + a0);
+  }
+  if (a0 < n) accumulate_tail(index, value, count, weights + a0, row_stride, n - a0, q + a0);
 }
 
 }  // namespace fsrl

@@ -1,0 +1,218 @@
+// Reproduces the paper's Table 3 on this machine: time per decision and model size for
+// C-RL + Gaussian RBF, C-RL + FSBF, D-RL + Gaussian RBF and D-RL + FSBF on the paper's layout
+// (15 x 11 x 13 cores x phaseType; 16/15/17 actions, 4080 joint actions), with random weights
+// as the paper measures a random policy.
+//
+// FSBF rows use the runtime's decide() with the 3-sigma Gaussian plugin (as the paper's Table 3).
+// Gaussian rows use an honest dense baseline: all 2145 1-D products of the state's phase block
+// and one Eigen float matrix-vector product over a contiguous [actions x 2145] weight block
+// per phase, then the greedy argmax. For reference the runtime's own generic path with the
+// full-support plugin is measured too ("runtime path").
+//
+// Run: build/bin/fsrl_bench_table3   (prints Google Benchmark results, then the table)
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Core>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "fsrl/model_builder.h"
+#include "fsrl/policy.h"
+
+namespace {
+
+using fsrl::Decomposition;
+
+constexpr std::size_t kStates = 1024;
+
+struct Setup {
+  std::shared_ptr<const fsrl::Policy> policy;
+  std::vector<double> states;  // kStates random states
+};
+
+Setup& setup(Decomposition d, const std::string& kernel) {
+  static std::map<std::pair<int, std::string>, Setup> cache;
+  auto& s = cache[{static_cast<int>(d), kernel}];
+  if (!s.policy) {
+    fsrl::Model m = fsrl::make_paper_model(d, kernel);
+    fsrl::randomise_weights(m, 42, 1.0f);
+    fsrl::Policy::Options opt;
+    opt.verify_golden = false;
+    s.policy = fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::find(kernel), opt);
+    s.states = fsrl::random_states(s.policy->model(), kStates, 7);
+  }
+  return s;
+}
+
+void BM_RuntimeDecide(benchmark::State& st, Decomposition d, std::string kernel) {
+  Setup& s = setup(d, kernel);
+  fsrl::Workspace ws(*s.policy);
+  std::size_t i = 0;
+  for (auto _ : st) {
+    const auto status = fsrl::decide(*s.policy, {s.states.data() + 4 * i, 4}, ws);
+    benchmark::DoNotOptimize(status);
+    benchmark::DoNotOptimize(ws.actions().data());
+    i = (i + 1) % kStates;
+  }
+}
+
+// Dense Gaussian RBF: per phase a column-major [T x 2145] matrix; q = W_phase * phi.
+struct Dense {
+  std::vector<Eigen::MatrixXf> w;  // one per phase value
+  std::vector<std::size_t> offsets, counts;
+};
+
+Dense make_dense(const fsrl::Policy& p) {
+  const fsrl::Model& m = p.model();
+  const std::size_t cells = 15 * 11 * 13, phases = 2, T = p.total_actions();
+  Dense d;
+  for (std::size_t ph = 0; ph < phases; ++ph) {
+    Eigen::MatrixXf w(static_cast<Eigen::Index>(T), static_cast<Eigen::Index>(cells));
+    for (std::size_t c = 0; c < cells; ++c) {
+      const float* row = p.fused_weights() + (c * phases + ph) * p.row_stride();
+      for (std::size_t a = 0; a < T; ++a) {
+        w(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(c)) = row[a];
+      }
+    }
+    d.w.push_back(std::move(w));
+  }
+  for (std::size_t k = 0; k < m.agents.size(); ++k) {
+    d.offsets.push_back(p.q_offset(k));
+    d.counts.push_back(m.agents[k].num_actions());
+  }
+  return d;
+}
+
+void BM_DenseGaussian(benchmark::State& st, Decomposition dec) {
+  Setup& s = setup(dec, "gaussian");
+  const Dense dense = make_dense(*s.policy);
+  const fsrl::BasisPlugin& plugin = s.policy->features().plugin();
+  const fsrl_basis_shape shape{0.5, 3.0};
+  const auto& dims = s.policy->model().state;
+  Eigen::VectorXf phi(15 * 11 * 13);
+  Eigen::VectorXf q(static_cast<Eigen::Index>(s.policy->total_actions()));
+  double x[39], k[39];
+  std::int32_t actions[3];
+  std::size_t i = 0;
+  for (auto _ : st) {
+    const double* state = s.states.data() + 4 * i;
+    // 1-D kernels over every core of each continuous dimension, normalised (equation 3).
+    std::size_t off = 0;
+    double* kd[3];
+    for (std::size_t dim = 0; dim < 3; ++dim) {
+      const auto& sd = dims[dim];
+      const double pos = (state[dim] - sd.min) / sd.spacing();
+      for (int c = 0; c < sd.count; ++c) x[off + static_cast<std::size_t>(c)] = pos - c;
+      kd[dim] = k + off;
+      off += static_cast<std::size_t>(sd.count);
+    }
+    plugin.evaluate(shape, x, k, off);
+    double inv = 1.0;
+    for (std::size_t dim = 0, o = 0; dim < 3; o += static_cast<std::size_t>(dims[dim].count), ++dim) {
+      double sum = 0;
+      for (int c = 0; c < dims[dim].count; ++c) sum += k[o + static_cast<std::size_t>(c)];
+      inv /= sum;
+    }
+    // All 2145 products of the phase block.
+    Eigen::Index f = 0;
+    for (int a = 0; a < 15; ++a) {
+      for (int b = 0; b < 11; ++b) {
+        const double ab = kd[0][a] * kd[1][b] * inv;
+        for (int c = 0; c < 13; ++c) phi[f++] = static_cast<float>(ab * kd[2][c]);
+      }
+    }
+    const auto phase = static_cast<std::size_t>(state[3]);
+    q.noalias() = dense.w[phase] * phi;
+    for (std::size_t ag = 0; ag < dense.offsets.size(); ++ag) {
+      Eigen::Index best;
+      q.segment(static_cast<Eigen::Index>(dense.offsets[ag]),
+                static_cast<Eigen::Index>(dense.counts[ag]))
+          .maxCoeff(&best);
+      actions[ag] = static_cast<std::int32_t>(best);
+    }
+    benchmark::DoNotOptimize(actions);
+    i = (i + 1) % kStates;
+  }
+}
+
+// Collects the median of each benchmark for the summary table.
+class MedianCollector : public benchmark::ConsoleReporter {
+ public:
+  std::map<std::string, double> median_ns;
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "median") {
+        median_ns[r.run_name.function_name] = r.GetAdjustedRealTime();
+      }
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+double model_mb(Decomposition d) {
+  const fsrl::Model m = fsrl::make_paper_model(d, "gaussian");
+  std::size_t bytes = 0;
+  for (const auto& a : m.agents) bytes += a.weights.size() * sizeof(float);
+  return static_cast<double>(bytes) / 1e6;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int reps = 7;
+  auto reg = [&](const char* name, auto fn) {
+    benchmark::RegisterBenchmark(name, fn)
+        ->Repetitions(reps)
+        ->ReportAggregatesOnly(true)
+        ->Unit(benchmark::kNanosecond);
+  };
+  reg("CRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kCentralized); });
+  reg("CRL_FSBF", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kCentralized, "gaussian3sigma"); });
+  reg("DRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kDecentralized); });
+  reg("DRL_FSBF", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian3sigma"); });
+  reg("DRL_Gaussian_runtime_path", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian"); });
+  for (const char* k : {"epanechnikov", "cosine", "triangular"}) {
+    benchmark::RegisterBenchmark((std::string("DRL_FSBF_") + k).c_str(),
+                                 [k](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, k); })
+        ->Repetitions(reps)->ReportAggregatesOnly(true)->Unit(benchmark::kNanosecond);
+  }
+  benchmark::Initialize(&argc, argv);
+  MedianCollector reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  auto& m = reporter.median_ns;
+  if (!m.count("CRL_Gaussian_dense") || !m.count("DRL_FSBF")) return 0;  // filtered run
+  const double base = m["DRL_FSBF"];
+  struct Row {
+    const char* setting;
+    const char* key;
+    double paper_ms;
+    Decomposition d;
+  };
+  const Row rows[] = {{"C-RL + Gaussian RBF", "CRL_Gaussian_dense", 304.72, Decomposition::kCentralized},
+                      {"C-RL + FSBF", "CRL_FSBF", 11.57, Decomposition::kCentralized},
+                      {"D-RL + Gaussian RBF", "DRL_Gaussian_dense", 4.42, Decomposition::kDecentralized},
+                      {"D-RL + FSBF", "DRL_FSBF", 0.17, Decomposition::kDecentralized}};
+  std::printf("\nTable 3 (medians of %d repetitions; FSBF = 3-sigma Gaussian)\n", reps);
+  std::printf("| Setting | Time per decision | Ratio to D-RL + FSBF | Paper (NAO) | Paper ratio | Model size [MB] | Paper size [MB] |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const Row& r : rows) {
+    const double ns = m[r.key];
+    char t[32];
+    if (ns >= 1e6) {
+      std::snprintf(t, sizeof t, "%.2f ms", ns / 1e6);
+    } else if (ns >= 1e3) {
+      std::snprintf(t, sizeof t, "%.2f us", ns / 1e3);
+    } else {
+      std::snprintf(t, sizeof t, "%.0f ns", ns);
+    }
+    std::printf("| %s | %s | %.0f | %.2f ms | %.0f | %.2f | %s |\n", r.setting, t, ns / base,
+                r.paper_ms, r.paper_ms / 0.17, model_mb(r.d),
+                r.d == Decomposition::kCentralized ? "70" : "0.82");
+  }
+  std::printf("\nOther D-RL kernels through the runtime (median ns): epanechnikov %.0f, cosine %.0f, "
+              "triangular %.0f; full Gaussian through the runtime's generic path %.0f\n",
+              m["DRL_FSBF_epanechnikov"], m["DRL_FSBF_cosine"], m["DRL_FSBF_triangular"],
+              m["DRL_Gaussian_runtime_path"]);
+  return 0;
+}
