@@ -45,3 +45,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/fsrlConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/fsrlConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/fsrlConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fsrl)
+
