@@ -9,7 +9,7 @@ static double radius(const fsrl_basis_shape* shape) {
 }
 
 static double kernel(const fsrl_basis_shape* s, double x) {
-  return exp(-0.5 * (x * x) / (s->sigma * s->sigma));
+  return exp(x * x * (-0.5 / (s->sigma * s->sigma)));
 }
 
 FSRL_DEFINE_BASIS_PLUGIN("gaussian", "1.0.0", radius, kernel)

@@ -6,7 +6,7 @@
 static double radius(const fsrl_basis_shape* s) { return 0.5 * s->width; }
 
 static double kernel(const fsrl_basis_shape* s, double x) {
-  const double u = fabs(x) / radius(s);
+  const double u = fabs(x) * (2.0 / s->width);
   return u >= 1.0 ? 0.0 : 1.0 - u;
 }
 

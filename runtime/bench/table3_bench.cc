@@ -4,10 +4,13 @@
 // as the paper measures a random policy.
 //
 // FSBF rows use the runtime's decide() with the 3-sigma Gaussian plugin (as the paper's Table 3).
-// Gaussian rows use an honest dense baseline: all 2145 1-D products of the state's phase block
-// and one Eigen float matrix-vector product over a contiguous [actions x 2145] weight block
-// per phase, then the greedy argmax. For reference the runtime's own generic path with the
-// full-support plugin is measured too ("runtime path").
+// Gaussian rows use honest dense baselines built from the same plugin and weights:
+//  - "dense": equation 2 as written, all 4290 features (both phaseType copies; the inactive
+//    copy is zero) and one Eigen float matrix-vector product over a contiguous column-major
+//    [actions x 4290] matrix, then the greedy argmax;
+//  - "dense, one phase": a stronger variant that knows phaseType is one-hot and multiplies only
+//    the 2145 features of the state's phase with a [actions x 2145] block.
+// For reference the runtime's own generic path with the full-support plugin is measured too.
 //
 // Run: build/bin/fsrl_bench_table3   (prints Google Benchmark results, then the table)
 #include <benchmark/benchmark.h>
@@ -57,8 +60,9 @@ void BM_RuntimeDecide(benchmark::State& st, Decomposition d, std::string kernel)
   }
 }
 
-// Dense Gaussian RBF: per phase a column-major [T x 2145] matrix; q = W_phase * phi.
+// Dense Gaussian RBF: the full column-major [T x 4290] matrix and, per phase, [T x 2145].
 struct Dense {
+  Eigen::MatrixXf full;
   std::vector<Eigen::MatrixXf> w;  // one per phase value
   std::vector<std::size_t> offsets, counts;
 };
@@ -67,6 +71,13 @@ Dense make_dense(const fsrl::Policy& p) {
   const fsrl::Model& m = p.model();
   const std::size_t cells = 15 * 11 * 13, phases = 2, T = p.total_actions();
   Dense d;
+  d.full.resize(static_cast<Eigen::Index>(T), static_cast<Eigen::Index>(cells * phases));
+  for (std::size_t f = 0; f < cells * phases; ++f) {
+    for (std::size_t a = 0; a < T; ++a) {
+      d.full(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(f)) =
+          p.fused_weights()[f * p.row_stride() + a];
+    }
+  }
   for (std::size_t ph = 0; ph < phases; ++ph) {
     Eigen::MatrixXf w(static_cast<Eigen::Index>(T), static_cast<Eigen::Index>(cells));
     for (std::size_t c = 0; c < cells; ++c) {
@@ -84,13 +95,14 @@ Dense make_dense(const fsrl::Policy& p) {
   return d;
 }
 
-void BM_DenseGaussian(benchmark::State& st, Decomposition dec) {
+void BM_DenseGaussian(benchmark::State& st, Decomposition dec, bool one_phase) {
   Setup& s = setup(dec, "gaussian");
   const Dense dense = make_dense(*s.policy);
   const fsrl::BasisPlugin& plugin = s.policy->features().plugin();
   const fsrl_basis_shape shape{0.5, 3.0};
   const auto& dims = s.policy->model().state;
   Eigen::VectorXf phi(15 * 11 * 13);
+  Eigen::VectorXf phi_full(15 * 11 * 13 * 2);
   Eigen::VectorXf q(static_cast<Eigen::Index>(s.policy->total_actions()));
   double x[39], k[39];
   std::int32_t actions[3];
@@ -114,16 +126,32 @@ void BM_DenseGaussian(benchmark::State& st, Decomposition dec) {
       for (int c = 0; c < dims[dim].count; ++c) sum += k[o + static_cast<std::size_t>(c)];
       inv /= sum;
     }
-    // All 2145 products of the phase block.
-    Eigen::Index f = 0;
-    for (int a = 0; a < 15; ++a) {
-      for (int b = 0; b < 11; ++b) {
-        const double ab = kd[0][a] * kd[1][b] * inv;
-        for (int c = 0; c < 13; ++c) phi[f++] = static_cast<float>(ab * kd[2][c]);
-      }
-    }
     const auto phase = static_cast<std::size_t>(state[3]);
-    q.noalias() = dense.w[phase] * phi;
+    if (one_phase) {
+      // The 2145 products of the state's phase block.
+      Eigen::Index f = 0;
+      for (int a = 0; a < 15; ++a) {
+        for (int b = 0; b < 11; ++b) {
+          const double ab = kd[0][a] * kd[1][b] * inv;
+          for (int c = 0; c < 13; ++c) phi[f++] = static_cast<float>(ab * kd[2][c]);
+        }
+      }
+      q.noalias() = dense.w[phase] * phi;
+    } else {
+      // All 4290 features, phaseType the fastest dimension (one-hot: the other copy is zero).
+      Eigen::Index f = 0;
+      for (int a = 0; a < 15; ++a) {
+        for (int b = 0; b < 11; ++b) {
+          const double ab = kd[0][a] * kd[1][b] * inv;
+          for (int c = 0; c < 13; ++c) {
+            const float v = static_cast<float>(ab * kd[2][c]);
+            phi_full[f++] = phase == 0 ? v : 0.0f;
+            phi_full[f++] = phase == 1 ? v : 0.0f;
+          }
+        }
+      }
+      q.noalias() = dense.full * phi_full;
+    }
     for (std::size_t ag = 0; ag < dense.offsets.size(); ++ag) {
       Eigen::Index best;
       q.segment(static_cast<Eigen::Index>(dense.offsets[ag]),
@@ -167,9 +195,11 @@ int main(int argc, char** argv) {
         ->ReportAggregatesOnly(true)
         ->Unit(benchmark::kNanosecond);
   };
-  reg("CRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kCentralized); });
+  reg("CRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kCentralized, false); });
+  reg("CRL_Gaussian_dense_one_phase", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kCentralized, true); });
   reg("CRL_FSBF", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kCentralized, "gaussian3sigma"); });
-  reg("DRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kDecentralized); });
+  reg("DRL_Gaussian_dense", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kDecentralized, false); });
+  reg("DRL_Gaussian_dense_one_phase", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kDecentralized, true); });
   reg("DRL_FSBF", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian3sigma"); });
   reg("DRL_Gaussian_runtime_path", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian"); });
   for (const char* k : {"epanechnikov", "cosine", "triangular"}) {
@@ -193,7 +223,8 @@ int main(int argc, char** argv) {
                       {"C-RL + FSBF", "CRL_FSBF", 11.57, Decomposition::kCentralized},
                       {"D-RL + Gaussian RBF", "DRL_Gaussian_dense", 4.42, Decomposition::kDecentralized},
                       {"D-RL + FSBF", "DRL_FSBF", 0.17, Decomposition::kDecentralized}};
-  std::printf("\nTable 3 (medians of %d repetitions; FSBF = 3-sigma Gaussian)\n", reps);
+  std::printf("\nTable 3 (medians of %d repetitions; FSBF = 3-sigma Gaussian; Gaussian RBF = "
+              "dense over all 4290 features)\n", reps);
   std::printf("| Setting | Time per decision | Ratio to D-RL + FSBF | Paper (NAO) | Paper ratio | Model size [MB] | Paper size [MB] |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) {
@@ -210,7 +241,11 @@ int main(int argc, char** argv) {
                 r.paper_ms, r.paper_ms / 0.17, model_mb(r.d),
                 r.d == Decomposition::kCentralized ? "70" : "0.82");
   }
-  std::printf("\nOther D-RL kernels through the runtime (median ns): epanechnikov %.0f, cosine %.0f, "
+  std::printf("\nStronger dense baselines that multiply only the state's phaseType block (median): "
+              "C-RL %.2f ms (ratio %.0f), D-RL %.2f us (ratio %.0f)\n",
+              m["CRL_Gaussian_dense_one_phase"] / 1e6, m["CRL_Gaussian_dense_one_phase"] / base,
+              m["DRL_Gaussian_dense_one_phase"] / 1e3, m["DRL_Gaussian_dense_one_phase"] / base);
+  std::printf("Other D-RL kernels through the runtime (median ns): epanechnikov %.0f, cosine %.0f, "
               "triangular %.0f; full Gaussian through the runtime's generic path %.0f\n",
               m["DRL_FSBF_epanechnikov"], m["DRL_FSBF_cosine"], m["DRL_FSBF_triangular"],
               m["DRL_Gaussian_runtime_path"]);

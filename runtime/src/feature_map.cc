@@ -6,6 +6,36 @@
 #include "fsrl/error.h"
 
 namespace fsrl {
+namespace {
+
+// Added before truncating to an integer so that truncation rounds down like floor().
+constexpr double kTruncationOffset = 1024.0;
+constexpr std::int64_t kTruncationOffsetInt = 1024;
+
+// One step of the in-place product expansion: entry j becomes entries j*n .. j*n+n-1, written
+// from the back so that nothing is overwritten before it is read. N > 0 fixes n at compile time
+// (small counts unrolled: a vectorised loop of 3 costs more than it saves); N = 0 reads n.
+template <typename T, std::size_t N>
+inline void expand(T* v, std::size_t count, std::size_t n, const T* w) noexcept {
+  if constexpr (N > 0) n = N;
+  for (std::size_t j = count; j-- > 0;) {
+    const T vj = v[j];
+    for (std::size_t k = n; k-- > 0;) v[j * n + k] = vj * w[k];
+  }
+}
+
+template <typename T>
+void expand_any(T* v, std::size_t count, std::size_t n, const T* w) noexcept {
+  switch (n) {
+    case 1: break;
+    case 2: expand<T, 2>(v, count, n, w); break;
+    case 3: expand<T, 3>(v, count, n, w); break;
+    case 4: expand<T, 4>(v, count, n, w); break;
+    default: expand<T, 0>(v, count, n, w); break;
+  }
+}
+
+}  // namespace
 
 const char* to_string(DecideStatus status) {
   switch (status) {
@@ -25,6 +55,7 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
   validate_state_space(state);
   plugin_->validate_shape(shape_);
   radius_ = plugin_->support_radius(shape_);
+  finite_radius_ = std::isfinite(radius_);
   dims_.resize(state.size());
   std::size_t stride = 1;
   for (std::size_t i = state.size(); i-- > 0;) {
@@ -37,137 +68,142 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
     d.inv_spacing = d.continuous ? 1.0 / s.spacing() : 1.0;
     d.stride = stride;
     stride *= static_cast<std::size_t>(s.count);
-    // An open interval of length 2r holds at most ceil(2r) integers.
-    d.capacity = !d.continuous ? 1
-                 : std::isfinite(radius_)
-                     ? std::min<std::size_t>(static_cast<std::size_t>(s.count),
-                                             static_cast<std::size_t>(std::ceil(2.0 * radius_)))
-                     : static_cast<std::size_t>(s.count);
+    // The window of cores a state can activate: an open interval of length 2r holds at most
+    // ceil(2r) integers; all of them for a full-support kernel.
+    d.window = !d.continuous ? 1
+               : finite_radius_
+                   ? std::min<std::size_t>(static_cast<std::size_t>(s.count),
+                                           static_cast<std::size_t>(std::ceil(2.0 * radius_)))
+                   : static_cast<std::size_t>(s.count);
   }
   num_features_ = stride;
+  // Index offsets of every feature of the window product relative to the window's first core:
+  // the same for every state, so a decision only adds its base index.
+  pattern_.assign(1, 0);
   for (Dim& d : dims_) {
+    if (!d.continuous) continue;
     d.offset = scratch_size_;
-    scratch_size_ += d.capacity;
-    max_active_ *= d.capacity;
+    scratch_size_ += d.window;
+    std::vector<std::uint32_t> grown;
+    for (std::uint32_t p : pattern_) {
+      for (std::size_t t = 0; t < d.window; ++t) {
+        grown.push_back(p + static_cast<std::uint32_t>(t * d.stride));
+      }
+    }
+    pattern_ = std::move(grown);
   }
+  window_features_ = pattern_.size();
 }
 
 SparseFeatures FeatureMap::make_buffers() const {
   SparseFeatures f;
-  f.index.resize(max_active_);
-  f.value.resize(max_active_);
+  f.index.resize(window_features_);
+  f.value.resize(window_features_);
   f.scratch_x.resize(scratch_size_);
   f.scratch_k.resize(scratch_size_);
+  f.scratch_w.resize(scratch_size_);
   return f;
 }
 
 DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
   if (state.size() != dims_.size()) return DecideStatus::kWrongStateSize;
-  if (out.index.size() < max_active_ || out.value.size() < max_active_ ||
-      out.scratch_x.size() < scratch_size_ || out.scratch_k.size() < scratch_size_) {
+  if (out.index.size() < window_features_ || out.value.size() < window_features_ ||
+      out.scratch_x.size() < scratch_size_ || out.scratch_k.size() < scratch_size_ ||
+      out.scratch_w.size() < scratch_size_) {
     return DecideStatus::kWorkspaceMismatch;
   }
-  // Active core ranges per dimension: first core and number of cores. At most kMaxStateDims.
-  std::size_t first[kMaxStateDims];
-  std::size_t n_active[kMaxStateDims];
   double* x = out.scratch_x.data();
-  std::size_t n_x = 0;
+  std::size_t base = 0;  // index of the window's first feature
   for (std::size_t i = 0; i < dims_.size(); ++i) {
     const Dim& d = dims_[i];
     const double s = state[i];
     if (!std::isfinite(s)) return DecideStatus::kNonFiniteState;
     if (!d.continuous) {
-      if (s != std::floor(s) || s < 0.0 || s >= static_cast<double>(d.count)) {
+      // Range first, so that the integer conversion below is defined.
+      if (!(s >= 0.0 && s < static_cast<double>(d.count)) ||
+          s != static_cast<double>(static_cast<std::int64_t>(s))) {
         return DecideStatus::kBadDiscreteValue;
       }
-      first[i] = static_cast<std::size_t>(s);
-      n_active[i] = 1;
+      base += static_cast<std::size_t>(s) * d.stride;
       continue;
     }
     const double pos = (std::clamp(s, d.min, d.max) - d.min) * d.inv_spacing;
-    const double last = static_cast<double>(d.count - 1);
-    // Cores k with |pos - k| < radius.
-    const double lo = std::isfinite(radius_) ? std::max(0.0, std::floor(pos - radius_) + 1.0) : 0.0;
-    const double hi = std::isfinite(radius_) ? std::min(last, std::ceil(pos + radius_) - 1.0) : last;
-    first[i] = static_cast<std::size_t>(lo);
-    n_active[i] = static_cast<std::size_t>(hi - lo) + 1;
-    if (n_active[i] > d.capacity) n_active[i] = d.capacity;
-    for (std::size_t k = 0; k < n_active[i]; ++k) {
-      x[d.offset + k] = pos - (lo + static_cast<double>(k));
+    // First core of the window: the lowest k with pos - k < radius, guessed by truncation of a
+    // value made positive (no floor() in SSE2) and settled with the very comparison the
+    // kernel's support makes, then moved down if the window would run past the last core.
+    // Every core with a non-zero value lies in the window; the kernel gives 0 to the others.
+    std::int64_t k0 = 0;
+    if (finite_radius_) {
+      const double guess = pos - radius_ + 1.0 + kTruncationOffset;
+      k0 = guess > kTruncationOffset ? static_cast<std::int64_t>(guess) - kTruncationOffsetInt : 0;
+      if (k0 > 0 && pos - static_cast<double>(k0 - 1) < radius_) --k0;
+      if (pos - static_cast<double>(k0) >= radius_) ++k0;
+      k0 = std::min<std::int64_t>(k0, d.count - static_cast<std::int64_t>(d.window));
     }
-    n_x = d.offset + n_active[i];
+    base += static_cast<std::size_t>(k0) * d.stride;
+    for (std::size_t t = 0; t < d.window; ++t) {
+      x[d.offset + t] = pos - static_cast<double>(k0 + static_cast<std::int64_t>(t));
+    }
   }
-  // One batched plugin call for all continuous dimensions (unused slots are harmless).
+  // One batched plugin call for all continuous dimensions.
   double* kv = out.scratch_k.data();
-  if (n_x > 0 && plugin_->evaluate(shape_, x, kv, n_x) != 0) return DecideStatus::kPluginFailed;
-  for (std::size_t i = 0; i < dims_.size(); ++i) {
-    const Dim& d = dims_[i];
+  float* kw = out.scratch_w.data();
+  if (scratch_size_ > 0 && plugin_->evaluate(shape_, x, kv, scratch_size_) != 0) {
+    return DecideStatus::kPluginFailed;
+  }
+  // Equation 3's normaliser is the product of the per-dimension sums: one division.
+  double product_of_sums = 1.0;
+  for (const Dim& d : dims_) {
     if (!d.continuous) continue;
     double sum = 0.0;
-    for (std::size_t k = 0; k < n_active[i]; ++k) sum += kv[d.offset + k];
+    for (std::size_t t = 0; t < d.window; ++t) {
+      sum += kv[d.offset + t];
+      kw[d.offset + t] = static_cast<float>(kv[d.offset + t]);
+    }
     if (!(sum > 0.0) || !std::isfinite(sum)) return DecideStatus::kPluginFailed;
-    if (normalised_) {
-      const double inv = 1.0 / sum;
-      for (std::size_t k = 0; k < n_active[i]; ++k) kv[d.offset + k] *= inv;
-    }
+    product_of_sums *= sum;
   }
-  // Expand the product dimension by dimension, in place from the back: after dimension i the
-  // list holds every combination of the active cores of dimensions 0..i (dimension 0 slowest).
-  std::uint32_t* idx = out.index.data();
   float* val = out.value.data();
-  idx[0] = 0;
-  val[0] = 1.0f;
+  val[0] = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
   std::size_t count = 1;
-  for (std::size_t i = 0; i < dims_.size(); ++i) {
-    const Dim& d = dims_[i];
-    const std::size_t n = n_active[i];
-    const auto base = static_cast<std::uint32_t>(first[i] * d.stride);
-    const auto stride = static_cast<std::uint32_t>(d.stride);
-    if (!d.continuous) {
-      for (std::size_t j = 0; j < count; ++j) idx[j] += base;
-      continue;
-    }
-    const double* w = kv + d.offset;
-    for (std::size_t j = count; j-- > 0;) {
-      const std::uint32_t ij = idx[j] + base;
-      const float vj = val[j];
-      for (std::size_t k = n; k-- > 0;) {
-        idx[j * n + k] = ij + static_cast<std::uint32_t>(k) * stride;
-        val[j * n + k] = vj * static_cast<float>(w[k]);
-      }
-    }
-    count *= n;
+  for (const Dim& d : dims_) {
+    if (!d.continuous) continue;
+    expand_any(val, count, d.window, kw + d.offset);
+    count *= d.window;
   }
-  out.count = count;
+  const auto b = static_cast<std::uint32_t>(base);
+  std::uint32_t* idx = out.index.data();
+  for (std::size_t f = 0; f < window_features_; ++f) idx[f] = b + pattern_[f];
+  out.count = window_features_;
   return DecideStatus::kOk;
 }
 
 namespace {
 
-// One full tile of W actions: the accumulators stay in registers and each row chunk is read
-// once. Per action the sum runs feature after feature, exactly as a plain loop would.
+// Eight floats as one value (GCC/Clang vector extension): an AVX register in the AVX2 clone,
+// two SSE registers in the default one.
+typedef float Float8 __attribute__((vector_size(32)));
+
+inline Float8 load8(const float* p) noexcept {
+  Float8 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// One tile of W actions: W / 8 independent accumulators stay in registers and each row chunk is
+// read once. Per action the sum runs feature after feature, exactly as a plain loop would; the
+// many independent accumulators hide the latency of the additions.
 template <std::size_t W>
 inline void accumulate_tile(const std::uint32_t* index, const float* value, std::size_t count,
                             const float* weights, std::size_t row_stride, float* q) noexcept {
-  float acc[W] = {};
+  constexpr std::size_t kVectors = W / 8;
+  Float8 acc[kVectors] = {};
   for (std::size_t f = 0; f < count; ++f) {
-    const float v = value[f];
+    const Float8 v = Float8{} + value[f];
     const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
-    for (std::size_t a = 0; a < W; ++a) acc[a] += v * row[a];
+    for (std::size_t j = 0; j < kVectors; ++j) acc[j] += v * load8(row + 8 * j);
   }
-  for (std::size_t a = 0; a < W; ++a) q[a] = acc[a];
-}
-
-void accumulate_tail(const std::uint32_t* index, const float* value, std::size_t count,
-                     const float* weights, std::size_t row_stride, std::size_t width,
-                     float* q) noexcept {
-  float acc[16] = {};
-  for (std::size_t f = 0; f < count; ++f) {
-    const float v = value[f];
-    const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
-    for (std::size_t a = 0; a < width; ++a) acc[a] += v * row[a];
-  }
-  for (std::size_t a = 0; a < width; ++a) q[a] = acc[a];
+  __builtin_memcpy(q, acc, sizeof acc);
 }
 
 }  // namespace
@@ -175,19 +211,31 @@ void accumulate_tail(const std::uint32_t* index, const float* value, std::size_t
 // An AVX2 clone is picked at load time where the CPU has it. The file is compiled without
 // floating-point contraction, so every clone computes the same bits (IEEE multiply, then add).
 __attribute__((target_clones("avx2", "default"))) void accumulate_q(
-    const SparseFeatures& features, const float* weights, std::size_t row_stride, std::size_t n,
+    const SparseFeatures& features, const float* weights, std::size_t row_stride,
     float* q) noexcept {
   const std::uint32_t* index = features.index.data();
   const float* value = features.value.data();
   const std::size_t count = features.count;
-  std::size_t a0 = 0;
-  for (; a0 + 64 <= n; a0 += 64) {
-    accumulate_tile<64>(index, value, count, weights + a0, row_stride, q + a0);
+  switch (row_stride) {
+    case 16: return accumulate_tile<16>(index, value, count, weights, row_stride, q);
+    case 32: return accumulate_tile<32>(index, value, count, weights, row_stride, q);
+    case 48: return accumulate_tile<48>(index, value, count, weights, row_stride, q);
+    case 64: return accumulate_tile<64>(index, value, count, weights, row_stride, q);
+    default: break;
   }
-  for (; a0 + 16 <= n; a0 += 16) {
-    accumulate_tile<16>(index, value, count, weights + a0, row_stride, q + a0);
+  // Wide rows (C-RL): stream each active row whole into q, which stays in L1; sequential rows
+  // are what the hardware prefetcher serves best.
+  for (std::size_t a = 0; a < row_stride; a += 8) __builtin_memset(q + a, 0, 8 * sizeof(float));
+  for (std::size_t f = 0; f < count; ++f) {
+    const Float8 v = Float8{} + value[f];
+    const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
+    for (std::size_t a = 0; a < row_stride; a += 8) {
+      Float8 acc;
+      __builtin_memcpy(&acc, q + a, sizeof acc);
+      acc += v * load8(row + a);
+      __builtin_memcpy(q + a, &acc, sizeof acc);
+    }
   }
-  if (a0 < n) accumulate_tail(index, value, count, weights + a0, row_stride, n - a0, q + a0);
 }
 
 }  // namespace fsrl

@@ -10,7 +10,9 @@
 #define FSRL_DEFINE_BASIS_PLUGIN(NAME, VERSION, RADIUS_FN, KERNEL_FN)                            \
   static int fsrl_plugin_evaluate_(const fsrl_basis_shape* shape, const double* x, double* out, \
                                    size_t n) {                                                  \
-    for (size_t i = 0; i < n; ++i) out[i] = KERNEL_FN(shape, x[i]);                             \
+    /* A local copy cannot alias out[], so shape-only terms are hoisted out of the loop. */     \
+    const fsrl_basis_shape local = *shape;                                                      \
+    for (size_t i = 0; i < n; ++i) out[i] = KERNEL_FN(&local, x[i]);                            \
     return 0;                                                                                   \
   }                                                                                             \
   static const fsrl_basis_plugin fsrl_plugin_descriptor_ = {                                    \

@@ -34,11 +34,12 @@ const char* to_string(DecideStatus status);
 
 /// Caller-owned buffers for one feature computation. Sized once; reused without allocating.
 struct SparseFeatures {
-  std::vector<std::uint32_t> index;  ///< capacity: max_active() of the FeatureMap
-  std::vector<float> value;
+  std::vector<std::uint32_t> index;  ///< feature indices, capacity max_active() of the map
+  std::vector<float> value;          ///< their values (0 at the edge of a kernel's support)
   std::size_t count = 0;             ///< number of valid entries in index/value
-  std::vector<double> scratch_x;     ///< per-dimension kernel arguments
-  std::vector<double> scratch_k;     ///< per-dimension kernel values
+  std::vector<double> scratch_x;     ///< kernel arguments of every dimension's window
+  std::vector<double> scratch_k;     ///< kernel values
+  std::vector<float> scratch_w;      ///< kernel values as float
 };
 
 /// Immutable once built; compute() is thread-safe on a shared FeatureMap with per-thread
@@ -51,16 +52,18 @@ class FeatureMap {
 
   std::size_t num_dims() const { return dims_.size(); }
   std::size_t num_features() const { return num_features_; }
-  /// Upper bound of SparseFeatures::count over all states.
-  std::size_t max_active() const { return max_active_; }
+  /// Number of features compute() produces for any state: the product of the per-dimension
+  /// windows (3 x 3 x 3 = 27 for the paper's layout with a finite kernel of width 3, all
+  /// 2145 of a phase with the full Gaussian). Features outside a kernel's support get value 0.
+  std::size_t max_active() const { return window_features_; }
   const BasisPlugin& plugin() const { return *plugin_; }
   const std::shared_ptr<const BasisPlugin>& plugin_ptr() const { return plugin_; }
 
   /// Buffers sized for this map.
   SparseFeatures make_buffers() const;
 
-  /// Computes the active features of `state`. Continuous values outside [min, max] are clamped
-  /// to the range. Real-time safe: no allocation, no lock, no exception.
+  /// Computes the features of `state` that can be non-zero. Continuous values outside
+  /// [min, max] are clamped to the range. Real-time safe: no allocation, no lock, no exception.
   DecideStatus compute(std::span<const double> state, SparseFeatures& out) const noexcept;
 
  private:
@@ -68,23 +71,30 @@ class FeatureMap {
     bool continuous;
     double min, max, inv_spacing;
     std::int32_t count;
-    std::size_t stride;    // index stride of this dimension
-    std::size_t capacity;  // most active cores of this dimension
-    std::size_t offset;    // offset into the scratch buffers
+    std::size_t stride;  // index stride of this dimension
+    std::size_t window;  // cores a state can activate (1 for a discrete dimension)
+    std::size_t offset;  // offset into the scratch buffers (continuous dimensions)
   };
   std::vector<Dim> dims_;
   fsrl_basis_shape shape_;
   double radius_;
+  bool finite_radius_;
   bool normalised_;
   std::size_t num_features_ = 1;
-  std::size_t max_active_ = 1;
+  std::size_t window_features_ = 1;
   std::size_t scratch_size_ = 0;
+  std::vector<std::uint32_t> pattern_;  // feature offsets within the window product
   std::shared_ptr<const BasisPlugin> plugin_;
 };
 
-/// q[a] = sum over active features f of value[f] * weights[index[f] * row_stride + a], for
-/// a < n. The one Q-value kernel, shared by the runtime and the trainer. Real-time safe.
+/// Row stride granularity of weight matrices passed to accumulate_q, in floats (64 bytes).
+inline constexpr std::size_t kRowAlign = 16;
+
+/// q[a] = sum over active features f of value[f] * weights[index[f] * row_stride + a], for every
+/// a < row_stride: the one Q-value kernel, shared by the runtime and the trainer. `row_stride`
+/// must be a multiple of kRowAlign (pad the actions with zero weights); q must hold row_stride
+/// floats. Per action the sum runs in feature order. Real-time safe.
 void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
-                  std::size_t n, float* q) noexcept;
+                  float* q) noexcept;
 
 }  // namespace fsrl
