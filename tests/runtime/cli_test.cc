@@ -55,6 +55,31 @@ TEST(CliTest, MakeInspectCheckDecide) {
   EXPECT_THAT(bad_json.output, HasSubstr("missing state value 'gamma'"));
 }
 
+TEST(CliTest, MakeModelTakesALayoutFile) {
+  test::TempDir dir;
+  std::ofstream(dir.file("layout.json"))
+      << R"({"state": [{"name": "x", "unit": "m", "min": -1.2, "max": 0.6, "cores": 9},
+                       {"name": "mode", "values": 3}],
+             "agents": [{"name": "ax", "min": -1, "max": 1, "actions": 3},
+                        {"name": "ay", "unit": "N", "min": -1, "max": 1, "actions": 5}],
+             "centralized": true, "basis": {"width": 4, "normalised": false}})";
+  const std::string m = dir.file("m.h5");
+  ASSERT_EQ(test::run_command(kCli + " make-model --kernel triangular -o " + m + " --layout " +
+                              dir.file("layout.json")).exit_code, 0);
+  const auto j = test::run_command(kCli + " inspect --json " + m);
+  EXPECT_THAT(j.output, HasSubstr("\"features\": 27"));
+  EXPECT_THAT(j.output, HasSubstr("\"actions\": 15"));  // 3 x 5 joint actions
+  EXPECT_THAT(j.output, HasSubstr("\"width\": 4.0"));
+  EXPECT_EQ(test::run_command(kCli + " check -q " + m).exit_code, 0);
+  EXPECT_EQ(test::run_command("echo '0.1,2' | " + kCli + " decide " + m).exit_code, 0);
+
+  std::ofstream(dir.file("bad.json")) << R"({"state": [], "agents": [], "colour": 1})";
+  const auto bad = test::run_command(kCli + " make-model -o " + m + " --layout " +
+                                     dir.file("bad.json") + " 2>&1");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.output, HasSubstr("unknown key 'colour'"));
+}
+
 TEST(CliTest, CheckFailsWithExitCodeOneAndAReason) {
   test::TempDir dir;
   std::ofstream(dir.file("bad.h5")) << "garbage";
