@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   }
   fsrl_workspace* ws = fsrl_workspace_create(policy);
   const double state[] = {400.0, 10.0, -20.0, 1.0}; /* rho, gamma, phi, phaseType */
-  int32_t actions[16];
+  int32_t actions[64]; /* at most 64 agents in a model file */
   const size_t agents = fsrl_policy_num_agents(policy);
   const int status = fsrl_decide(policy, ws, state, 4, actions, agents);
   if (status != FSRL_OK) {
