@@ -14,6 +14,16 @@ endif()
 option(FSRL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(FSRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FSRL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(FSRL_SANITIZE "" CACHE STRING
+    "Build everything with sanitizers: 'thread', or 'address,undefined' (empty: none)")
+
+if(FSRL_SANITIZE)
+  add_compile_options(-fsanitize=${FSRL_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${FSRL_SANITIZE})
+  if(FSRL_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
 
 include(GNUInstallDirs)
 # Installed programs find the installed runtime library.

@@ -9,6 +9,8 @@ function(fsrl_add_basis_plugin name)
   install(TARGETS fsrl_basis_${name} LIBRARY DESTINATION ${FSRL_PLUGIN_SUBDIR})
 endfunction()
 
+add_custom_target(fsrl_plugins)
 foreach(kernel gaussian gaussian3sigma epanechnikov cosine triangular)
   fsrl_add_basis_plugin(${kernel})
+  add_dependencies(fsrl_plugins fsrl_basis_${kernel})
 endforeach()

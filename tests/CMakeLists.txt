@@ -27,7 +27,7 @@ target_compile_definitions(fsrl_test_util PUBLIC
   FSRL_CLI="$<TARGET_FILE:fsrl_runtime_cli>"
   FSRL_EXAMPLE_C="$<TARGET_FILE:fsrl_example_c>"
   FSRL_EXAMPLE_CPP="$<TARGET_FILE:fsrl_example_cpp>")
-add_dependencies(fsrl_test_util ${test_plugins})
+add_dependencies(fsrl_test_util ${test_plugins} fsrl_plugins)
 
 add_executable(fsrl_runtime_tests
   runtime/basis_plugin_test.cc
@@ -38,6 +38,11 @@ add_executable(fsrl_runtime_tests
   runtime/policy_test.cc)
 target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util GTest::gtest_main)
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# Concurrency: hot-swap under load. Also built under ThreadSanitizer (FSRL_SANITIZE=thread).
+add_executable(fsrl_concurrency_tests runtime/policy_slot_test.cc)
+target_link_libraries(fsrl_concurrency_tests PRIVATE fsrl_test_util GTest::gtest_main)
+gtest_discover_tests(fsrl_concurrency_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency)
 
 # Interposes malloc and pthread_mutex_lock, so it is its own executable.
 add_executable(fsrl_decide_alloc_test runtime/decide_alloc_test.cc)
