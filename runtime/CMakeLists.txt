@@ -4,6 +4,8 @@ add_library(fsrl_runtime SHARED
   src/c_api.cc
   src/feature_map.cc
   src/h5.cc
+  src/deploy.cc
+  src/isolated_check.cc
   src/model.cc
   src/model_builder.cc
   src/model_file.cc
@@ -25,6 +27,14 @@ set_target_properties(fsrl_runtime PROPERTIES
   OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)
 target_compile_features(fsrl_runtime PUBLIC cxx_std_20)
+
+# The child process of check_isolated(), beside the plugins: lib/fsrl/fsrl-validate.
+add_executable(fsrl_validate validator/fsrl_validate.cc)
+target_link_libraries(fsrl_validate PRIVATE fsrl_runtime fsrl_warnings)
+set_target_properties(fsrl_validate PROPERTIES OUTPUT_NAME fsrl-validate
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/fsrl
+  INSTALL_RPATH "$ORIGIN/..")
+install(TARGETS fsrl_validate RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/fsrl)
 
 add_subdirectory(cli)
 add_subdirectory(examples)

@@ -3,7 +3,7 @@ include(GoogleTest)
 # Deliberately broken plugins, one per violated rule, plus one good control built the same way.
 set(FSRL_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/plugins)
 set(bad_variants GOOD RADIUS_ZERO RADIUS_NEGATIVE RADIUS_ABSURD NAN INF CENTRE OUTSIDE ASYMMETRIC
-    EVALUATE_FAILS STRUCT_SIZE ABI_MAJOR NAME NULL_EVALUATE NO_ENTRY NULL_DESCRIPTOR)
+    EVALUATE_FAILS STRUCT_SIZE ABI_MAJOR NAME NULL_EVALUATE NO_ENTRY NULL_DESCRIPTOR CRASH HANG ABORT)
 set(test_plugins)
 foreach(variant ${bad_variants})
   string(TOLOWER ${variant} lower)
@@ -27,12 +27,13 @@ target_compile_definitions(fsrl_test_util PUBLIC
   FSRL_CLI="$<TARGET_FILE:fsrl_runtime_cli>"
   FSRL_EXAMPLE_C="$<TARGET_FILE:fsrl_example_c>"
   FSRL_EXAMPLE_CPP="$<TARGET_FILE:fsrl_example_cpp>")
-add_dependencies(fsrl_test_util ${test_plugins} fsrl_plugins)
+add_dependencies(fsrl_test_util ${test_plugins} fsrl_plugins fsrl_validate)
 
 add_executable(fsrl_runtime_tests
   runtime/basis_plugin_test.cc
   runtime/c_api_test.cc
   runtime/cli_test.cc
+  runtime/deploy_test.cc
   runtime/feature_map_test.cc
   runtime/model_file_test.cc
   runtime/policy_test.cc)

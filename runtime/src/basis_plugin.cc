@@ -1,7 +1,9 @@
 #include "fsrl/basis_plugin.h"
 
 #include <dlfcn.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -46,11 +48,37 @@ BasisPlugin::BasisPlugin(void* handle, const fsrl_basis_plugin* api, std::string
 BasisPlugin::~BasisPlugin() { dlclose(handle_); }
 
 std::shared_ptr<const BasisPlugin> BasisPlugin::load(const std::string& path) {
+  return load_as(path, path);
+}
+
+std::shared_ptr<const BasisPlugin> BasisPlugin::load_fresh(const std::string& path) {
+  const std::string where = "basis plugin '" + path + "'";
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(where + ": no such file");
+  static std::atomic<unsigned long> counter{0};
+  const fs::path dir = fs::temp_directory_path(ec) / ("fsrl-plugins-" + std::to_string(::getpid()));
+  fs::create_directories(dir, ec);
+  const fs::path copy = dir / (std::to_string(counter++) + "-" + fs::path(path).filename().string());
+  fs::copy_file(path, copy, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw Error(where + ": cannot make a private copy: " + ec.message());
+  try {
+    auto plugin = load_as(copy.string(), path);
+    fs::remove(copy, ec);  // the mapping stays valid; nothing else may open the copy
+    return plugin;
+  } catch (...) {
+    fs::remove(copy, ec);
+    throw;
+  }
+}
+
+std::shared_ptr<const BasisPlugin> BasisPlugin::load_as(const std::string& file,
+                                                        const std::string& path) {
   const std::string where = "basis plugin '" + path + "'";
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(where + ": no such file");
+  if (!std::filesystem::exists(file, ec)) throw Error(where + ": no such file");
   dlerror();
-  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
     const char* why = dlerror();
     throw Error(where + ": cannot load shared library: " + (why ? why : "unknown dlopen error"));
@@ -175,28 +203,30 @@ std::string BasisPlugin::file_name(const std::string& kernel) {
   return "libfsrl_basis_" + kernel + ".so";
 }
 
-std::shared_ptr<const BasisPlugin> BasisPlugin::find(const std::string& kernel) {
+std::string BasisPlugin::locate(const std::string& kernel) {
   if (!is_kernel_name(kernel.c_str())) {
     throw Error("basis kernel '" + kernel + "': not a kernel name (1 to 64 of [a-z0-9_])");
   }
-  const auto dirs = search_path();
   std::string searched;
-  for (const std::string& dir : dirs) {
+  for (const std::string& dir : search_path()) {
     const std::filesystem::path candidate = std::filesystem::path(dir) / file_name(kernel);
     std::error_code ec;
-    if (std::filesystem::exists(candidate, ec)) {
-      auto plugin = load(candidate.string());
-      if (plugin->name() != kernel) {
-        throw Error("basis plugin '" + candidate.string() + "': file is named for kernel '" +
-                    kernel + "' but declares '" + plugin->name() + "'");
-      }
-      return plugin;
-    }
+    if (std::filesystem::exists(candidate, ec)) return candidate.string();
     searched += (searched.empty() ? "" : ", ") + dir;
   }
   throw Error("basis kernel '" + kernel + "': no " + file_name(kernel) + " in the plugin path (" +
               (searched.empty() ? std::string("empty") : searched) +
               "); set FSRL_PLUGIN_PATH to the folder that holds it");
+}
+
+std::shared_ptr<const BasisPlugin> BasisPlugin::find(const std::string& kernel) {
+  const std::string path = locate(kernel);
+  auto plugin = load(path);
+  if (plugin->name() != kernel) {
+    throw Error("basis plugin '" + path + "': file is named for kernel '" + kernel +
+                "' but declares '" + plugin->name() + "'");
+  }
+  return plugin;
 }
 
 }  // namespace fsrl

@@ -1,6 +1,7 @@
 /* Deliberately broken basis plugins for the loader's negative tests. One source, one variant per
  * BAD_* macro (see tests/CMakeLists.txt). Each variant breaks exactly one rule of the ABI. */
 #include <math.h>
+#include <stdlib.h>
 
 #include "fsrl/basis_abi.h"
 
@@ -36,6 +37,15 @@ static double kernel(const fsrl_basis_shape* s, double x) {
 }
 
 static int evaluate(const fsrl_basis_shape* s, const double* x, double* out, size_t n) {
+#if defined(BAD_CRASH)
+  volatile int* p = NULL;
+  *p = 1; /* segmentation fault in the self-test */
+#elif defined(BAD_HANG)
+  for (volatile int spin = 1; spin;) {
+  }
+#elif defined(BAD_ABORT)
+  abort();
+#endif
 #if defined(BAD_EVALUATE_FAILS)
   (void)s; (void)x; (void)out; (void)n;
   return 7;

@@ -22,9 +22,17 @@ class BasisPlugin {
   /// @throws Error naming the path and the failed check; the host is left as it was.
   static std::shared_ptr<const BasisPlugin> load(const std::string& path);
 
+  /// Loads the *current content* of `path`: copies the file to a private, uniquely named file,
+  /// loads that and removes it. dlopen() caches libraries by path, so a plugin replaced on disk
+  /// would otherwise keep running its old code; with this every call gets what the file holds
+  /// now. path() still reports `path`. @throws Error as load() does.
+  static std::shared_ptr<const BasisPlugin> load_fresh(const std::string& path);
+
   /// Finds `libfsrl_basis_<kernel>.so` on search_path() and loads the first match.
   /// @throws Error listing the folders searched if none has it.
   static std::shared_ptr<const BasisPlugin> find(const std::string& kernel);
+  /// The path find() would load. @throws Error as find() does.
+  static std::string locate(const std::string& kernel);
 
   /// Folders searched by find(), in order: each entry of $FSRL_PLUGIN_PATH (colon-separated),
   /// then `fsrl/plugins` beside the runtime library (the install tree and the build tree share
@@ -58,6 +66,8 @@ class BasisPlugin {
 
  private:
   BasisPlugin(void* handle, const fsrl_basis_plugin* api, std::string path);
+  static std::shared_ptr<const BasisPlugin> load_as(const std::string& file,
+                                                    const std::string& reported_path);
 
   void* handle_;
   const fsrl_basis_plugin* api_;
