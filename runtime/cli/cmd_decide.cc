@@ -3,100 +3,12 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "commands.h"
 #include "fsrl/error.h"
+#include "state_io.h"
 
 namespace fsrl::cli {
-namespace {
-
-// Parses "1, 2.5, 3" into values; returns an error text or "".
-std::string parse_csv(const std::string& line, std::vector<double>& out) {
-  out.clear();
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) {
-    const auto b = cell.find_first_not_of(" \t\r");
-    const auto e = cell.find_last_not_of(" \t\r");
-    if (b == std::string::npos) return "empty value " + std::to_string(out.size() + 1);
-    const std::string t = cell.substr(b, e - b + 1);
-    char* end = nullptr;
-    const double v = std::strtod(t.c_str(), &end);
-    if (end == t.c_str() || *end != '\0') return "'" + t + "' is not a number";
-    out.push_back(v);
-  }
-  return {};
-}
-
-// Accepts [v0, v1, ...] or {"name": value, ...} (every state dimension by name, nothing else).
-std::string parse_json(const std::string& line, const Model& m, std::vector<double>& out) {
-  out.clear();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
-    return std::string("not JSON: ") + e.what();
-  }
-  if (j.is_array()) {
-    for (const auto& v : j) {
-      if (!v.is_number()) return "array element " + v.dump() + " is not a number";
-      out.push_back(v.get<double>());
-    }
-    return {};
-  }
-  if (!j.is_object()) return "expected an array or an object of state values";
-  for (const StateDim& d : m.state) {
-    if (!j.contains(d.name)) return "missing state value '" + d.name + "'";
-    if (!j[d.name].is_number()) return "state value '" + d.name + "' is not a number";
-    out.push_back(j[d.name].get<double>());
-  }
-  for (const auto& [k, v] : j.items()) {
-    bool known = false;
-    for (const StateDim& d : m.state) known = known || d.name == k;
-    if (!known) return "unknown state value '" + k + "'";
-  }
-  return {};
-}
-
-void print_csv(const Policy& p, const Workspace& ws, bool with_q) {
-  std::string line;
-  char buf[64];
-  for (std::size_t k = 0; k < p.num_agents(); ++k) {
-    for (std::size_t o = 0; o < p.model().agents[k].num_outputs(); ++o) {
-      std::snprintf(buf, sizeof buf, "%s%.9g", line.empty() ? "" : ",",
-                    p.action_value(k, static_cast<std::size_t>(ws.actions()[k]), o));
-      line += buf;
-    }
-  }
-  if (with_q) {
-    for (float q : ws.q_values()) {
-      std::snprintf(buf, sizeof buf, ",%.9g", static_cast<double>(q));
-      line += buf;
-    }
-  }
-  std::printf("%s\n", line.c_str());
-}
-
-void print_json(const Policy& p, const Workspace& ws, bool with_q) {
-  nlohmann::json j;
-  for (std::size_t k = 0; k < p.num_agents(); ++k) {
-    const Agent& a = p.model().agents[k];
-    const auto action = static_cast<std::size_t>(ws.actions()[k]);
-    j["action_index"][a.name] = action;
-    for (std::size_t o = 0; o < a.num_outputs(); ++o) {
-      j["actions"][a.outputs[o]] = p.action_value(k, action, o);
-    }
-    if (with_q) {
-      const auto q = ws.q_values(p, k);
-      j["q"][a.name] = std::vector<float>(q.begin(), q.end());
-    }
-  }
-  std::printf("%s\n", j.dump().c_str());
-}
-
-}  // namespace
 
 void add_decide(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand(

@@ -22,6 +22,7 @@ void add_inspect(CLI::App& app, int& exit_code);
 void add_check(CLI::App& app, int& exit_code);
 void add_decide(CLI::App& app, int& exit_code);
 void add_make_model(CLI::App& app, int& exit_code);
+void add_serve(CLI::App& app, int& exit_code);
 
 // --plugin: a plugin file (contains '/') or a kernel name; empty: the model's kernel.
 std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model);

@@ -1,7 +1,13 @@
 #include "test_util.h"
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
 
 #include <array>
 #include <cstdio>
@@ -9,6 +15,8 @@
 #include <stdexcept>
 
 #include "fsrl/model_builder.h"
+
+extern char** environ;
 
 namespace fsrl::test {
 
@@ -57,6 +65,68 @@ CommandResult run_command(const std::string& command) {
   while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
   const int status = ::pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_file,
+                           const std::string& stderr_file) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[0], 0);
+  posix_spawn_file_actions_addopen(&actions, 1, stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 2, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> args = argv;
+  std::vector<char*> raw;
+  for (auto& a : args) raw.push_back(a.data());
+  raw.push_back(nullptr);
+  pid_t pid;
+  const int rc = ::posix_spawn(&pid, raw[0], &actions, nullptr, raw.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(fds[0]);
+  if (rc != 0) throw std::runtime_error("posix_spawn failed: " + argv[0]);
+  pid_ = pid;
+  stdin_fd_ = fds[1];
+}
+
+ChildProcess::~ChildProcess() { wait(); }
+
+void ChildProcess::write_line(const std::string& line) {
+  const std::string data = line + "\n";
+  if (::write(stdin_fd_, data.data(), data.size()) != static_cast<ssize_t>(data.size())) {
+    throw std::runtime_error("write to child failed");
+  }
+}
+
+void ChildProcess::close_stdin() {
+  if (stdin_fd_ >= 0) ::close(stdin_fd_);
+  stdin_fd_ = -1;
+}
+
+int ChildProcess::wait() {
+  close_stdin();
+  if (pid_ > 0) {
+    ::waitpid(pid_, &status_, 0);
+    pid_ = -1;
+  }
+  return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+std::string wait_for_file(const std::string& path,
+                          const std::function<bool(const std::string&)>& pred, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  std::string content;
+  while (std::chrono::steady_clock::now() < deadline) {
+    content = read_file(path);
+    if (pred(content)) return content;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return content;
 }
 
 }  // namespace fsrl::test

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "fsrl/basis_plugin.h"
 #include "fsrl/model.h"
@@ -42,5 +43,27 @@ struct CommandResult {
   std::string output;
 };
 CommandResult run_command(const std::string& command);
+
+// A child process with a pipe to its stdin and its stdout/stderr in files.
+class ChildProcess {
+ public:
+  ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_file,
+               const std::string& stderr_file);
+  ~ChildProcess();  // closes stdin and waits
+  void write_line(const std::string& line);
+  void close_stdin();
+  int wait();  // exit code (-1 if killed by a signal)
+
+ private:
+  int stdin_fd_ = -1;
+  int pid_ = -1;
+  int status_ = -1;
+};
+
+// Reads a whole file ("" if missing).
+std::string read_file(const std::string& path);
+// Polls `path` until `pred(content)` holds or `timeout_ms` passes; returns the last content.
+std::string wait_for_file(const std::string& path, const std::function<bool(const std::string&)>& pred,
+                          int timeout_ms = 20000);
 
 }  // namespace fsrl::test

@@ -1,0 +1,112 @@
+// fsrl-runtime serve end to end: decisions on stdin while models and plugins are dropped into
+// watched folders; bad files are refused with a log line and a counter, serving goes on.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <thread>
+
+#include "fsrl/model_file.h"
+#include "fsrl/policy.h"
+#include "test_util.h"
+
+namespace fsrl {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+// Moves a file into a watched folder atomically, as a deployment should.
+void drop(const std::string& from, const fs::path& folder, const std::string& name) {
+  fs::copy_file(from, folder / ("." + name + ".part"));
+  fs::rename(folder / ("." + name + ".part"), folder / name);
+}
+
+std::size_t count_lines(const std::string& s) {
+  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
+}
+
+std::string expected_actions(const Model& m, const std::vector<double>& state) {
+  const auto policy = Policy::create(m, test::build_plugin(m.basis.kernel));
+  Workspace ws(*policy);
+  EXPECT_EQ(decide(*policy, state, ws), DecideStatus::kOk);
+  return "\"action_index\":{\"vtheta\":" + std::to_string(ws.actions()[2]) +
+         ",\"vx\":" + std::to_string(ws.actions()[0]) + ",\"vy\":" + std::to_string(ws.actions()[1]) + "}";
+}
+
+TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
+  test::TempDir dir;
+  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
+  fs::create_directories(models);
+  fs::create_directories(plugins);
+  const Model a = test::valid_model("cosine", 1), b = test::valid_model("cosine", 2);
+  write_model_file(dir.file("a.h5"), a);
+  write_model_file(dir.file("b.h5"), b);
+  const std::vector<double> s = {400, 10, -20, 1};
+  const std::string line = "[400,10,-20,1]";
+  const std::string out = dir.file("out.txt"), log = dir.file("log.txt");
+  test::ChildProcess serve({FSRL_CLI, "serve", "--model", dir.file("a.h5"), "--watch-models",
+                            models.string(), "--watch-plugins", plugins.string()},
+                           out, log);
+  auto lines_at_least = [](std::size_t n) {
+    return [n](const std::string& c) { return count_lines(c) >= n; };
+  };
+  auto version_reaches = [&](int v) {
+    for (int tries = 0; tries < 200; ++tries) {
+      serve.write_line(":status");
+      const auto c = test::wait_for_file(out, [](const std::string& x) { return x.find("status") != std::string::npos; }, 2000);
+      const auto last = c.rfind("\"version\":");
+      if (last != std::string::npos && std::stoi(c.substr(last + 10)) >= v) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  };
+
+  serve.write_line(line);
+  auto c = test::wait_for_file(out, lines_at_least(1));
+  EXPECT_THAT(c, HasSubstr(expected_actions(a, s)));
+  EXPECT_THAT(c, HasSubstr("\"version\":1"));
+
+  // A new model: validated out of process, then swapped in.
+  drop(dir.file("b.h5"), models, "b.h5");
+  ASSERT_TRUE(version_reaches(2)) << test::read_file(log);
+  const auto before = count_lines(test::read_file(out));
+  serve.write_line(line);
+  c = test::wait_for_file(out, lines_at_least(before + 1));
+  EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr(expected_actions(b, s)));
+
+  // A corrupt model and a plugin that crashes in its self-test: refused, serving goes on.
+  const auto size = fs::file_size(dir.file("a.h5"));
+  fs::copy_file(dir.file("a.h5"), dir.file("bad.h5"));
+  fs::resize_file(dir.file("bad.h5"), size / 2);
+  drop(dir.file("bad.h5"), models, "bad.h5");
+  drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
+  const auto refusals = test::wait_for_file(log, [](const std::string& l) {
+    return count_lines(l) >= 4 && l.find("validator crashed") != std::string::npos;
+  });
+  EXPECT_THAT(refusals, HasSubstr("refused model " + (models / "bad.h5").string()));
+  EXPECT_THAT(refusals, HasSubstr("validator crashed with signal 11"));
+  EXPECT_THAT(refusals, HasSubstr("still serving version 2"));
+
+  // A good plugin for the model's kernel: the model is rebound to it.
+  fs::remove(plugins / "libfsrl_basis_cosine.so");
+  drop(std::string(FSRL_BUILD_PLUGIN_DIR) + "/libfsrl_basis_cosine.so", plugins,
+       "libfsrl_basis_cosine.so");
+  ASSERT_TRUE(version_reaches(3)) << test::read_file(log);
+  serve.write_line(":status");
+  c = test::wait_for_file(out, [](const std::string& x) { return x.find("\"refused\":2") != std::string::npos; });
+  EXPECT_THAT(c, HasSubstr("\"refused\":2"));
+  EXPECT_THAT(c, HasSubstr("\"accepted\":2"));
+
+  // A bad state line is an error line, not an exit.
+  serve.write_line("[1,2]");
+  serve.write_line(line);
+  serve.close_stdin();
+  EXPECT_EQ(serve.wait(), 0);
+  c = test::read_file(out);
+  EXPECT_THAT(c, HasSubstr("{\"error\":\"state has the wrong number of values\""));
+  EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr("\"version\":3"));
+}
+
+}  // namespace
+}  // namespace fsrl
