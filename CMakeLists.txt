@@ -18,7 +18,9 @@ set(FSRL_SANITIZE "" CACHE STRING
     "Build everything with sanitizers: 'thread', or 'address,undefined' (empty: none)")
 
 if(FSRL_SANITIZE)
-  add_compile_options(-fsanitize=${FSRL_SANITIZE} -fno-omit-frame-pointer -g)
+  # GCC's flow analysis under sanitizers reports maybe-uninitialized in libstdc++ (std::regex).
+  add_compile_options(-fsanitize=${FSRL_SANITIZE} -fno-omit-frame-pointer -g
+                      $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=${FSRL_SANITIZE})
   if(FSRL_SANITIZE MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)

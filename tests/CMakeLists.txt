@@ -11,6 +11,9 @@ foreach(variant ${bad_variants})
   target_include_directories(test_plugin_${lower} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
   target_compile_definitions(test_plugin_${lower} PRIVATE BAD_${variant} BAD_KERNEL_NAME="${lower}")
   target_link_libraries(test_plugin_${lower} PRIVATE m)
+  # Stand-ins for foreign binaries: never instrumented, so a crash is a real crash.
+  target_compile_options(test_plugin_${lower} PRIVATE -fno-sanitize=all)
+  target_link_options(test_plugin_${lower} PRIVATE -fno-sanitize=all)
   set_target_properties(test_plugin_${lower} PROPERTIES PREFIX "lib" OUTPUT_NAME bad_${lower}
     C_VISIBILITY_PRESET hidden LIBRARY_OUTPUT_DIRECTORY ${FSRL_TEST_PLUGIN_DIR})
   list(APPEND test_plugins test_plugin_${lower})
@@ -46,10 +49,13 @@ add_executable(fsrl_concurrency_tests runtime/policy_slot_test.cc)
 target_link_libraries(fsrl_concurrency_tests PRIVATE fsrl_test_util GTest::gtest_main)
 gtest_discover_tests(fsrl_concurrency_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency)
 
-# Interposes malloc and pthread_mutex_lock, so it is its own executable.
-add_executable(fsrl_decide_alloc_test runtime/decide_alloc_test.cc)
-target_link_libraries(fsrl_decide_alloc_test PRIVATE fsrl_test_util GTest::gtest_main)
-gtest_discover_tests(fsrl_decide_alloc_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# Interposes malloc and pthread_mutex_lock, so it is its own executable; sanitizers interpose
+# them too, so it is left out of sanitizer builds.
+if(NOT FSRL_SANITIZE)
+  add_executable(fsrl_decide_alloc_test runtime/decide_alloc_test.cc)
+  target_link_libraries(fsrl_decide_alloc_test PRIVATE fsrl_test_util GTest::gtest_main)
+  gtest_discover_tests(fsrl_decide_alloc_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endif()
 
 # The runtime library must not depend on Simbody or Lua (nor the trainer).
 add_test(NAME runtime_dependencies
@@ -64,6 +70,20 @@ if(FSRL_SYSTEM_PYTHON)
     COMMAND ${FSRL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/runtime/reference_reader.py
             --cli $<TARGET_FILE:fsrl_runtime_cli> --workdir ${CMAKE_CURRENT_BINARY_DIR}/reader)
   set_tests_properties(model_format_reference_reader PROPERTIES LABELS unit
+    ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
+endif()
+
+# Hostile model files: a generated corpus of 50+ malformed files, each refused with its message.
+add_executable(fsrl_hostile_corpus_tests runtime/hostile_corpus_test.cc)
+target_link_libraries(fsrl_hostile_corpus_tests PRIVATE fsrl_test_util nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
+if(FSRL_SYSTEM_PYTHON)
+  add_test(NAME hostile_model_corpus
+    COMMAND sh -c "\"$1\" \"$2\" --cli \"$3\" --out \"$4\" && FSRL_CORPUS_MANIFEST=\"$4/manifest.json\" \"$5\""
+            sh ${FSRL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/runtime/make_hostile_corpus.py
+            $<TARGET_FILE:fsrl_runtime_cli> ${CMAKE_CURRENT_BINARY_DIR}/hostile_corpus
+            $<TARGET_FILE:fsrl_hostile_corpus_tests>)
+  set_tests_properties(hostile_model_corpus PROPERTIES LABELS "unit;hostile"
     ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
 endif()
 

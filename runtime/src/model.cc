@@ -39,6 +39,10 @@ void check_finite(const std::string& field, const std::vector<T>& values) {
       throw Error(field + "[" + std::to_string(i) + "]: value " + format_number(values[i]) +
                   " is not finite");
     }
+    if (std::abs(values[i]) > kMaxMagnitude) {
+      throw Error(field + "[" + std::to_string(i) + "]: value " + format_number(values[i]) +
+                  " exceeds the limit of " + format_number(kMaxMagnitude) + " in magnitude");
+    }
   }
 }
 

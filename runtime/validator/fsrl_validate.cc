@@ -35,6 +35,10 @@ int main(int argc, char** argv) {
   }
   const rlimit no_core{0, 0};
   setrlimit(RLIMIT_CORE, &no_core);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // Sanitizers reserve terabytes of shadow address space: an address-space cap would stop them.
+  memory = 0;
+#endif
   if (memory > 0) {
     const rlimit cap{memory, memory};
     setrlimit(RLIMIT_AS, &cap);
@@ -44,7 +48,11 @@ int main(int argc, char** argv) {
       fsrl::Model m = fsrl::read_model_file(model);
       fsrl::Policy::Options options;
       options.allow_kernel_mismatch = mismatch;
-      fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::load(plugin), options);
+      try {
+        fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::load(plugin), options);
+      } catch (const fsrl::Error& e) {
+        throw fsrl::Error(model + ": " + e.what());
+      }
     } else if (!model.empty()) {
       fsrl::read_model_file(model);
     } else if (!plugin.empty()) {

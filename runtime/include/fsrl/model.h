@@ -98,5 +98,8 @@ inline constexpr std::size_t kMaxFeatures = std::size_t{1} << 24;
 inline constexpr std::size_t kMaxWeights = std::size_t{1} << 28;  // 1 GiB of float32
 inline constexpr std::size_t kMaxGolden = 1024;
 inline constexpr std::size_t kMaxStringLength = 256;
+/// Largest magnitude of a weight, action value, golden state or Q-value: far above anything a
+/// bounded reward produces, low enough that 2^24 features cannot overflow a float32 sum.
+inline constexpr double kMaxMagnitude = 1e15;
 
 }  // namespace fsrl

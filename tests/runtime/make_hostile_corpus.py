@@ -1,0 +1,241 @@
+#!/usr/bin/env python3
+"""Writes a corpus of malformed model files and a manifest of what each must be refused with.
+
+Every file starts from a valid model made by `fsrl-runtime make-model` and breaks one thing:
+structure (missing, extra, wrong type, wrong shape), values (NaN, Inf, absurd sizes), HDF5
+features the format refuses (links, external storage, virtual datasets, filters, variable-length
+strings), or the bytes themselves (empty, not HDF5, truncated, bit flips).
+
+manifest.json: [{"file", "expect" (a regular expression the message must match), "structured"
+(true: the in-process reader must refuse it too), "may_pass"}]. Truncations and bit flips are only
+checked out of process, where a crash of libhdf5 is a clean rejection; a bit flip may land in
+padding or in a weight's low mantissa bits and leave a valid model ("may_pass": the check must
+then still end in time, and loading must agree with it).
+"""
+import argparse
+import json
+import os
+import random
+import shutil
+import subprocess
+
+import h5py
+import numpy as np
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cli", required=True)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+    shutil.rmtree(args.out, ignore_errors=True)
+    os.makedirs(args.out)
+    base = os.path.join(args.out, "base.h5")
+    subprocess.run([args.cli, "make-model", "-o", base, "--kernel", "epanechnikov", "--seed", "3",
+                    "--golden", "4"], check=True, stdout=subprocess.DEVNULL)
+    manifest = []
+
+    def case(name, edit, expect, structured=True):
+        path = os.path.join(args.out, name + ".h5")
+        shutil.copy(base, path)
+        with h5py.File(path, "r+") as f:
+            edit(f, path)
+        manifest.append({"file": path, "expect": expect, "structured": structured,
+                         "may_pass": False})
+
+    def replace(group, name, data, dtype=None):
+        del group[name]
+        group.create_dataset(name, data=data, dtype=dtype)
+
+    def set_weight(agent, row, col, value):
+        def edit(f, _):
+            w = f["agents"][str(agent)]["weights"]
+            w[row, col] = value
+        return edit
+
+    fixed = lambda values: np.array(values, dtype="S")
+
+    # --- structure: missing and extra fields
+    for group in ["state", "basis", "agents", "provenance", "golden"]:
+        case(f"missing_{group}", lambda f, _, g=group: f.__delitem__(g), f"/{group}: missing group")
+    for ds in ["name", "unit", "kind", "min", "max", "count"]:
+        case(f"missing_state_{ds}", lambda f, _, d=ds: f["state"].__delitem__(d),
+             f"/state/{ds}: missing dataset")
+    for attr in ["kernel", "sigma", "width", "normalised"]:
+        case(f"missing_basis_{attr}", lambda f, _, a=attr: f["basis"].attrs.__delitem__(a),
+             f"/basis.{attr}: missing attribute")
+    case("missing_weights", lambda f, _: f["agents/1"].__delitem__("weights"),
+         "/agents/1/weights: missing dataset")
+    case("missing_schema", lambda f, _: f.attrs.__delitem__("schema"), r"/\.schema: missing attribute")
+    case("extra_root_group", lambda f, _: f.create_group("extras"), "/extras: unexpected group")
+    case("extra_state_dataset", lambda f, _: f["state"].create_dataset("colour", data=[1.0]),
+         "/state/colour: unexpected dataset")
+    case("extra_agent_group", lambda f, _: f["agents"].create_group("3"), "/agents/3/action_values: missing dataset")
+    case("extra_basis_attribute", lambda f, _: f["basis"].attrs.create("bandwidth", 2.0),
+         r"/basis\.bandwidth: unexpected attribute")
+    case("attribute_on_dataset", lambda f, _: f["golden/states"].attrs.create("note", 1),
+         r"/golden/states\.note: unexpected attribute")
+    case("agent_gap", lambda f, _: f.move("agents/2", "agents/5"), "/agents/2: missing group")
+    # --- schema
+    case("wrong_schema", lambda f, _: f.attrs.__setitem__("schema", np.bytes_("fsrl.value")),
+         "'fsrl.value' is not 'fsrl.policy'")
+    case("schema_version_2", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(2)),
+         "unknown schema version 2")
+    case("schema_version_negative", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(-1)),
+         "unknown schema version -1")
+    case("schema_version_float", lambda f, _: f.attrs.__setitem__("schema_version", 1.0),
+         r"/\.schema_version: must be an integer")
+    # --- wrong types
+    case("min_as_int", lambda f, _: replace(f["state"], "min", [0, -70, -90, 0], "i4"),
+         "/state/min: stored type is not IEEE float64")
+    case("min_as_float32", lambda f, _: replace(f["state"], "min", [0, -70, -90, 0], "f4"),
+         "/state/min: stored type is not IEEE float64")
+    case("count_as_float", lambda f, _: replace(f["state"], "count", [15.0, 11, 13, 2]),
+         "/state/count: stored type is not int32")
+    case("weights_as_float64",
+         lambda f, _: replace(f["agents/0"], "weights", np.zeros((4290, 16))),
+         "/agents/0/weights: stored type is not IEEE float32")
+    case("weights_as_float16",
+         lambda f, _: replace(f["agents/0"], "weights", np.zeros((4290, 16)), "f2"),
+         "/agents/0/weights: stored type is not IEEE float32")
+    case("names_as_numbers", lambda f, _: replace(f["state"], "name", [1.0, 2.0, 3.0, 4.0]),
+         "/state/name: must hold strings")
+    case("kernel_as_number", lambda f, _: f["basis"].attrs.__setitem__("kernel", 3.0),
+         r"/basis\.kernel: must be a string")
+    case("vlen_string_attribute",
+         lambda f, _: f["basis"].attrs.create("kernel", "cosine", dtype=h5py.string_dtype()),
+         r"/basis\.kernel: variable-length strings are not allowed")
+    case("vlen_string_dataset",
+         lambda f, _: replace(f["state"], "unit", ["mm", "deg", "deg", ""], h5py.string_dtype()),
+         "/state/unit: variable-length strings are not allowed")
+    case("compound_weights",
+         lambda f, _: replace(f["agents/0"], "weights",
+                              np.zeros((4290, 16), dtype=[("a", "f4"), ("b", "f4")])),
+         "/agents/0/weights: stored type is not IEEE float32")
+    # --- wrong shapes
+    case("weights_short_row", lambda f, _: replace(f["agents/0"], "weights", np.zeros((4290, 15), "f4")),
+         r"/agents/0/weights: shape \(4290, 15\), expected \(4290, 16\)")
+    case("weights_missing_rows", lambda f, _: replace(f["agents/2"], "weights", np.zeros((4289, 17), "f4")),
+         r"/agents/2/weights: shape \(4289, 17\), expected \(4290, 17\)")
+    case("weights_rank_3", lambda f, _: replace(f["agents/0"], "weights", np.zeros((2, 2145, 16), "f4")),
+         r"/agents/0/weights: rank 3, expected 2")
+    case("state_max_short", lambda f, _: replace(f["state"], "max", [800.0, 70.0, 90.0]),
+         r"/state/max: shape \(3\), expected \(4\)")
+    case("golden_q_wrong_width", lambda f, _: replace(f["golden"], "q_values", np.zeros((4, 47))),
+         r"/golden/q_values: shape \(4, 47\), expected \(4, 48\)")
+    case("scalar_names", lambda f, _: replace(f["state"], "name", np.bytes_("rho")),
+         "/state/name: must be an array of rank 1")
+    case("no_golden_examples", lambda f, _: replace(f["golden"], "states", np.zeros((0, 4))),
+         "/golden/states: 0 examples, expected 1 to 1024")
+    # --- values
+    case("nan_weight", set_weight(0, 100, 3, np.nan), r"/agents/0/weights\[1603\]: value nan is not finite")
+    case("inf_weight", set_weight(1, 0, 0, np.inf), r"/agents/1/weights\[0\]: value inf is not finite")
+    case("minus_inf_weight", set_weight(2, 4289, 16, -np.inf),
+         r"/agents/2/weights\[72929\]: value -inf is not finite")
+    case("nan_action_value", lambda f, _: f["agents/1/action_values"].__setitem__((3, 0), np.nan),
+         r"/agents/1/action_values\[3\]: value nan is not finite")
+    case("nan_state_min", lambda f, _: f["state/min"].__setitem__(1, np.nan),
+         r"/state/min\[1\]: value nan is not finite")
+    case("inf_state_max", lambda f, _: f["state/max"].__setitem__(0, np.inf),
+         r"/state/max\[0\]: value inf is not finite")
+    case("nan_sigma", lambda f, _: f["basis"].attrs.__setitem__("sigma", np.nan),
+         r"/basis\.sigma: nan is not a positive finite number")
+    case("zero_width", lambda f, _: f["basis"].attrs.__setitem__("width", 0.0),
+         r"/basis\.width: 0 is not a positive finite number")
+    case("negative_count", lambda f, _: f["state/count"].__setitem__(1, -11),
+         r"/state/count\[1\]: continuous dimension 'gamma' has -11 cores")
+    case("zero_values", lambda f, _: f["state/count"].__setitem__(3, 0),
+         r"/state/count\[3\]: discrete dimension 'phaseType' has 0 values")
+    case("absurd_count", lambda f, _: f["state/count"].__setitem__(0, 2**31 - 1),
+         "/state/count: the product of counts exceeds 16777216 features")
+    case("absurd_product", lambda f, _: f["state/count"].__setitem__(slice(0, 3), [4096, 4096, 13]),
+         "/state/count: the product of counts exceeds 16777216 features")
+    case("max_below_min", lambda f, _: f["state/max"].__setitem__(2, -100.0),
+         r"/state/max\[2\]: -100 is not above min -90")
+    case("unknown_kind", lambda f, _: replace(f["state"], "kind", fixed(["continuous"] * 3 + ["fuzzy"])),
+         r"/state/kind\[3\]: 'fuzzy' is neither 'continuous' nor 'discrete'")
+    case("duplicate_name", lambda f, _: replace(f["state"], "name", fixed(["rho", "rho", "phi", "phaseType"])),
+         r"/state/name\[1\]: duplicate 'rho'")
+    case("empty_name", lambda f, _: replace(f["state"], "name", fixed(["", "gamma", "phi", "phaseType"])),
+         r"/state/name\[0\]: '' is not a name")
+    case("normalised_7", lambda f, _: f["basis"].attrs.__setitem__("normalised", np.int32(7)),
+         r"/basis\.normalised: 7 is neither 0 nor 1")
+    case("golden_bad_action", lambda f, _: f["golden/actions"].__setitem__((0, 2), 17),
+         r"/golden/actions\[0\]\[2\]: 17 is not an action of agent 'vtheta'")
+    case("golden_bad_phase", lambda f, _: f["golden/states"].__setitem__((1, 3), 0.5),
+         r"/golden/states\[1\]\[3\]: 0.5 is not a value of discrete dimension 'phaseType'")
+    case("golden_wrong_q", lambda f, _: f["golden/q_values"].__setitem__((0, 0), 1e6),
+         r"the model expects 1000000")
+    case("huge_weight", set_weight(0, 0, 0, 3e38),
+         r"/agents/0/weights\[0\]: value 3\.00000\d*e\+38 exceeds the limit of 1e\+15")
+    case("provenance_seed_string", lambda f, _: f["provenance"].attrs.__setitem__("seed", np.bytes_("x")),
+         r"/provenance\.seed: must be an integer")
+    case("provenance_array", lambda f, _: f["provenance"].attrs.__setitem__("note", [1, 2]),
+         r"/provenance\.note: attribute must be a scalar")
+    case("provenance_dataset", lambda f, _: f["provenance"].create_dataset("log", data=[1]),
+         "/provenance/log: unexpected dataset")
+    # --- HDF5 features the format refuses
+    case("soft_link", lambda f, _: (f.__delitem__("golden"), f.__setitem__("golden", h5py.SoftLink("/state"))),
+         "/golden' is a soft link")
+    case("external_link",
+         lambda f, p: (f.__delitem__("golden"),
+                       f.__setitem__("golden", h5py.ExternalLink(os.path.basename(base), "/golden"))),
+         "/golden' is an external link")
+    case("compressed_weights",
+         lambda f, _: (lambda w: (f["agents/0"].__delitem__("weights"),
+                                  f["agents/0"].create_dataset("weights", data=w, compression="gzip")))(
+             f["agents/0/weights"][()]),
+         "/agents/0/weights: storage layout must be contiguous or compact")
+    case("chunked_min",
+         lambda f, _: (lambda v: (f["state"].__delitem__("min"),
+                                  f["state"].create_dataset("min", data=v, chunks=(2,))))(f["state/min"][()]),
+         "/state/min: storage layout must be contiguous or compact")
+
+    def external_storage(f, path):
+        raw = path + ".raw"
+        f["state/min"][()].astype("<f8").tofile(raw)
+        del f["state"]["min"]
+        f["state"].create_dataset("min", shape=(4,), dtype="<f8", external=[(raw, 0, 32)])
+    case("external_storage", external_storage, "/state/min: external storage is not allowed")
+
+    def virtual(f, path):
+        layout = h5py.VirtualLayout(shape=(4,), dtype="f8")
+        layout[:] = h5py.VirtualSource(base, "state/min", shape=(4,))
+        del f["state"]["min"]
+        f["state"].create_virtual_dataset("min", layout)
+    case("virtual_dataset", virtual, "/state/min: storage layout must be contiguous or compact")
+    case("dataset_where_group", lambda f, _: (f.__delitem__("basis"), f.create_dataset("basis", data=[1])),
+         "/basis: is not a group")
+    case("group_where_dataset", lambda f, _: (f["state"].__delitem__("min"), f["state"].create_group("min")),
+         "/state/min: is not a dataset")
+
+    # --- bytes
+    def raw_case(name, data, expect, structured=True, may_pass=False):
+        path = os.path.join(args.out, name + ".h5")
+        with open(path, "wb") as out:
+            out.write(data)
+        manifest.append({"file": path, "expect": expect, "structured": structured,
+                         "may_pass": may_pass})
+
+    blob = open(base, "rb").read()
+    raw_case("empty", b"", "the file is empty")
+    raw_case("text", b"rho,gamma,phi,phaseType\n1,2,3,0\n", "no HDF5 signature")
+    raw_case("zeros", bytes(4096), "no HDF5 signature")
+    raw_case("signature_only", blob[:8], "not a model file|cannot open as HDF5|corrupt or truncated")
+    for frac in [0.01, 0.1, 0.25, 0.5, 0.75, 0.9, 0.999]:
+        raw_case(f"truncated_{int(frac * 1000):03d}", blob[:int(len(blob) * frac)], ".+", structured=False)
+    rng = random.Random(1234)
+    header = 2048  # superblock and early object headers
+    for i in range(12):
+        data = bytearray(blob)
+        pos = rng.randrange(8, header) if i < 8 else rng.randrange(header, len(blob))
+        data[pos] ^= 1 << rng.randrange(8)
+        raw_case(f"bitflip_{i:02d}", bytes(data), ".+", structured=False, may_pass=True)
+
+    with open(os.path.join(args.out, "manifest.json"), "w") as out:
+        json.dump(manifest, out, indent=1)
+    print(f"hostile corpus: {len(manifest)} files in {args.out}")
+
+
+if __name__ == "__main__":
+    main()
