@@ -184,10 +184,12 @@ namespace {
 // two SSE registers in the default one.
 typedef float Float8 __attribute__((vector_size(32)));
 
-inline Float8 load8(const float* p) noexcept {
-  Float8 v;
-  __builtin_memcpy(&v, p, sizeof v);
-  return v;
+// acc += v * p[0..8). Vectors pass by reference only: a 32-byte vector by value would change
+// the calling convention between the AVX2 and the default clone.
+inline void add_scaled8(Float8& acc, const Float8& v, const float* p) noexcept {
+  Float8 w;
+  __builtin_memcpy(&w, p, sizeof w);
+  acc += v * w;
 }
 
 // One tile of W actions: W / 8 independent accumulators stay in registers and each row chunk is
@@ -201,7 +203,7 @@ inline void accumulate_tile(const std::uint32_t* index, const float* value, std:
   for (std::size_t f = 0; f < count; ++f) {
     const Float8 v = Float8{} + value[f];
     const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
-    for (std::size_t j = 0; j < kVectors; ++j) acc[j] += v * load8(row + 8 * j);
+    for (std::size_t j = 0; j < kVectors; ++j) add_scaled8(acc[j], v, row + 8 * j);
   }
   __builtin_memcpy(q, acc, sizeof acc);
 }
@@ -232,7 +234,7 @@ __attribute__((target_clones("avx2", "default"))) void accumulate_q(
     for (std::size_t a = 0; a < row_stride; a += 8) {
       Float8 acc;
       __builtin_memcpy(&acc, q + a, sizeof acc);
-      acc += v * load8(row + a);
+      add_scaled8(acc, v, row + a);
       __builtin_memcpy(q + a, &acc, sizeof acc);
     }
   }
