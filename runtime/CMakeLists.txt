@@ -6,6 +6,7 @@ add_library(fsrl_runtime SHARED
   src/h5.cc
   src/deploy.cc
   src/isolated_check.cc
+  src/library_folder.cc
   src/model.cc
   src/model_builder.cc
   src/model_file.cc

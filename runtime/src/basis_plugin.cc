@@ -11,6 +11,7 @@
 
 #include "fsrl/error.h"
 #include "format.h"
+#include "library_folder.h"
 
 namespace fsrl {
 namespace {
@@ -27,14 +28,6 @@ bool is_kernel_name(const char* s) {
   return true;
 }
 
-std::string runtime_library_folder() {
-  Dl_info info;
-  if (dladdr(reinterpret_cast<void*>(&runtime_library_folder), &info) == 0 ||
-      info.dli_fname == nullptr) {
-    return {};
-  }
-  return std::filesystem::path(info.dli_fname).parent_path().string();
-}
 
 }  // namespace
 

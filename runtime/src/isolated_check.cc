@@ -1,6 +1,5 @@
 #include "fsrl/isolated_check.h"
 
-#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -13,6 +12,8 @@
 #include <filesystem>
 #include <vector>
 
+#include "library_folder.h"
+
 extern char** environ;
 
 namespace fsrl {
@@ -20,14 +21,6 @@ namespace {
 
 constexpr std::size_t kMaxOutput = 64 * 1024;
 
-std::string runtime_library_folder() {
-  Dl_info info;
-  if (dladdr(reinterpret_cast<void*>(&runtime_library_folder), &info) == 0 ||
-      info.dli_fname == nullptr) {
-    return {};
-  }
-  return std::filesystem::path(info.dli_fname).parent_path().string();
-}
 
 std::string describe(const std::string& model, const std::string& plugin) {
   std::string s;
