@@ -22,8 +22,7 @@ target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
 # Same bits from every SIMD clone of the Q-value kernel (see feature_map.cc).
-# -Wno-psabi: their 32-byte vector helpers are internal and inlined, no ABI is crossed.
-set_source_files_properties(src/feature_map.cc src/policy.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+set_source_files_properties(src/feature_map.cc src/policy.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(fsrl_runtime PROPERTIES
   OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)
