@@ -64,6 +64,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(plugins)
 add_subdirectory(runtime)
+add_subdirectory(sim)
 
 if(FSRL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -44,6 +44,12 @@ add_executable(fsrl_runtime_tests
 target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util GTest::gtest_main)
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# The simulator.
+add_executable(fsrl_sim_tests sim/walk_engine_test.cc)
+target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock GTest::gtest_main
+                      fsrl_warnings)
+gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 # Concurrency: hot-swap under load. Also built under ThreadSanitizer (FSRL_SANITIZE=thread).
 add_executable(fsrl_concurrency_tests runtime/policy_slot_test.cc)
 target_link_libraries(fsrl_concurrency_tests PRIVATE fsrl_test_util GTest::gtest_main)
