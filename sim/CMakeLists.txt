@@ -1,5 +1,10 @@
-# The simulated world. The walk engine is pure kinematics; the Simbody world builds on it.
-add_library(fsrl_sim STATIC src/walk_engine.cc)
+# The simulated world: the walk engine (pure kinematics) and the Simbody world built on it.
+# No Lua, no trainer code.
+add_library(fsrl_sim STATIC src/walk_engine.cc src/world.cc)
 target_include_directories(fsrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fsrl_sim PRIVATE fsrl_warnings)
-target_compile_features(fsrl_sim PUBLIC cxx_std_20)
+target_include_directories(fsrl_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
+target_link_libraries(fsrl_sim PRIVATE ${Simbody_LIBRARIES} fsrl_warnings)
+# Simbody 3.7's headers predate C++20 (its ID types' operator== becomes ambiguous under the
+# rewritten comparisons of C++20): this library is built as C++17; its own headers are C++17.
+set_target_properties(fsrl_sim PROPERTIES CXX_STANDARD 17)
+target_compile_features(fsrl_sim PUBLIC cxx_std_17)

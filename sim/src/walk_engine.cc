@@ -15,11 +15,12 @@ void require_positive(double v, const char* name) {
   }
 }
 
-// Pose `local` (in the frame of `frame`) expressed in the world.
+// Pose `local` (in the frame of `frame`) expressed in the world. Angles are not wrapped: they
+// stay continuous, as prescribed coordinates must.
 Pose2 compose(const Pose2& frame, const Pose2& local) {
   const double c = std::cos(frame.theta), s = std::sin(frame.theta);
   return {frame.x + c * local.x - s * local.y, frame.y + s * local.x + c * local.y,
-          wrap_angle(frame.theta + local.theta)};
+          frame.theta + local.theta};
 }
 
 double limit_change(double previous, double wanted, double max_step) {
@@ -124,7 +125,7 @@ FootState WalkEngine::foot(Foot which, double t) const {
   const double blend_a = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (T * T);
   const double dx = swing_target_.x - start.x, dy = swing_target_.y - start.y;
   const double dth = wrap_angle(swing_target_.theta - start.theta);
-  s.pose = {start.x + blend * dx, start.y + blend * dy, wrap_angle(start.theta + blend * dth)};
+  s.pose = {start.x + blend * dx, start.y + blend * dy, start.theta + blend * dth};
   s.velocity = {blend_v * dx, blend_v * dy, blend_v * dth};
   s.acceleration = {blend_a * dx, blend_a * dy, blend_a * dth};
   // Lift: one raised-cosine arc per phase.

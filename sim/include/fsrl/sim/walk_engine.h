@@ -10,7 +10,9 @@
 /// Everything is analytic: poses, velocities and accelerations of the body and both feet at any
 /// time of the current phase, exact for the simulator's prescribed motion.
 ///
-/// Units: metres, radians, seconds. Frames: world x forward at theta 0, y left, z up.
+/// Units: metres, radians, seconds. Frames: world x forward at theta 0, y left, z up. Angles
+/// are continuous, never wrapped (a robot that turns twice has theta 4 pi): they are prescribed
+/// coordinates of the simulator.
 /// Thread safety: a WalkEngine is a plain value; use one per simulated robot.
 
 #include <array>

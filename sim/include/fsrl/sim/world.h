@@ -1,0 +1,128 @@
+#pragma once
+/// @file
+/// The Simbody world of the in-walk kick: an SPL field, a NAO-sized biped whose torso and feet
+/// are moved kinematically by the walk engine (prescribed motion with the engine's analytic
+/// positions, velocities and accelerations), and a free ball with Hunt-Crossley contact,
+/// regularised Stribeck friction and rolling resistance against the ground and both feet.
+///
+/// Status (see docs/simulator.md): the world, episodes and events work; the calibration of the
+/// kick distance, the fast path around the touch and the top-down picture are not built yet.
+///
+/// Determinism: the same parameters, reset and commands give the same results bit for bit on
+/// the same build. Thread safety: one World per thread. Not real-time: this is the trainer's.
+
+#include <memory>
+#include <stdexcept>
+
+#include "fsrl/sim/walk_engine.h"
+
+namespace fsrl::sim {
+
+struct Vec3d {
+  double x = 0, y = 0, z = 0;
+};
+
+struct BallParams {
+  double radius = 0.050;          ///< SPL ball, 100 mm
+  double mass = 0.045;            ///< [kg]
+  double inertia_factor = 0.4;    ///< I = f m r^2 (0.4: solid foam sphere)
+  double stiffness = 3.0e5;       ///< Hertz k in F = k d^1.5 [N/m^1.5]
+  double ground_dissipation = 2.0;  ///< Hunt-Crossley c against the carpet [s/m]
+  double foot_dissipation = 0.3;    ///< against a foot [s/m]
+  double ground_friction_static = 0.6, ground_friction_dynamic = 0.4;
+  double foot_friction = 0.5;
+  double stribeck_velocity = 0.01;     ///< [m/s]
+  double slip_regularisation = 1e-3;   ///< [m/s] below which friction fades linearly
+  /// Rolling resistance coefficient: torque mu_r r F_n against rolling. 0.05 gives a rolling
+  /// deceleration of about 0.35 m/s^2 for a solid ball (B-Human's ball model).
+  double rolling_resistance = 0.05;
+};
+
+struct FieldParams {
+  double length = 9.0, width = 6.0;               ///< inside the lines [m]
+  double carpet_length = 10.4, carpet_width = 7.4;
+};
+
+struct WorldParams {
+  WalkParams walk;
+  BallParams ball;
+  FieldParams field;
+  /// Runge-Kutta-Merson accuracy. 1e-3 lets a resting ball ring off the carpet (+0.15 mm,
+  /// above its 0.13 mm sag); 1e-4 keeps it within 13 um for 1.5x the cost (docs/simulator.md).
+  double accuracy = 1e-4;
+  double report_interval = 0.005;  ///< events are checked this often [s]
+  double timeout = 200.0;          ///< episode time limit [s]
+  double rest_speed = 0.005;       ///< the ball is at rest below this speed [m/s]
+};
+
+struct EpisodeStart {
+  Pose2 robot;           ///< body pose on the ground
+  double ball_x = 0, ball_y = 0;
+  double target_x = 0, target_y = 0;  ///< the kick target (goal centre)
+};
+
+struct Observation {
+  Pose2 robot, left_foot, right_foot;
+  Vec3d ball, ball_velocity;
+  int phase_type = 0;      ///< 1: the left foot ends this phase in front
+  double phase_time = 0;   ///< time into the current phase [s]
+  double time = 0;         ///< simulated time since reset [s]
+  double target_x = 0, target_y = 0;
+};
+
+struct Events {
+  bool touched = false;        ///< a foot touched the ball during this step
+  Foot touch_foot = Foot::kLeft;
+  double touch_time = 0;
+  bool stepped_on_ball = false;  ///< a foot came down on top of the ball
+  bool ball_at_rest = false;     ///< after a touch, the ball stopped
+  bool robot_off_field = false;  ///< body centre left the carpet
+  bool ball_off_field = false;   ///< ball centre left the field lines
+  bool timeout = false;
+};
+
+struct StepResult {
+  Observation observation;
+  Events events;
+  WalkCommand command;  ///< the command the phase held (clipped, change-limited)
+};
+
+/// Where a touched ball ends up, and the direction of its travel (for psi and alpha errors).
+struct Outcome {
+  Vec3d touch_position;   ///< ball centre at the first touch
+  Vec3d rest_position;    ///< where it comes to rest
+  double direction = 0;   ///< heading of its travel [rad], from touch to rest
+  double distance = 0;    ///< from touch to rest [m]
+};
+
+class World {
+ public:
+  /// @throws std::invalid_argument naming a bad parameter.
+  explicit World(const WorldParams& params = {});
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  /// Starts an episode. @throws std::invalid_argument for a non-finite or off-carpet start, or
+  /// a ball under the robot's feet; the world is left as it was.
+  Observation reset(const EpisodeStart& start);
+
+  /// Runs one walk phase with `command` (clipped by the walk engine's documented rule).
+  /// @throws std::invalid_argument for a non-finite command (nothing is changed), std::logic_error
+  /// before reset().
+  StepResult step(const WalkCommand& command);
+
+  /// After a touch: integrates the ball alone (no further contact with the robot) until it is at
+  /// rest or `max_time` seconds have passed. @throws std::logic_error if there was no touch.
+  Outcome outcome(double max_time = 30.0);
+
+  const WorldParams& params() const { return params_; }
+
+  struct Impl;  ///< opaque: the Simbody system (public only so its callbacks can name it)
+
+ private:
+  WorldParams params_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fsrl::sim

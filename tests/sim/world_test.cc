@@ -1,0 +1,92 @@
+// The Simbody world: a resting ball stays at rest, a robot walking into it kicks it with the
+// foot that hits it, the same inputs give the same bits, and bad input changes nothing.
+#include "fsrl/sim/world.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace fsrl::sim {
+namespace {
+
+// The paper's start: goal centre at (0, 0), ball 1.5 m from it, the robot 1 m behind the ball
+// facing it (towards -x).
+EpisodeStart straight_start(double lateral = 0.0) {
+  return {{2.5, lateral, M_PI}, 1.5, 0.0, 0.0, 0.0};
+}
+
+TEST(WorldTest, AResetBallRestsWithoutHoppingOrSinking) {
+  World world;
+  const Observation o0 = world.reset(straight_start());
+  Observation o;
+  double highest = 0;
+  for (int i = 0; i < 40; ++i) {
+    o = world.step({0, 0, 0}).observation;
+    highest = std::max(highest, o.ball.z);
+  }
+  EXPECT_NEAR(o.ball.x, 1.5, 1e-6);
+  const double radius = world.params().ball.radius;
+  EXPECT_LT(highest, radius);              // it never leaves the carpet: no hop
+  EXPECT_NEAR(o.ball.z, o0.ball.z, 2e-5);  // and stays within 20 um of its static sag
+  EXPECT_LT(std::hypot(o.ball_velocity.x, o.ball_velocity.y), 1e-6);
+  EXPECT_NEAR(o.time, 40 * world.params().walk.half_step, 1e-9);
+}
+
+TEST(WorldTest, WalkingStraightIntoTheBallKicksIt) {
+  World world;
+  world.reset(straight_start(0.05));  // the left foot (robot facing -x: left is -y) lines up
+  StepResult r;
+  int phases = 0;
+  for (; phases < 60; ++phases) {
+    r = world.step({0.12, 0, 0});
+    if (r.events.touched) break;
+  }
+  ASSERT_TRUE(r.events.touched) << "no touch after " << phases << " phases";
+  EXPECT_FALSE(r.events.stepped_on_ball);
+  const Outcome out = world.outcome();
+  EXPECT_GT(out.distance, 0.05);
+  // Kicked towards the goal (-x), roughly straight.
+  EXPECT_LT(std::abs(std::remainder(out.direction - M_PI, 2 * M_PI)), 0.6);
+  EXPECT_LT(out.rest_position.x, 1.5);
+  std::printf("touch after %d phases at t = %.3f s by the %s foot; rolled %.3f m, heading %.1f deg\n",
+              phases + 1, r.events.touch_time, r.events.touch_foot == Foot::kLeft ? "left" : "right",
+              out.distance, out.direction * 180 / M_PI);
+}
+
+TEST(WorldTest, SameInputsGiveTheSameBits) {
+  auto run = [] {
+    World world;
+    world.reset(straight_start(0.03));
+    Observation o;
+    for (int i = 0; i < 30; ++i) o = world.step({0.12, 0.01 * (i % 3), 0.05}).observation;
+    return o;
+  };
+  const Observation a = run(), b = run();
+  EXPECT_EQ(a.ball.x, b.ball.x);
+  EXPECT_EQ(a.ball.y, b.ball.y);
+  EXPECT_EQ(a.robot.x, b.robot.x);
+}
+
+TEST(WorldTest, BadInputIsRejectedAndChangesNothing) {
+  World world;
+  EXPECT_THROW(world.step({0.1, 0, 0}), std::logic_error);
+  EXPECT_THROW(world.reset({{NAN, 0, 0}, 1.5, 0, 0, 0}), std::invalid_argument);
+  world.reset(straight_start());
+  const Observation before = world.step({0.05, 0, 0}).observation;
+  EXPECT_THROW(world.step({0, NAN, 0}), std::invalid_argument);
+  const StepResult after = world.step({0.05, 0, 0});
+  EXPECT_NEAR(after.observation.time, before.time + world.params().walk.half_step, 1e-9);
+  EXPECT_THROW(world.outcome(), std::logic_error);  // nothing touched
+}
+
+TEST(WorldTest, LeavingTheFieldIsAnEvent) {
+  World world;
+  world.reset({{8.9, 0, 0}, 1.5, 0, 0, 0});  // robot near the far end, walking out
+  bool off = false;
+  for (int i = 0; i < 60 && !off; ++i) off = world.step({0.12, 0, 0}).events.robot_off_field;
+  EXPECT_TRUE(off);
+}
+
+}  // namespace
+}  // namespace fsrl::sim
