@@ -33,9 +33,11 @@ struct BallParams {
   double foot_friction = 0.5;
   double stribeck_velocity = 0.01;     ///< [m/s]
   double slip_regularisation = 1e-3;   ///< [m/s] below which friction fades linearly
-  /// Rolling resistance coefficient: torque mu_r r F_n against rolling. 0.05 gives a rolling
-  /// deceleration of about 0.35 m/s^2 for a solid ball (B-Human's ball model).
-  double rolling_resistance = 0.05;
+  /// Rolling resistance coefficient: torque mu_r r F_n against rolling; the rolling deceleration
+  /// is mu_r g / (1 + inertia_factor). 0.017 (0.12 m/s^2) is calibrated so that the best
+  /// straight kick at full speed rolls about 1.5 m, the paper's task (docs/simulator.md);
+  /// B-Human's real-carpet estimate, 0.35 m/s^2 (mu_r 0.05), gives 0.45 m.
+  double rolling_resistance = 0.017;
 };
 
 struct FieldParams {
