@@ -1,6 +1,7 @@
 # The simulated world: the walk engine (pure kinematics) and the Simbody world built on it.
 # No Lua, no trainer code.
-add_library(fsrl_sim STATIC src/kick_sweep.cc src/walk_engine.cc src/world.cc)
+add_library(fsrl_sim STATIC src/kick_sweep.cc src/top_down_svg.cc src/walk_engine.cc
+            src/world.cc)
 target_include_directories(fsrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(fsrl_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 target_link_libraries(fsrl_sim PRIVATE ${Simbody_LIBRARIES} fsrl_warnings)
@@ -8,3 +9,7 @@ target_link_libraries(fsrl_sim PRIVATE ${Simbody_LIBRARIES} fsrl_warnings)
 # rewritten comparisons of C++20): this library is built as C++17; its own headers are C++17.
 set_target_properties(fsrl_sim PROPERTIES CXX_STANDARD 17)
 target_compile_features(fsrl_sim PUBLIC cxx_std_17)
+
+add_executable(fsrl_sim_cli cli/main.cc)
+set_target_properties(fsrl_sim_cli PROPERTIES OUTPUT_NAME fsrl-sim CXX_STANDARD 17)
+target_link_libraries(fsrl_sim_cli PRIVATE fsrl_sim CLI11::CLI11 fsrl_warnings)

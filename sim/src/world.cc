@@ -41,6 +41,7 @@ struct World::Impl {
   SimTK::State state;  // scratch for resets; the live state is integrator->getState()
   bool started = false;
   EpisodeStart start;
+  std::function<void(const Observation&)> trace;
 
   explicit Impl(const WorldParams& p);
   FootState prescribed(int which, double t) const;
@@ -273,6 +274,7 @@ StepResult World::step(const WalkCommand& command) {
     t = std::min(end, t + params_.report_interval);
     w.integrator->stepTo(t);
     const Observation o = w.observe();
+    if (w.trace) w.trace(o);
     const double half_l = params_.field.carpet_length / 2, half_w = params_.field.carpet_width / 2;
     // The field's frame: the target goal line at x = 0, the field towards +x.
     const double cx = params_.field.length / 2;
@@ -299,6 +301,10 @@ StepResult World::step(const WalkCommand& command) {
   return r;
 }
 
+void World::set_trace(std::function<void(const Observation&)> trace) {
+  impl_->trace = std::move(trace);
+}
+
 Outcome World::outcome(double max_time) {
   Impl& w = *impl_;
   if (!w.started || !w.touched) throw std::logic_error("World::outcome without a touch");
@@ -309,6 +315,7 @@ Outcome World::outcome(double max_time) {
   for (double t = w.integrator->getState().getTime(); t < until;) {
     t = std::min(until, t + 0.02);
     w.integrator->stepTo(t);
+    if (w.trace) w.trace(w.observe());
     const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator->getState());
     if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
   }

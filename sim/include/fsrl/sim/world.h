@@ -5,12 +5,13 @@
 /// positions, velocities and accelerations), and a free ball with Hunt-Crossley contact,
 /// regularised Stribeck friction and rolling resistance against the ground and both feet.
 ///
-/// Status (see docs/simulator.md): the world, episodes and events work; the calibration of the
-/// kick distance, the fast path around the touch and the top-down picture are not built yet.
+/// Status (see docs/simulator.md): the world, episodes, events and the calibration work; the
+/// fast path around the touch is not built yet.
 ///
 /// Determinism: the same parameters, reset and commands give the same results bit for bit on
 /// the same build. Thread safety: one World per thread. Not real-time: this is the trainer's.
 
+#include <functional>
 #include <memory>
 #include <stdexcept>
 
@@ -119,6 +120,10 @@ class World {
   Outcome outcome(double max_time = 30.0);
 
   const WorldParams& params() const { return params_; }
+
+  /// Called with the observation at every report interval of step() and outcome(), e.g. to draw
+  /// an episode. Empty: no tracing.
+  void set_trace(std::function<void(const Observation&)> trace);
 
   struct Impl;  ///< opaque: the Simbody system (public only so its callbacks can name it)
 
