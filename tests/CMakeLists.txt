@@ -51,6 +51,12 @@ target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock 
                       fsrl_warnings)
 gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# Full integration as the reference for the fast path: slow, so not run in sanitizer builds.
+add_executable(fsrl_sim_fast_path_test sim/fast_path_test.cc)
+target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTest::gtest_main
+                      fsrl_warnings)
+gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
+
 # Concurrency: hot-swap under load. Also built under ThreadSanitizer (FSRL_SANITIZE=thread).
 add_executable(fsrl_concurrency_tests runtime/policy_slot_test.cc)
 target_link_libraries(fsrl_concurrency_tests PRIVATE fsrl_test_util GTest::gtest_main)

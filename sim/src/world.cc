@@ -30,6 +30,7 @@ struct World::Impl {
   mutable double touch_time = 0;
   mutable Foot touch_foot = Foot::kLeft;
   bool ignore_feet = false;
+  bool ignore_phase_end = false;  // outcome(): the feet rest after the last phase
   Vec3d touch_position;
 
   SimTK::MultibodySystem system;
@@ -40,12 +41,15 @@ struct World::Impl {
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
   SimTK::State state;  // scratch for resets; the live state is integrator->getState()
   bool started = false;
+  bool ball_asleep = true;  // resting since the reset, never touched
   EpisodeStart start;
   std::function<void(const Observation&)> trace;
 
   explicit Impl(const WorldParams& p);
   FootState prescribed(int which, double t) const;
   Observation observe() const;
+  bool foot_can_reach_ball(double half_step, double radius) const;
+  void restart_at(double time);
 };
 
 namespace {
@@ -133,6 +137,10 @@ class BallContact : public SimTK::Force::Custom::Implementation {
     const Vec3 foot_point_velocity = body.findStationVelocityInGround(s, closest);
     contact(n, depth, v + w % (-p_.radius * n), foot_point_velocity, p_.foot_dissipation,
             p_.foot_friction, p_.foot_friction, force, torque, w, false);
+    if (s.getTime() > world_->phase_start + world_->engine->params().half_step + 1e-9 &&
+        !world_->ignore_phase_end) {
+      return;  // not this phase (only a trial state can get here)
+    }
     if (!world_->touched || s.getTime() < world_->touch_time) {
       world_->touched = true;
       world_->touch_time = s.getTime();
@@ -215,6 +223,38 @@ Observation World::Impl::observe() const {
   return o;
 }
 
+// Whether a foot box comes within reach of the ball during the current phase, from the walk
+// engine's analytic trajectory sampled 32 times; the margin covers the foot's travel between
+// samples (at most 4 mm) and the ball's sag.
+bool World::Impl::foot_can_reach_ball(double half_step, double radius) const {
+  const Vec3 c = ball.getBodyOriginLocation(integrator->getState());
+  constexpr int kSamples = 32;
+  constexpr double kMargin = 0.01;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = half_step * k / kSamples;
+    for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
+      const FootState f = engine->foot(foot, t);
+      const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
+      const double cs = std::cos(f.pose.theta), sn = std::sin(f.pose.theta);
+      const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
+      Vec3 gap;
+      for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
+      if (gap.norm() < radius + kMargin) return true;
+    }
+  }
+  return false;
+}
+
+// Puts the live state at `time` (the ball as it is, at rest) and restarts the integrator there.
+void World::Impl::restart_at(double time) {
+  SimTK::State s = integrator->getState();
+  s.setTime(time);
+  ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
+  system.realize(s, SimTK::Stage::Time);
+  system.prescribe(s);
+  integrator->initialize(s);
+}
+
 World::World(const WorldParams& params) : params_(params) {
   params_.walk.validate();
   const BallParams& b = params_.ball;
@@ -238,6 +278,8 @@ Observation World::reset(const EpisodeStart& s) {
   w.phase_start = 0;
   w.touched = w.stepped_on = false;
   w.ignore_feet = false;
+  w.ignore_phase_end = false;
+  w.ball_asleep = true;
   w.state = w.system.getDefaultState();
   w.state.setTime(0);
   w.system.realizeModel(w.state);
@@ -250,6 +292,9 @@ Observation World::reset(const EpisodeStart& s) {
   w.system.prescribe(w.state);
   w.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(w.system);
   w.integrator->setAccuracy(params_.accuracy);
+  // Never step past a report time and interpolate back: trial states beyond a phase's end would
+  // see the feet where the next phase has not put them, and register touches that never happen.
+  w.integrator->setAllowInterpolation(false);
   w.integrator->initialize(w.state);
   w.started = true;
   return w.observe();
@@ -270,10 +315,25 @@ StepResult World::step(const WalkCommand& command) {
   const bool touched_before = w.touched;
   const double T = params_.walk.half_step;
   const double end = w.phase_start + T;
+  // Fast path: a resting ball out of every foot's reach does not move this phase.
+  const bool skip = params_.fast_path && w.ball_asleep &&
+                    !w.foot_can_reach_ball(T, params_.ball.radius);
+  Vec3d ball_before = w.observe().ball;
   for (double t = w.phase_start; t < end - 1e-12;) {
     t = std::min(end, t + params_.report_interval);
-    w.integrator->stepTo(t);
-    const Observation o = w.observe();
+    Observation o;
+    if (skip) {
+      o = w.observe();  // the ball as it rests; the robot where the walk engine has it at t
+      const double tp = t - w.phase_start;
+      o.robot = w.engine->body(tp).pose;
+      o.left_foot = w.engine->foot(Foot::kLeft, tp).pose;
+      o.right_foot = w.engine->foot(Foot::kRight, tp).pose;
+      o.phase_time = tp;
+      o.time = t;
+    } else {
+      w.integrator->stepTo(t);
+      o = w.observe();
+    }
     if (w.trace) w.trace(o);
     const double half_l = params_.field.carpet_length / 2, half_w = params_.field.carpet_width / 2;
     // The field's frame: the target goal line at x = 0, the field towards +x.
@@ -283,20 +343,24 @@ StepResult World::step(const WalkCommand& command) {
     r.events.ball_off_field = r.events.ball_off_field ||
                               std::abs(o.ball.x - cx) > params_.field.length / 2 ||
                               std::abs(o.ball.y) > params_.field.width / 2;
+    if (w.touched && !touched_before && !r.events.touched) {
+      r.events.touched = true;
+      w.touch_position = ball_before;  // the resting ball, just before the foot met it
+    }
     if (w.touched) {
       const double speed = std::hypot(o.ball_velocity.x, o.ball_velocity.y);
       r.events.ball_at_rest = speed < params_.rest_speed && o.time > w.touch_time + 0.05;
     }
+    ball_before = o.ball;
   }
-  if (w.touched && !touched_before) {
-    r.events.touched = true;
+  if (skip) w.restart_at(end);
+  if (w.touched) w.ball_asleep = false;
+  if (r.events.touched) {
     r.events.touch_foot = w.touch_foot;
     r.events.touch_time = w.touch_time;
-    w.touch_position = r.observation.ball;
   }
   r.events.stepped_on_ball = w.stepped_on;
   r.observation = w.observe();
-  if (r.events.touched) w.touch_position = r.observation.ball;
   r.events.timeout = r.observation.time >= params_.timeout;
   return r;
 }
@@ -311,13 +375,35 @@ Outcome World::outcome(double max_time) {
   Outcome out;
   out.touch_position = w.touch_position;
   // The feet hold their last poses (the phase clock runs past the phase: they stay still).
+  w.ignore_phase_end = true;
+  const BallParams& b = params_.ball;
   const double until = w.integrator->getState().getTime() + max_time;
   for (double t = w.integrator->getState().getTime(); t < until;) {
     t = std::min(until, t + 0.02);
     w.integrator->stepTo(t);
     if (w.trace) w.trace(w.observe());
-    const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator->getState());
-    if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
+    const SimTK::State& now = w.integrator->getState();
+    const Vec3 v = w.ball.getBodyOriginVelocity(now);
+    const double speed = std::hypot(v[0], v[1]);
+    if (speed < params_.rest_speed) break;
+    if (!params_.fast_path) continue;
+    // Fast path: once the ball rolls without slip on the carpet, clear of the feet, only rolling
+    // resistance acts: a constant deceleration mu_r g / (1 + I / (m r^2)) along a straight line.
+    const Vec3 c = w.ball.getBodyOriginLocation(now);
+    const Vec3 om = w.ball.getBodyAngularVelocity(now);
+    const Vec3 slip = v + om % Vec3(0, 0, -b.radius);
+    const bool on_carpet = c[2] < b.radius && std::abs(v[2]) < 0.01;
+    const bool clear = !w.foot_can_reach_ball(0.0, b.radius);
+    if (on_carpet && clear && slip.norm() < 0.005) {
+      const double a = b.rolling_resistance * 9.81 / (1.0 + b.inertia_factor);
+      const double travel = (speed * speed - params_.rest_speed * params_.rest_speed) / (2.0 * a);
+      out.rest_position = {c[0] + v[0] / speed * travel, c[1] + v[1] / speed * travel, c[2]};
+      const double dx = out.rest_position.x - out.touch_position.x;
+      const double dy = out.rest_position.y - out.touch_position.y;
+      out.distance = std::hypot(dx, dy);
+      out.direction = std::atan2(dy, dx);
+      return out;
+    }
   }
   const Vec3 c = w.ball.getBodyOriginLocation(w.integrator->getState());
   out.rest_position = {c[0], c[1], c[2]};

@@ -5,8 +5,7 @@
 /// positions, velocities and accelerations), and a free ball with Hunt-Crossley contact,
 /// regularised Stribeck friction and rolling resistance against the ground and both feet.
 ///
-/// Status (see docs/simulator.md): the world, episodes, events and the calibration work; the
-/// fast path around the touch is not built yet.
+/// See docs/simulator.md for the model, the calibration and the fast path.
 ///
 /// Determinism: the same parameters, reset and commands give the same results bit for bit on
 /// the same build. Thread safety: one World per thread. Not real-time: this is the trainer's.
@@ -56,6 +55,10 @@ struct WorldParams {
   double report_interval = 0.005;  ///< events are checked this often [s]
   double timeout = 200.0;          ///< episode time limit [s]
   double rest_speed = 0.005;       ///< the ball is at rest below this speed [m/s]
+  /// Fast path (docs/simulator.md): a resting ball that no foot can reach during a phase is not
+  /// integrated (the phase is advanced analytically), and the roll-out is extrapolated once the
+  /// ball rolls without slip. false: integrate everything (the reference).
+  bool fast_path = true;
 };
 
 struct EpisodeStart {
