@@ -42,13 +42,36 @@ struct World::Impl {
   SimTK::State state;  // scratch for resets; the live state is integrator->getState()
   bool started = false;
   bool ball_asleep = true;  // resting since the reset, never touched
+  // Simulated time. While phases are skipped the integrator's state stays behind; it is moved
+  // to `clock` only when a phase needs integrating again.
+  double clock = 0;
   EpisodeStart start;
   std::function<void(const Observation&)> trace;
+  double phase_length = 0;  // the walk's half-step
 
   explicit Impl(const WorldParams& p);
   FootState prescribed(int which, double t) const;
   Observation observe() const;
-  bool foot_can_reach_ball(double half_step, double radius) const;
+  // The robot at `time` (analytic), the ball as the integrator's state has it.
+  Observation observe_at(double time) const;
+  // Fast path, after a touch: the ball rolls without slip along a line, clear of the feet, so
+  // only rolling resistance acts and its motion is analytic.
+  struct Roll {
+    bool on = false;
+    double t0 = 0, v0 = 0, decel = 0;
+    Vec3 p0, dir;
+  };
+  Roll roll;
+  // Ball centre and velocity at `time`: analytic while rolling, else the integrator's state.
+  void ball_at(double time, Vec3& position, Vec3& velocity) const;
+  // The earliest time into the current phase, from `from` on (a sample of the analytic foot and
+  // ball paths, one sample early), at which a foot can reach the ball; negative if none can.
+  double first_reach(double half_step, double radius, double from = 0) const;
+  // If the integrated ball now rolls without slip on the carpet and no foot can reach it for
+  // the rest of the phase, switches to the analytic roll and returns true.
+  bool try_start_roll(const BallParams& b);
+  // Puts the analytic ball into Simbody at `time` (rolling without slip) and restarts there.
+  void end_roll(double time, double radius);
   void restart_at(double time);
 };
 
@@ -204,34 +227,49 @@ FootState World::Impl::prescribed(int which, double t) const {
   return f;
 }
 
-Observation World::Impl::observe() const {
+Observation World::Impl::observe() const { return observe_at(integrator->getState().getTime()); }
+
+Observation World::Impl::observe_at(double time) const {
   Observation o;
-  const SimTK::State& now = integrator->getState();  // realized by the integrator
-  const double t_phase = now.getTime() - phase_start;
+  const double t_phase = time - phase_start;
   o.robot = engine->body(std::min(t_phase, engine->params().half_step)).pose;
   o.left_foot = engine->foot(Foot::kLeft, t_phase).pose;
   o.right_foot = engine->foot(Foot::kRight, t_phase).pose;
-  const Vec3 c = ball.getBodyOriginLocation(now);
-  const Vec3 v = ball.getBodyOriginVelocity(now);
+  Vec3 c, v;
+  ball_at(time, c, v);
   o.ball = {c[0], c[1], c[2]};
   o.ball_velocity = {v[0], v[1], v[2]};
   o.phase_type = engine->phase_type();
   o.phase_time = t_phase;
-  o.time = now.getTime();
+  o.time = time;
   o.target_x = start.target_x;
   o.target_y = start.target_y;
   return o;
 }
 
-// Whether a foot box comes within reach of the ball during the current phase, from the walk
+// When a foot box first comes within reach of the ball during the current phase, from the walk
 // engine's analytic trajectory sampled 32 times; the margin covers the foot's travel between
 // samples (at most 4 mm) and the ball's sag.
-bool World::Impl::foot_can_reach_ball(double half_step, double radius) const {
-  const Vec3 c = ball.getBodyOriginLocation(integrator->getState());
+void World::Impl::ball_at(double time, Vec3& position, Vec3& velocity) const {
+  if (!roll.on) {
+    position = ball.getBodyOriginLocation(integrator->getState());
+    velocity = ball.getBodyOriginVelocity(integrator->getState());
+    return;
+  }
+  const double tau = std::max(0.0, time - roll.t0);
+  const double stop = roll.v0 / roll.decel;
+  const double tc = std::min(tau, stop);
+  position = roll.p0 + roll.dir * (roll.v0 * tc - 0.5 * roll.decel * tc * tc);
+  velocity = roll.dir * std::max(0.0, roll.v0 - roll.decel * tau);
+}
+
+double World::Impl::first_reach(double half_step, double radius, double from) const {
   constexpr int kSamples = 32;
   constexpr double kMargin = 0.01;
   for (int k = 0; k <= kSamples; ++k) {
-    const double t = half_step * k / kSamples;
+    const double t = from + (half_step - from) * k / kSamples;
+    Vec3 c, unused;
+    ball_at(phase_start + t, c, unused);
     for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
       const FootState f = engine->foot(foot, t);
       const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
@@ -239,17 +277,53 @@ bool World::Impl::foot_can_reach_ball(double half_step, double radius) const {
       const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
       Vec3 gap;
       for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
-      if (gap.norm() < radius + kMargin) return true;
+      if (gap.norm() < radius + kMargin) {
+        return from + (half_step - from) * std::max(0, k - 1) / kSamples;
+      }
     }
   }
-  return false;
+  return -1.0;
 }
 
-// Puts the live state at `time` (the ball as it is, at rest) and restarts the integrator there.
-void World::Impl::restart_at(double time) {
+bool World::Impl::try_start_roll(const BallParams& b) {
+  const SimTK::State& now = integrator->getState();
+  const Vec3 c = ball.getBodyOriginLocation(now);
+  const Vec3 v = ball.getBodyOriginVelocity(now);
+  const Vec3 om = ball.getBodyAngularVelocity(now);
+  const double speed = std::hypot(v[0], v[1]);
+  const Vec3 slip = v + om % Vec3(0, 0, -b.radius);
+  if (!(c[2] < b.radius && std::abs(v[2]) < 0.01 && slip.norm() < 0.005 && speed > 0)) return false;
+  roll = {true, now.getTime(), speed, b.rolling_resistance * 9.81 / (1.0 + b.inertia_factor), c,
+          Vec3(v[0] / speed, v[1] / speed, 0)};
+  // Clear of the feet for the rest of this phase (the feet hold still after the last one)?
+  if (first_reach(phase_length, b.radius, std::min(phase_length, now.getTime() - phase_start)) >= 0) {
+    roll.on = false;
+  }
+  return roll.on;
+}
+
+void World::Impl::end_roll(double time, double radius) {
+  Vec3 c, v;
+  ball_at(time, c, v);
+  roll.on = false;
   SimTK::State s = integrator->getState();
   s.setTime(time);
-  ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
+  ball.setQToFitTranslation(s, c);
+  // Rolling without slip: v + w x (-r z) = 0.
+  ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(-v[1] / radius, v[0] / radius, 0), v));
+  system.realize(s, SimTK::Stage::Time);
+  system.prescribe(s);
+  integrator->initialize(s);
+}
+
+// Puts the live state at `time` with the prescribed motion of the current phase and restarts the
+// integrator there. A ball that was left asleep is put at rest exactly.
+void World::Impl::restart_at(double time) {
+  SimTK::State s = integrator->getState();
+  if (s.getTime() != time) {
+    s.setTime(time);
+    ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
+  }
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
   integrator->initialize(s);
@@ -280,6 +354,9 @@ Observation World::reset(const EpisodeStart& s) {
   w.ignore_feet = false;
   w.ignore_phase_end = false;
   w.ball_asleep = true;
+  w.clock = 0;
+  w.roll.on = false;
+  w.phase_length = params_.walk.half_step;
   w.state = w.system.getDefaultState();
   w.state.setTime(0);
   w.system.realizeModel(w.state);
@@ -305,36 +382,25 @@ StepResult World::step(const WalkCommand& command) {
   if (!w.started) throw std::logic_error("World::step before reset");
   StepResult r;
   r.command = w.engine->begin_phase(command);  // throws for a non-finite command, unchanged
-  // A new phase: the prescribed velocities jump. Re-prescribe and restart the integrator there.
-  SimTK::State s = w.integrator->getState();
-  w.phase_start = s.getTime();
-  s.invalidateAllCacheAtOrAbove(SimTK::Stage::Time);
-  w.system.realize(s, SimTK::Stage::Time);
-  w.system.prescribe(s);
-  w.integrator->initialize(s);
+  w.phase_start = w.clock;
   const bool touched_before = w.touched;
   const double T = params_.walk.half_step;
   const double end = w.phase_start + T;
-  // Fast path: a resting ball out of every foot's reach does not move this phase.
-  const bool skip = params_.fast_path && w.ball_asleep &&
-                    !w.foot_can_reach_ball(T, params_.ball.radius);
-  Vec3d ball_before = w.observe().ball;
-  for (double t = w.phase_start; t < end - 1e-12;) {
-    t = std::min(end, t + params_.report_interval);
-    Observation o;
-    if (skip) {
-      o = w.observe();  // the ball as it rests; the robot where the walk engine has it at t
-      const double tp = t - w.phase_start;
-      o.robot = w.engine->body(tp).pose;
-      o.left_foot = w.engine->foot(Foot::kLeft, tp).pose;
-      o.right_foot = w.engine->foot(Foot::kRight, tp).pose;
-      o.phase_time = tp;
-      o.time = t;
-    } else {
-      w.integrator->stepTo(t);
-      o = w.observe();
-    }
-    if (w.trace) w.trace(o);
+  // Fast path: a resting ball does not move until a foot can reach it; if none can this phase,
+  // nothing is integrated, else integration starts where the feet first come within reach.
+  double integrate_from = 0;
+  if (params_.fast_path && (w.ball_asleep || w.roll.on)) {
+    integrate_from = w.first_reach(T, params_.ball.radius);
+  }
+  const bool skip = integrate_from < 0;
+  if (!skip && w.roll.on) {
+    w.end_roll(w.phase_start + integrate_from, params_.ball.radius);  // a foot may meet it
+  } else if (!skip) {
+    // The prescribed velocities jump at a phase boundary: re-prescribe and restart the
+    // integrator (also catching up with what was skipped).
+    w.restart_at(w.phase_start + integrate_from);
+  }
+  auto check_field = [&](const Observation& o) {
     const double half_l = params_.field.carpet_length / 2, half_w = params_.field.carpet_width / 2;
     // The field's frame: the target goal line at x = 0, the field towards +x.
     const double cx = params_.field.length / 2;
@@ -343,6 +409,19 @@ StepResult World::step(const WalkCommand& command) {
     r.events.ball_off_field = r.events.ball_off_field ||
                               std::abs(o.ball.x - cx) > params_.field.length / 2 ||
                               std::abs(o.ball.y) > params_.field.width / 2;
+  };
+  Vec3d ball_before = w.observe_at(w.phase_start).ball;
+  for (double t = w.phase_start; t < end - 1e-12;) {
+    t = std::min(end, t + params_.report_interval);
+    if (skip || w.roll.on || t <= w.phase_start + integrate_from) {
+      // Nothing is integrated: the ball rests or rolls analytically. Events at the phase end.
+      if (w.trace) w.trace(w.observe_at(t));
+      continue;
+    }
+    w.integrator->stepTo(t);
+    const Observation o = w.observe();
+    if (w.trace) w.trace(o);
+    check_field(o);
     if (w.touched && !touched_before && !r.events.touched) {
       r.events.touched = true;
       w.touch_position = ball_before;  // the resting ball, just before the foot met it
@@ -350,17 +429,25 @@ StepResult World::step(const WalkCommand& command) {
     if (w.touched) {
       const double speed = std::hypot(o.ball_velocity.x, o.ball_velocity.y);
       r.events.ball_at_rest = speed < params_.rest_speed && o.time > w.touch_time + 0.05;
+      if (params_.fast_path && w.try_start_roll(params_.ball)) continue;
     }
     ball_before = o.ball;
   }
-  if (skip) w.restart_at(end);
+  w.clock = end;
+  if (skip || w.roll.on) {
+    const Observation o = w.observe_at(end);
+    check_field(o);
+    if (w.touched) {
+      r.events.ball_at_rest = std::hypot(o.ball_velocity.x, o.ball_velocity.y) < params_.rest_speed;
+    }
+  }
   if (w.touched) w.ball_asleep = false;
   if (r.events.touched) {
     r.events.touch_foot = w.touch_foot;
     r.events.touch_time = w.touch_time;
   }
   r.events.stepped_on_ball = w.stepped_on;
-  r.observation = w.observe();
+  r.observation = w.observe_at(w.clock);
   r.events.timeout = r.observation.time >= params_.timeout;
   return r;
 }
@@ -377,33 +464,55 @@ Outcome World::outcome(double max_time) {
   // The feet hold their last poses (the phase clock runs past the phase: they stay still).
   w.ignore_phase_end = true;
   const BallParams& b = params_.ball;
+  auto analytic_rest = [&] {
+    const Impl::Roll& roll = w.roll;
+    const double travel = (roll.v0 * roll.v0 - params_.rest_speed * params_.rest_speed) / (2.0 * roll.decel);
+    const Vec3 c = roll.p0 + roll.dir * std::max(0.0, travel);
+    out.rest_position = {c[0], c[1], c[2]};
+    const double dx = out.rest_position.x - out.touch_position.x;
+    const double dy = out.rest_position.y - out.touch_position.y;
+    out.distance = std::hypot(dx, dy);
+    out.direction = std::atan2(dy, dx);
+    return out;
+  };
+  // Fast path: a ball that rolls freely and can never reach the resting feet again stops where
+  // the analytic roll says. (In the phase clock, the feet rest at the end of the last phase.)
+  auto path_clear = [&] {
+    const double saved = w.phase_start;
+    w.phase_start = w.clock - w.phase_length;  // feet sampled at their last phase's end pose
+    const Impl::Roll saved_roll = w.roll;
+    bool clear = true;
+    const double stop = w.roll.v0 / w.roll.decel;
+    for (int k = 0; k <= 64 && clear; ++k) {
+      Vec3 c, unused;
+      w.ball_at(w.roll.t0 + stop * k / 64, c, unused);
+      for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
+        const FootState f = w.engine->foot(foot, w.phase_length);
+        const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
+        const double cs = std::cos(f.pose.theta), sn = std::sin(f.pose.theta);
+        const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
+        Vec3 gap;
+        for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
+        if (gap.norm() < b.radius + 0.01) clear = false;
+      }
+    }
+    w.roll = saved_roll;
+    w.phase_start = saved;
+    return clear;
+  };
+  if (params_.fast_path && w.roll.on) {
+    if (path_clear()) return analytic_rest();
+    w.end_roll(w.clock, b.radius);
+  }
   const double until = w.integrator->getState().getTime() + max_time;
   for (double t = w.integrator->getState().getTime(); t < until;) {
     t = std::min(until, t + 0.02);
     w.integrator->stepTo(t);
     if (w.trace) w.trace(w.observe());
-    const SimTK::State& now = w.integrator->getState();
-    const Vec3 v = w.ball.getBodyOriginVelocity(now);
-    const double speed = std::hypot(v[0], v[1]);
-    if (speed < params_.rest_speed) break;
-    if (!params_.fast_path) continue;
-    // Fast path: once the ball rolls without slip on the carpet, clear of the feet, only rolling
-    // resistance acts: a constant deceleration mu_r g / (1 + I / (m r^2)) along a straight line.
-    const Vec3 c = w.ball.getBodyOriginLocation(now);
-    const Vec3 om = w.ball.getBodyAngularVelocity(now);
-    const Vec3 slip = v + om % Vec3(0, 0, -b.radius);
-    const bool on_carpet = c[2] < b.radius && std::abs(v[2]) < 0.01;
-    const bool clear = !w.foot_can_reach_ball(0.0, b.radius);
-    if (on_carpet && clear && slip.norm() < 0.005) {
-      const double a = b.rolling_resistance * 9.81 / (1.0 + b.inertia_factor);
-      const double travel = (speed * speed - params_.rest_speed * params_.rest_speed) / (2.0 * a);
-      out.rest_position = {c[0] + v[0] / speed * travel, c[1] + v[1] / speed * travel, c[2]};
-      const double dx = out.rest_position.x - out.touch_position.x;
-      const double dy = out.rest_position.y - out.touch_position.y;
-      out.distance = std::hypot(dx, dy);
-      out.direction = std::atan2(dy, dx);
-      return out;
-    }
+    const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator->getState());
+    if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
+    if (params_.fast_path && w.try_start_roll(b) && path_clear()) return analytic_rest();
+    w.roll.on = false;
   }
   const Vec3 c = w.ball.getBodyOriginLocation(w.integrator->getState());
   out.rest_position = {c[0], c[1], c[2]};
