@@ -19,6 +19,21 @@ void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
 }
 
+// Distance from a point (the ball's centre) to a foot's collision box, from the walk engine's
+// pose of that foot (sole centre, height and yaw).
+double gap_to_foot(const Vec3& c, const FootState& f) {
+  const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
+  const double cs = std::cos(f.pose.theta), sn = std::sin(f.pose.theta);
+  const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
+  Vec3 gap;
+  for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
+  return gap.norm();
+}
+
+// Added to the ball's radius when deciding whether a foot can reach it: covers the foot's
+// travel between two samples of its path (at most 4 mm) and the ball's sag.
+constexpr double kReachMargin = 0.01;
+
 }  // namespace
 
 struct World::Impl {
@@ -265,19 +280,12 @@ void World::Impl::ball_at(double time, Vec3& position, Vec3& velocity) const {
 
 double World::Impl::first_reach(double half_step, double radius, double from) const {
   constexpr int kSamples = 32;
-  constexpr double kMargin = 0.01;
   for (int k = 0; k <= kSamples; ++k) {
     const double t = from + (half_step - from) * k / kSamples;
     Vec3 c, unused;
     ball_at(phase_start + t, c, unused);
     for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
-      const FootState f = engine->foot(foot, t);
-      const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
-      const double cs = std::cos(f.pose.theta), sn = std::sin(f.pose.theta);
-      const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
-      Vec3 gap;
-      for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
-      if (gap.norm() < radius + kMargin) {
+      if (gap_to_foot(c, engine->foot(foot, t)) < radius + kReachMargin) {
         return from + (half_step - from) * std::max(0, k - 1) / kSamples;
       }
     }
@@ -478,27 +486,17 @@ Outcome World::outcome(double max_time) {
   // Fast path: a ball that rolls freely and can never reach the resting feet again stops where
   // the analytic roll says. (In the phase clock, the feet rest at the end of the last phase.)
   auto path_clear = [&] {
-    const double saved = w.phase_start;
-    w.phase_start = w.clock - w.phase_length;  // feet sampled at their last phase's end pose
-    const Impl::Roll saved_roll = w.roll;
-    bool clear = true;
     const double stop = w.roll.v0 / w.roll.decel;
-    for (int k = 0; k <= 64 && clear; ++k) {
+    for (int k = 0; k <= 64; ++k) {
       Vec3 c, unused;
       w.ball_at(w.roll.t0 + stop * k / 64, c, unused);
       for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
-        const FootState f = w.engine->foot(foot, w.phase_length);
-        const double dx = c[0] - f.pose.x, dy = c[1] - f.pose.y;
-        const double cs = std::cos(f.pose.theta), sn = std::sin(f.pose.theta);
-        const Vec3 local(cs * dx + sn * dy, -sn * dx + cs * dy, c[2] - (f.z + kFootHalf[2]));
-        Vec3 gap;
-        for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
-        if (gap.norm() < b.radius + 0.01) clear = false;
+        if (gap_to_foot(c, w.engine->foot(foot, w.phase_length)) < b.radius + kReachMargin) {
+          return false;
+        }
       }
     }
-    w.roll = saved_roll;
-    w.phase_start = saved;
-    return clear;
+    return true;
   };
   if (params_.fast_path && w.roll.on) {
     if (path_clear()) return analytic_rest();
