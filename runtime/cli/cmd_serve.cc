@@ -64,7 +64,7 @@ class Server {
 
   // Loads the initial model (with a dropped plugin of its kernel, if the plugins folder has one).
   void start() {
-    const std::string plugin = plugin_for(read_model_file(args_.model).basis.kernel);
+    const std::string plugin = plugin_for(read_kernel_isolated(args_.model));
     slot_ = std::make_unique<PolicySlot>(load_untrusted(args_.model, plugin, options_), 4);
     deployment_.model_path = args_.model;
     deployment_.plugin_path = plugin;
