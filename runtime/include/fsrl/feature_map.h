@@ -2,8 +2,9 @@
 /// @file
 /// From a state to its sparse feature vector (the paper's equation 3): the separable product of
 /// 1-D kernels, one per continuous dimension, times a one-hot indicator per discrete dimension.
-/// Only features whose product is non-zero are produced; with a finite-support kernel of width
-/// 3 spacings that is at most 3 per continuous dimension (27 for the paper's layout).
+/// Only the features that can be non-zero are produced: a fixed window of cores per continuous
+/// dimension (3 for a finite-support kernel of width 3 spacings, so 27 for the paper's layout;
+/// a core of the window outside the kernel's support gets value 0).
 ///
 /// Feature index: row-major over the state dimensions in their declared order, the last varying
 /// fastest. Normalised bases divide each dimension's 1-D values by their sum, which makes the
