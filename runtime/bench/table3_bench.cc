@@ -15,6 +15,8 @@
 // Run: build/bin/fsrl_bench_table3   (prints Google Benchmark results, then the table)
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
 #include <Eigen/Core>
 #include <cstdio>
 #include <map>
@@ -167,6 +169,8 @@ void BM_DenseGaussian(benchmark::State& st, Decomposition dec, bool one_phase) {
 // Collects the median of each benchmark for the summary table.
 class MedianCollector : public benchmark::ConsoleReporter {
  public:
+  // Colour only on a terminal (a log or a pipe gets plain text).
+  MedianCollector() : ConsoleReporter(isatty(1) ? OO_Defaults : OO_Tabular) {}
   std::map<std::string, double> median_ns;
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
