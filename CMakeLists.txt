@@ -61,10 +61,12 @@ find_package(Lua 5.3 EXACT REQUIRED)
 find_package(Simbody REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_subdirectory(plugins)
 add_subdirectory(runtime)
 add_subdirectory(sim)
+add_subdirectory(trainer)
 
 if(FSRL_BUILD_TESTS)
   find_package(GTest REQUIRED)

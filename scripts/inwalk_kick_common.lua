@@ -1,0 +1,71 @@
+-- Shared by the in-walk kick scenarios (inwalk_kick.lua, inwalk_kick_base.lua): the geometry of
+-- the ball-pushing state, the paper's reward (equation 5), the episode start of section 5.1 and
+-- the termination rules. Loaded with import "inwalk_kick_common".
+--
+-- Units: the world speaks metres and radians; the state speaks millimetres and degrees.
+
+local M = {}
+
+-- Reward and termination parameters: the paper's Table 2 (K, psi0, alpha0) and its state
+-- ranges as the normalisers of the approach reward.
+M.K, M.psi0, M.alpha0 = 50, 300, 14           -- -, mm, deg
+M.rho_max, M.gamma_max, M.phi_max = 800, 70, 90
+-- Ending an episode by turning away must never pay better than walking on: the failure
+-- penalty is the worst approach reward (-3 per decision) summed forever at gamma = 0.99.
+-- (Not in the paper; the authors' prototype ends such episodes too.)
+M.failure_penalty = -300
+
+local deg = 180 / math.pi
+
+local function wrap(a)  -- to (-180, 180] degrees
+  a = math.fmod(a + 180, 360)
+  if a <= 0 then a = a + 360 end
+  return a - 180
+end
+M.wrap = wrap
+
+-- rho [mm], gamma [deg], phi [deg] of the ball seen from `frame` ({x, y, theta}, metres and
+-- radians), with `target` the kick target. rho: distance to the ball; gamma: bearing of the
+-- ball from the frame's heading; phi: angle between the frame-to-ball line and the
+-- ball-to-target line (0 when frame, ball and target are aligned).
+function M.geometry(frame, ball, target)
+  local dx, dy = ball.x - frame.x, ball.y - frame.y
+  local to_ball = math.atan(dy, dx) * deg
+  local rho = math.sqrt(dx * dx + dy * dy) * 1000
+  local gamma = wrap(to_ball - frame.theta * deg)
+  local phi = wrap(math.atan(target.y - ball.y, target.x - ball.x) * deg - to_ball)
+  return rho, gamma, phi
+end
+
+-- The paper's section 5.1: the ball 1.5 m from the target, the robot 1 m from the ball and
+-- facing it, with |phi| < phi_max.
+function M.reset(rng, world)
+  local ball = { x = 1.5, y = 0.0 }
+  local target = { x = 0.0, y = 0.0 }
+  local phi = rng:uniform(-M.phi_max, M.phi_max) / deg
+  local heading = math.atan(target.y - ball.y, target.x - ball.x) - phi  -- robot -> ball
+  local robot = { x = ball.x - math.cos(heading), y = ball.y - math.sin(heading), theta = heading }
+  return { robot = robot, ball = ball, target = target }
+end
+
+-- Equation 5. On a touch the world gives psi_error [m] and alpha_error [rad].
+function M.reward(rho, gamma, phi, event)
+  if event.touched then
+    return M.K * math.exp(-event.psi_error * 1000 / M.psi0) * math.exp(-event.alpha_error * deg / M.alpha0)
+  end
+  if M.failed(gamma, phi, event) then return M.failure_penalty end
+  return -(rho / M.rho_max + math.abs(phi) / M.phi_max + math.abs(gamma) / M.gamma_max)
+end
+
+-- Episodes end on a touch or when the kick is lost: off the field, a foot on the ball, or (the
+-- authors' prototype) the robot turned away from the ball or walked around it.
+function M.failed(gamma, phi, event)
+  return event.robot_off_field or event.ball_off_field or event.stepped_on_ball
+      or math.abs(gamma) > 120 or math.abs(phi) > 160
+end
+
+function M.terminal(gamma, phi, event)
+  return event.touched or event.timeout or M.failed(gamma, phi, event)
+end
+
+return M

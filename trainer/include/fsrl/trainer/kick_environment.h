@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// The in-walk kick environment over sim::World. Outputs vx, vy (mm/s or m/s) and vtheta
+/// (deg/s or rad/s). An episode ends at the first touch (the ball's outcome is computed then,
+/// and given to reward() as event.psi_error, event.alpha_error, event.rest, ...) or at the
+/// world's timeout; everything else (off the field, stepping on the ball) is the script's call.
+///
+/// Decision timing: once per gait half-step (period 0), or every `period` seconds. With a fixed
+/// period the walk engine still reads the command once per phase: a phase starting at time T
+/// holds the last decision made at or before T (the Markov violation the paper points out);
+/// the observations of decisions inside a phase are taken while the phase is simulated.
+
+#include <deque>
+
+#include "fsrl/sim/world.h"
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/kick_metrics.h"
+
+namespace fsrl::trainer {
+
+class KickEnvironment final : public Environment {
+ public:
+  explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {});
+  const std::vector<OutputSpec>& outputs() const override { return outputs_; }
+  void describe(TableWriter& world) const override;
+  void reset(TableReader& start) override;
+  void step(std::span<const double> command) override;
+  void observe(TableWriter& obs) const override;
+  void events(TableWriter& event) const override;
+  bool ended() const override { return over_; }
+  std::vector<std::string> metric_names() const override;
+  void metrics(std::span<double> out) const override;
+
+  /// Starts an episode from a checked start (what reset() does after reading the table).
+  void start_reset(const sim::EpisodeStart& start);
+  const sim::Observation& observation() const { return obs_; }
+  const KickMetrics& kick() const { return metrics_; }
+  sim::World& world() { return world_; }
+
+ private:
+  static bool terminal_event(const sim::Events& e);
+  sim::World world_;
+  double period_;
+  std::vector<OutputSpec> outputs_;
+  sim::EpisodeStart start_;
+  sim::Vec3d ball_start_;
+  sim::Observation obs_;
+  sim::Events events_;
+  sim::Outcome outcome_;
+  KickMetrics metrics_;
+  bool over_ = false;
+  double next_decision_ = 0;
+  std::deque<sim::Observation> captured_;
+};
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,171 @@
+// The in-walk kick environment: the Simbody world of sim/ behind the scenario's tables.
+#include <cmath>
+#include <deque>
+
+#include "fsrl/sim/world.h"
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/kick_environment.h"
+#include "fsrl/trainer/kick_metrics.h"
+
+namespace fsrl::trainer {
+namespace {
+
+void pose(TableWriter& parent, const char* key, const sim::Pose2& p) {
+  TableWriter t = parent.child(key);
+  t.number("x", p.x);
+  t.number("y", p.y);
+  t.number("theta", p.theta);
+  t.done();
+}
+
+void vec(TableWriter& parent, const char* key, const sim::Vec3d& v) {
+  TableWriter t = parent.child(key);
+  t.number("x", v.x);
+  t.number("y", v.y);
+  t.number("z", v.z);
+  t.done();
+}
+
+}  // namespace
+
+KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params)
+    : world_(params), period_(decision_period) {
+  outputs_ = {{"vx", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
+              {"vy", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
+              {"vtheta", {{"deg/s", M_PI / 180}, {"rad/s", 1.0}}}};
+  if (period_ > 0) {
+    world_.set_trace([this](const sim::Observation& o) {
+      if (o.time >= next_decision_ - 1e-9) {
+        captured_.push_back(o);
+        next_decision_ += period_;
+      }
+    });
+  }
+}
+
+void KickEnvironment::describe(TableWriter& world) const {
+  const auto& p = world_.params();
+  world.number("field_length", p.field.length);
+  world.number("field_width", p.field.width);
+  world.number("goal_width", kGoalWidth);
+  world.number("ball_radius", p.ball.radius);
+  world.number("half_step", p.walk.half_step);
+  world.number("timeout", p.timeout);
+}
+
+void KickEnvironment::reset(TableReader& start) {
+  sim::EpisodeStart s;
+  {
+    TableReader robot = start.table("robot");
+    s.robot = {robot.number("x"), robot.number("y"), robot.number("theta")};
+    robot.finish();
+  }
+  {
+    TableReader ball = start.table("ball");
+    s.ball_x = ball.number("x");
+    s.ball_y = ball.number("y");
+    ball.finish();
+  }
+  {
+    TableReader target = start.table("target");
+    s.target_x = target.number("x");
+    s.target_y = target.number("y");
+    target.finish();
+  }
+  start_reset(s);
+}
+
+void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
+  captured_.clear();
+  next_decision_ = period_;
+  obs_ = world_.reset(s);  // throws std::invalid_argument for a start it refuses
+  start_ = s;
+  ball_start_ = obs_.ball;
+  events_ = {};
+  metrics_ = no_touch_metrics(ball_start_, s.target_x, s.target_y);
+  outcome_ = {};
+  over_ = false;
+}
+
+void KickEnvironment::step(std::span<const double> command) {
+  const sim::WalkCommand c{command[0], command[1], command[2]};
+  if (period_ > 0 && !captured_.empty()) {  // a decision inside the phase already simulated
+    obs_ = captured_.front();
+    captured_.pop_front();
+    events_ = {};
+    return;
+  }
+  sim::StepResult r = world_.step(c);
+  while (period_ > 0 && captured_.empty() && !terminal_event(r.events)) r = world_.step(c);
+  events_ = r.events;
+  obs_ = r.observation;
+  if (period_ > 0 && !terminal_event(r.events)) {
+    obs_ = captured_.front();
+    captured_.pop_front();
+    events_ = {};
+  } else {
+    captured_.clear();  // the phase ended the episode: later decisions never happen
+  }
+  if (events_.touched) {
+    outcome_ = world_.outcome();
+    metrics_ = kick_metrics(ball_start_, outcome_, start_.target_x, start_.target_y);
+    over_ = true;
+  }
+  if (events_.timeout) over_ = true;
+}
+
+bool KickEnvironment::terminal_event(const sim::Events& e) {
+  return e.touched || e.timeout || e.robot_off_field || e.ball_off_field || e.stepped_on_ball;
+}
+
+void KickEnvironment::observe(TableWriter& obs) const {
+  pose(obs, "robot", obs_.robot);
+  pose(obs, "left_foot", obs_.left_foot);
+  pose(obs, "right_foot", obs_.right_foot);
+  vec(obs, "ball", obs_.ball);
+  vec(obs, "ball_velocity", obs_.ball_velocity);
+  TableWriter t = obs.child("target");
+  t.number("x", obs_.target_x);
+  t.number("y", obs_.target_y);
+  t.done();
+  obs.number("phase_type", obs_.phase_type);
+  obs.number("phase_time", obs_.phase_time);
+  obs.number("time", obs_.time);
+}
+
+void KickEnvironment::events(TableWriter& event) const {
+  event.boolean("touched", events_.touched);
+  if (events_.touched) {
+    event.string("foot", events_.touch_foot == sim::Foot::kLeft ? "left" : "right");
+    event.number("psi_error", metrics_.psi_error);
+    event.number("alpha_error", metrics_.alpha_error);
+    TableWriter rest = event.child("rest");
+    rest.number("x", outcome_.rest_position.x);
+    rest.number("y", outcome_.rest_position.y);
+    rest.done();
+    event.number("direction", outcome_.direction);
+    event.number("distance", outcome_.distance);
+  } else {
+    for (const char* k : {"foot", "psi_error", "alpha_error", "rest", "direction", "distance"}) {
+      event.clear(k);
+    }
+  }
+  event.boolean("stepped_on_ball", events_.stepped_on_ball);
+  event.boolean("robot_off_field", events_.robot_off_field);
+  event.boolean("ball_off_field", events_.ball_off_field);
+  event.boolean("timeout", events_.timeout);
+}
+
+std::vector<std::string> KickEnvironment::metric_names() const {
+  return {"distance_error", "angle_error", "touched", "goal", "sim_time"};
+}
+
+void KickEnvironment::metrics(std::span<double> out) const {
+  out[0] = metrics_.distance_error;
+  out[1] = metrics_.angle_error;
+  out[2] = metrics_.touched ? 1 : 0;
+  out[3] = metrics_.goal ? 1 : 0;
+  out[4] = obs_.time;
+}
+
+}  // namespace fsrl::trainer
