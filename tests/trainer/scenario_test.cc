@@ -1,0 +1,292 @@
+// Scenarios: the paper's two scripts load as declared; every declaration and returned value is
+// checked with the key, file and line in the message; an edited script is picked up at once.
+#include "fsrl/trainer/scenario.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <regex>
+
+#include "fsrl/trainer/kick_environment.h"
+#include "fsrl/trainer/mountain_car_3d.h"
+#include "test_util.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+
+const std::string kScripts = FSRL_SCRIPTS_DIR;
+
+// A complete, valid scenario; tests replace one piece of it.
+const char* kValid = R"(scenario { name = "t", environment = "inwalk_kick" }
+state {
+  continuous { name = "rho", unit = "mm", min = 0, max = 800, cores = 15 },
+  discrete { name = "phaseType", values = 2 },
+}
+agents {
+  agent { name = "vx", unit = "mm/s", min = 0, max = 120, count = 4 },
+  agent { name = "vy", unit = "mm/s", min = -50, max = 50, count = 3 },
+  agent { name = "vtheta", unit = "deg/s", min = -30, max = 30, count = 3 },
+}
+function reset(rng, world)
+  return { robot = { x = 2.5, y = 0, theta = math.pi }, ball = { x = 1.5, y = 0 }, target = { x = 0, y = 0 } }
+end
+function features(obs) return { 1000 * math.abs(obs.ball.x - obs.robot.x), obs.phase_type } end
+function reward(obs, event) return -1 end
+function terminal(obs, event) return event.touched end
+)";
+
+class ScenarioTest : public ::testing::Test {
+ protected:
+  std::string write(const std::string& text, const std::string& name = "s.lua") {
+    const std::string path = dir_.file(name);
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::string replaced(const std::string& from, const std::string& to) {
+    std::string s = kValid;
+    const auto at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return s.replace(at, from.size(), to);
+  }
+  // The error loading `text`, or "".
+  std::string load_error(const std::string& text) {
+    try {
+      Scenario::load(write(text));
+    } catch (const ScriptError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  // The error of one decision's calls with the scenario `text`, or "".
+  std::string call_error(const std::string& text) {
+    auto s = Scenario::load(write(text));
+    KickEnvironment env(0);
+    s->bind(env);
+    Rng rng(1);
+    try {
+      s->reset(rng, env);
+      s->observe(env);
+      std::vector<double> state(s->spec().state.size());
+      s->features(state);
+      s->reward();
+      s->terminal();
+    } catch (const ScriptError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  test::TempDir dir_;
+};
+
+TEST_F(ScenarioTest, ProposedModelIsThePapers) {
+  auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
+  const ScenarioSpec& spec = s->spec();
+  EXPECT_EQ(spec.environment, "inwalk_kick");
+  EXPECT_EQ(spec.decision_period, 0);  // once per half-step
+  ASSERT_EQ(spec.state.size(), 4u);
+  EXPECT_EQ(spec.state[0].name, "rho");
+  EXPECT_EQ(spec.state[0].count, 15);
+  EXPECT_EQ(spec.state[1].count, 11);
+  EXPECT_EQ(spec.state[2].count, 13);
+  EXPECT_EQ(spec.state[3].kind, StateDim::Kind::kDiscrete);
+  ASSERT_EQ(spec.actions.size(), 3u);
+  EXPECT_EQ(spec.actions[0].values.size(), 16u);
+  EXPECT_EQ(spec.actions[1].values.size(), 15u);
+  EXPECT_EQ(spec.actions[2].values.size(), 17u);
+  EXPECT_DOUBLE_EQ(spec.actions[1].values.front(), -70);
+  EXPECT_FALSE(spec.centralized);
+  EXPECT_EQ(spec.learning.alpha, 0.1);
+  EXPECT_EQ(spec.learning.gamma, 0.99);
+  EXPECT_EQ(spec.learning.lambda, 0.9);
+  EXPECT_EQ(spec.learning.decay, 15);
+  EXPECT_EQ(spec.learning.episodes, 1500);
+  EXPECT_EQ(spec.basis.sigma, 0.5);
+  EXPECT_EQ(spec.basis.width, 3);
+  EXPECT_THAT(spec.hash, MatchesRegex("[0-9a-f]{16}"));
+}
+
+TEST_F(ScenarioTest, BaseModelDecidesEveryFifthOfASecondWithoutPhaseType) {
+  auto s = Scenario::load(kScripts + "/inwalk_kick_base.lua");
+  EXPECT_EQ(s->spec().decision_period, 0.2);
+  EXPECT_EQ(s->spec().state.size(), 3u);
+  for (const auto& d : s->spec().state) EXPECT_NE(d.name, "phaseType");
+}
+
+TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
+  auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
+  KickEnvironment env(0);
+  s->bind(env);
+  env.start_reset({{2.5, 0, M_PI}, 1.5, 0, 0, 0});
+  s->observe(env);
+  std::vector<double> state(4);
+  s->features(state);
+  EXPECT_NEAR(state[0], 1000, 1e-9);  // rho [mm]
+  EXPECT_NEAR(state[1], 0, 1e-9);     // gamma
+  EXPECT_NEAR(state[2], 0, 1e-9);     // phi
+  EXPECT_NEAR(s->reward(), -1000.0 / 800, 1e-12);
+  EXPECT_FALSE(s->terminal());
+  // Rotated 30 degrees to the left: the ball is 30 degrees to the right.
+  env.start_reset({{2.5, 0, M_PI + M_PI / 6}, 1.5, 0, 0, 0});
+  s->observe(env);
+  s->features(state);
+  EXPECT_NEAR(state[1], -30, 1e-9);
+}
+
+TEST_F(ScenarioTest, ResetIsReproducibleAndWithinThePapersStart) {
+  auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
+  KickEnvironment a(0), b(0);
+  s->bind(a);
+  Rng r1(42), r2(42);
+  std::vector<double> sa(4), sb(4);
+  for (int i = 0; i < 20; ++i) {
+    s->reset(r1, a);
+    s->reset(r2, b);
+    s->observe(a);
+    s->features(sa);
+    s->observe(b);
+    s->features(sb);
+    EXPECT_EQ(sa, sb);
+    EXPECT_NEAR(sa[0], 1000, 1e-6);             // 1 m from the ball
+    EXPECT_NEAR(sa[1], 0, 1e-6);                // facing it
+    EXPECT_LT(std::abs(sa[2]), 90);             // |phi| < phi_max
+  }
+}
+
+TEST_F(ScenarioTest, EditedScriptIsPickedUpOnTheNextLoad) {
+  const std::string path = write(kValid);
+  auto first = Scenario::load(path);
+  EXPECT_EQ(first->spec().name, "t");
+  std::ofstream(path) << replaced("name = \"t\"", "name = \"edited\"");
+  auto second = Scenario::load(path);
+  EXPECT_EQ(second->spec().name, "edited");
+  EXPECT_NE(first->spec().hash, second->spec().hash);
+}
+
+TEST_F(ScenarioTest, UnknownKeyNamesKeyFileAndLine) {
+  const std::string m = load_error(replaced("cores = 15", "core = 15"));
+  EXPECT_THAT(m, HasSubstr("s.lua:3: continuous: unknown key 'core'"));
+  EXPECT_THAT(m, HasSubstr("expected: name, unit, min, max, cores"));
+  EXPECT_THAT(load_error(replaced("name = \"t\",", "name = \"t\", speed = 2,")),
+              HasSubstr("s.lua:1: scenario: unknown key 'speed'"));
+  EXPECT_THAT(load_error(replaced("count = 3 },\n  agent { name = \"vtheta\"",
+                                  "count = 3, colour = 1 },\n  agent { name = \"vtheta\"")),
+              HasSubstr("s.lua:8: agent: unknown key 'colour'"));
+}
+
+TEST_F(ScenarioTest, MissingKeyNamesKeyFileAndLine) {
+  EXPECT_THAT(load_error(replaced(", cores = 15", "")), HasSubstr("s.lua:3: continuous: missing key 'cores'"));
+  EXPECT_THAT(load_error(replaced("values = 2", "")), HasSubstr("s.lua:4: discrete: missing key 'values'"));
+  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "")),
+              HasSubstr("s.lua:1: scenario: missing key 'environment'"));
+}
+
+TEST_F(ScenarioTest, BadDeclarationsAreRefused) {
+  EXPECT_THAT(load_error(replaced("cores = 15", "cores = 1.5")), HasSubstr("'cores' must be an integer"));
+  EXPECT_THAT(load_error(replaced("cores = 15", "cores = '15'")), HasSubstr("'cores' must be a number, got string"));
+  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 800, max = 0")), HasSubstr("max must exceed min"));
+  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 0, max = 0/0")), HasSubstr("'max' must be finite"));
+  EXPECT_THAT(load_error(replaced("discrete { name = \"phaseType\"", "discrete { name = \"rho\"")),
+              HasSubstr("state: "));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { decomposition = \"both\",")),
+              HasSubstr("decomposition must be"));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { 42,")), HasSubstr("agents[1] must be agent { ... }"));
+  EXPECT_THAT(load_error(replaced("state {\n", "state {\n  agent { name = \"x\", values = {1} },\n")),
+              HasSubstr("state[1] must be continuous { ... } or discrete { ... }"));
+  EXPECT_THAT(load_error(std::string(kValid) + "learning { alpha = 2 }\n"), HasSubstr("alpha must be in (0, 1]"));
+  EXPECT_THAT(load_error(std::string(kValid) + "learning { traces = \"dutch\" }\n"), HasSubstr("traces must be"));
+  EXPECT_THAT(load_error(std::string(kValid) + "basis { sigma = -1 }\n"), HasSubstr("sigma and width must be > 0"));
+  EXPECT_THAT(load_error(std::string(kValid) + "scenario { name = \"again\", environment = \"x\" }\n"),
+              HasSubstr("s.lua:17: scenario already declared at line 1"));
+  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "environment = \"inwalk_kick\", decision = -1")),
+              HasSubstr("s.lua:1: scenario: decision period must be in (0, 60] s"));
+}
+
+TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
+  EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
+  EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),
+              HasSubstr("missing function 'reward'"));
+}
+
+TEST_F(ScenarioTest, BindChecksOutputsAndUnits) {
+  auto s = Scenario::load(write(replaced("unit = \"deg/s\"", "unit = \"rpm\"")));
+  KickEnvironment env(0);
+  try {
+    s->bind(env);
+    FAIL() << "bind accepted rpm";
+  } catch (const ScriptError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("s.lua:9: agent 'vtheta': unit 'rpm' is not one of 'deg/s', 'rad/s'"));
+  }
+  auto t = Scenario::load(write(replaced("name = \"vtheta\"", "name = \"turn\"")));
+  EXPECT_THROW(t->bind(env), ScriptError);
+  MountainCar3D car;
+  auto k = Scenario::load(write(kValid));
+  EXPECT_THROW(k->bind(car), ScriptError);
+}
+
+TEST_F(ScenarioTest, BadReturnValuesOfEveryKind) {
+  const std::string f = "function features(obs) return { 1000 * math.abs(obs.ball.x - obs.robot.x), obs.phase_type } end";
+  auto features = [&](const std::string& body) { return call_error(replaced(f, "function features(obs) " + body + " end")); };
+  EXPECT_THAT(features("return nil"), HasSubstr("s.lua:14: features returned a nil, expected a list of numbers"));
+  EXPECT_THAT(features("return {1}"), HasSubstr("returned 1 entries, expected a list of 2 (rho, phaseType)"));
+  EXPECT_THAT(features("return {1, 0, 3}"), HasSubstr("3 entries"));
+  EXPECT_THAT(features("return {1, 0, x = 1}"), HasSubstr("3 entries"));
+  EXPECT_THAT(features("return {'a', 0}"), HasSubstr("rho = string, expected a number"));
+  EXPECT_THAT(features("return {0/0, 0}"), HasSubstr("rho = -nan, expected a finite number"));
+  EXPECT_THAT(features("return {math.huge, 0}"), HasSubstr("expected a finite number"));
+  EXPECT_THAT(features("return {1, 0.5}"), HasSubstr("phaseType = 0.5, expected an integer in 0..1"));
+  EXPECT_THAT(features("return {1, 2}"), HasSubstr("phaseType = 2"));
+  EXPECT_THAT(features("return {1, 0}, 2"), HasSubstr("features returned 2 values, expected 1"));
+  EXPECT_THAT(features("error('oops')"), HasSubstr("s.lua:14: oops"));
+  EXPECT_THAT(features("error('oops')"), HasSubstr("stack traceback"));
+  EXPECT_THAT(features("while true do end"), HasSubstr("instruction budget"));
+
+  const std::string r = "function reward(obs, event) return -1 end";
+  auto reward = [&](const std::string& body) { return call_error(replaced(r, "function reward(obs, event) " + body + " end")); };
+  EXPECT_THAT(reward("return 'x'"), HasSubstr("s.lua:15: reward returned a string, expected a number"));
+  EXPECT_THAT(reward("return 0/0"), HasSubstr("expected a finite number"));
+  EXPECT_THAT(reward("return 1e300"), HasSubstr("magnitude at most 1e9"));
+  EXPECT_THAT(reward("return"), HasSubstr("reward returned 0 values"));
+  EXPECT_THAT(reward("return obs.nothing.x"), HasSubstr("attempt to index a nil value"));
+
+  const std::string t = "function terminal(obs, event) return event.touched end";
+  auto terminal = [&](const std::string& body) { return call_error(replaced(t, "function terminal(obs, event) " + body + " end")); };
+  EXPECT_THAT(terminal("return nil"), HasSubstr("s.lua:16: terminal returned a nil, expected a boolean"));
+  EXPECT_THAT(terminal("return 1"), HasSubstr("terminal returned a number"));
+
+  const std::string start = "ball = { x = 1.5, y = 0 }";
+  auto reset = [&](const std::string& ball) { return call_error(replaced(start, ball)); };
+  EXPECT_THAT(reset("ball = { x = 1.5 }"), HasSubstr("s.lua:11: reset returned ball.y: missing (expected a number)"));
+  EXPECT_THAT(reset("ball = { x = 0/0, y = 0 }"), HasSubstr("ball.x: expected a finite number"));
+  EXPECT_THAT(reset("ball = { x = 1.5, y = 0, z = 1 }"), HasSubstr("ball.z: unknown key (expected: x, y)"));
+  EXPECT_THAT(reset("ball = { x = 1.5, y = 0 }, spin = 1"), HasSubstr("spin: unknown key"));
+  EXPECT_THAT(reset("ball = 3"), HasSubstr("ball: expected a table, got number"));
+  EXPECT_THAT(reset("ball = { x = 100, y = 0 }"), HasSubstr("reset returned a start the environment refuses"));
+}
+
+TEST_F(ScenarioTest, CentralizedJointActions) {
+  auto s = Scenario::load(write(replaced("agents {", "agents { decomposition = \"centralized\", joint = { {0, 0, 0}, {120, 50, 30} },")));
+  KickEnvironment env(0);
+  s->bind(env);
+  EXPECT_TRUE(s->spec().centralized);
+  ASSERT_EQ(s->spec().joint_actions.size(), 2u);
+  EXPECT_EQ(s->spec().joint_actions[1], (std::vector<double>{120, 50, 30}));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { decomposition = \"centralized\", joint = { {0, 0} },")),
+              HasSubstr("joint[1] must list one value per agent (3)"));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { joint = { {0, 0, 0} },")), HasSubstr("joint needs decomposition"));
+}
+
+TEST_F(ScenarioTest, SharedModuleIsImportedThroughTheHost) {
+  auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
+  // The hash covers the imported module: its text is part of the sources.
+  std::ifstream m(kScripts + "/inwalk_kick_common.lua");
+  std::string text((std::istreambuf_iterator<char>(m)), std::istreambuf_iterator<char>());
+  EXPECT_NE(s->sandbox().sources().find(text), std::string::npos);
+}
+
+}  // namespace
+}  // namespace fsrl::trainer
