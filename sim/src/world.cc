@@ -354,6 +354,22 @@ Observation World::reset(const EpisodeStart& s) {
   for (const double v : {s.robot.x, s.robot.y, s.robot.theta, s.ball_x, s.ball_y, s.target_x, s.target_y}) {
     require(std::isfinite(v), "episode start must be finite");
   }
+  // The field's frame: the target goal line at x = 0, the field towards +x.
+  const double cx = params_.field.length / 2;
+  require(std::abs(s.robot.x - cx) <= params_.field.carpet_length / 2 &&
+              std::abs(s.robot.y) <= params_.field.carpet_width / 2,
+          "episode start: the robot must stand on the carpet");
+  require(std::abs(s.ball_x - cx) <= params_.field.length / 2 &&
+              std::abs(s.ball_y) <= params_.field.width / 2,
+          "episode start: the ball must lie inside the field lines");
+  {
+    const WalkEngine standing(params_.walk, s.robot);
+    const Vec3 ball(s.ball_x, s.ball_y, params_.ball.radius);
+    for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
+      require(gap_to_foot(ball, standing.foot(foot, 0)) >= params_.ball.radius,
+              "episode start: the ball must not lie under or inside a foot");
+    }
+  }
   Impl& w = *impl_;
   w.engine.emplace(params_.walk, s.robot);
   w.start = s;

@@ -72,6 +72,20 @@ TEST(WorldTest, BadInputIsRejectedAndChangesNothing) {
   World world;
   EXPECT_THROW(world.step({0.1, 0, 0}), std::logic_error);
   EXPECT_THROW(world.reset({{NAN, 0, 0}, 1.5, 0, 0, 0}), std::invalid_argument);
+  auto message = [&](const EpisodeStart& s) {
+    try {
+      world.reset(s);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message({{20, 0, 0}, 1.5, 0, 0, 0}), "episode start: the robot must stand on the carpet");
+  EXPECT_EQ(message({{2.5, 0, 0}, 1.5, 3.5, 0, 0}), "episode start: the ball must lie inside the field lines");
+  EXPECT_EQ(message({{2.5, 0, 0}, 2.52, 0.05, 0, 0}),
+            "episode start: the ball must not lie under or inside a foot");
+  EXPECT_EQ(message({{2.5, 0, 0}, 2.5, 0, 0, 0}), "episode start: the ball must not lie under or inside a foot");
+  EXPECT_EQ(message({{2.5, 0, 0}, 2.8, 0, 0, 0}), "accepted");
   world.reset(straight_start());
   const Observation before = world.step({0.05, 0, 0}).observation;
   EXPECT_THROW(world.step({0, NAN, 0}), std::invalid_argument);
