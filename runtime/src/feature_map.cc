@@ -240,4 +240,34 @@ __attribute__((target_clones("avx2", "default"))) void accumulate_q(
   }
 }
 
+namespace {
+
+typedef float Float4 __attribute__((vector_size(16)));
+
+// Lowest index among the maxima. The maximum is found four lanes at a time (exact: Q-values
+// are finite), then its first occurrence; the answer equals a sequential scan's.
+}  // namespace
+
+std::size_t greedy_action(const float* q, std::size_t n) noexcept {
+  float best = q[0];
+  std::size_t a = 0;
+  if (n >= 4) {
+    Float4 m;
+    __builtin_memcpy(&m, q, sizeof m);
+    for (a = 4; a + 4 <= n; a += 4) {
+      Float4 v;
+      __builtin_memcpy(&v, q + a, sizeof v);
+      m = v > m ? v : m;
+    }
+    const float m01 = m[0] > m[1] ? m[0] : m[1];
+    const float m23 = m[2] > m[3] ? m[2] : m[3];
+    best = m01 > m23 ? m01 : m23;
+  }
+  for (; a < n; ++a) best = q[a] > best ? q[a] : best;
+  std::size_t i = 0;
+  while (q[i] != best) ++i;
+  return i;
+}
+
+
 }  // namespace fsrl

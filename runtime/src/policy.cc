@@ -9,34 +9,6 @@
 #include "format.h"
 
 namespace fsrl {
-namespace {
-
-typedef float Float4 __attribute__((vector_size(16)));
-
-// Lowest index among the maxima. The maximum is found four lanes at a time (exact: Q-values
-// are finite), then its first occurrence; the answer equals a sequential scan's.
-std::size_t argmax(const float* q, std::size_t n) {
-  float best = q[0];
-  std::size_t a = 0;
-  if (n >= 4) {
-    Float4 m;
-    __builtin_memcpy(&m, q, sizeof m);
-    for (a = 4; a + 4 <= n; a += 4) {
-      Float4 v;
-      __builtin_memcpy(&v, q + a, sizeof v);
-      m = v > m ? v : m;
-    }
-    const float m01 = m[0] > m[1] ? m[0] : m[1];
-    const float m23 = m[2] > m[3] ? m[2] : m[3];
-    best = m01 > m23 ? m01 : m23;
-  }
-  for (; a < n; ++a) best = q[a] > best ? q[a] : best;
-  std::size_t i = 0;
-  while (q[i] != best) ++i;
-  return i;
-}
-
-}  // namespace
 
 void Policy::AlignedFree::operator()(float* p) const { std::free(p); }
 
@@ -141,7 +113,7 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
   accumulate_q(ws.features_, policy.fused_weights(), policy.row_stride(), ws.q_.data());
   for (std::size_t k = 0; k < policy.num_agents(); ++k) {
     const std::size_t n = policy.model().agents[k].num_actions();
-    ws.actions_[k] = static_cast<std::int32_t>(argmax(ws.q_.data() + policy.q_offset(k), n));
+    ws.actions_[k] = static_cast<std::int32_t>(greedy_action(ws.q_.data() + policy.q_offset(k), n));
   }
   return DecideStatus::kOk;
 }

@@ -98,4 +98,8 @@ inline constexpr std::size_t kRowAlign = 16;
 void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
                   float* q) noexcept;
 
+/// The greedy action of `n` >= 1 finite Q-values: the lowest index among equal maxima (what
+/// decide() picks; the trainer's greedy choice is the same function). Real-time safe.
+std::size_t greedy_action(const float* q, std::size_t n) noexcept;
+
 }  // namespace fsrl
