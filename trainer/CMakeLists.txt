@@ -8,6 +8,7 @@ add_library(fsrl_trainer STATIC
   src/lua_table.cc
   src/mountain_car_3d.cc
   src/rng.cc
+  src/sarsa.cc
   src/scenario.cc)
 target_include_directories(fsrl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(fsrl_trainer SYSTEM PUBLIC ${LUA_INCLUDE_DIR})

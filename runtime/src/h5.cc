@@ -1,6 +1,12 @@
 #include "h5.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <filesystem>
 #include <cstring>
 
 #include "fsrl/error.h"
@@ -403,6 +409,47 @@ std::vector<std::int32_t> read_i32(hid_t group, const std::string& name, const s
                                    const std::vector<hsize_t>& dims) {
   return read_numeric<std::int32_t>(group, name, path, dims, H5T_NATIVE_INT32,
                                     {H5T_STD_I32LE, H5T_STD_I32BE}, "int32");
+}
+
+namespace {
+
+void fsync_path(const std::string& path, int flags, const std::string& what) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) throw Error(path + ": cannot open " + what + " for fsync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw Error(path + ": fsync of " + what + " failed: " + std::strerror(err));
+}
+
+}  // namespace
+
+void write_atomically(const std::string& path, const std::function<void(hid_t file)>& fill) {
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(path);
+  const fs::path dir = target.parent_path();
+  static std::atomic<unsigned> counter{0};
+  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp-" +
+                              std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  try {
+    {
+      Session session;
+      Id file(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT));
+      if (!file.valid()) throw Error(tmp.string() + ": cannot create temporary file");
+      fill(file.get());
+      check_status(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), tmp.string(), "flush failed");
+    }
+    fsync_path(tmp.string(), O_RDONLY, "temporary file");
+    if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+      throw Error(target.string() + ": rename from temporary file failed: " +
+                  std::strerror(errno));
+    }
+    fsync_path(dir.string(), O_RDONLY | O_DIRECTORY, "folder");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
 }
 
 }  // namespace fsrl::h5

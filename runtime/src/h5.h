@@ -5,6 +5,7 @@
 #include <hdf5.h>
 
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -12,6 +13,21 @@
 namespace fsrl::h5 {
 
 std::mutex& h5_mutex();
+
+// Holds the HDF5 lock for one file operation and silences HDF5's own error printing on this
+// thread (errors become fsrl::Error messages instead).
+class Session {
+ public:
+  Session() : lock_(h5_mutex()) { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+ private:
+  std::lock_guard<std::mutex> lock_;
+};
+
+// Writes an HDF5 file so that `path` holds either its old content or the complete new one:
+// `fill` writes into a temporary file beside it (under a Session), which is flushed, fsynced
+// and renamed over `path`, and the folder fsynced. @throws Error; the temporary file is removed.
+void write_atomically(const std::string& path, const std::function<void(hid_t file)>& fill);
 
 // Owns one HDF5 identifier and closes it with the right H5*close.
 class Id {

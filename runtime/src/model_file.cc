@@ -1,10 +1,5 @@
 #include "fsrl/model_file.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <cerrno>
 #include <cstring>
 #include <filesystem>
 
@@ -15,16 +10,6 @@ namespace fsrl {
 namespace {
 
 using h5::Id;
-
-// Holds the HDF5 lock for one file operation and silences HDF5's own error printing on this
-// thread (errors become fsrl::Error messages instead).
-class H5Session {
- public:
-  H5Session() : lock_(h5::h5_mutex()) { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
- private:
-  std::lock_guard<std::mutex> lock_;
-};
 
 const char* kind_name(StateDim::Kind k) {
   return k == StateDim::Kind::kContinuous ? "continuous" : "discrete";
@@ -91,15 +76,6 @@ void write_golden(hid_t file, const Model& m) {
   h5::write_f64(g.get(), "states", m.golden.states, {rows, m.state.size()});
   h5::write_f64(g.get(), "q_values", m.golden.q_values, {rows, m.total_actions()});
   h5::write_i32(g.get(), "actions", m.golden.actions, {rows, m.agents.size()});
-}
-
-void fsync_path(const std::string& path, int flags, const std::string& what) {
-  const int fd = ::open(path.c_str(), flags);
-  if (fd < 0) throw Error(path + ": cannot open " + what + " for fsync: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) throw Error(path + ": fsync of " + what + " failed: " + std::strerror(err));
 }
 
 // ----------------------------------------------------------------------------------- reading
@@ -278,7 +254,7 @@ Model read_model_file(const std::string& path) {
   if (std::filesystem::file_size(path, ec) == 0) {
     throw Error(path + ": not a model file: the file is empty");
   }
-  H5Session session;
+  h5::Session session;
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw Error(path + ": not a model file: no HDF5 signature (not HDF5 at all, or truncated)");
   }
@@ -299,37 +275,15 @@ void write_model_file(const std::string& path, const Model& model) {
   if (model.golden.states.empty()) {
     throw Error(path + ": /golden/states: a model file needs at least one golden example");
   }
-  namespace fs = std::filesystem;
-  const fs::path target = fs::absolute(path);
-  const fs::path dir = target.parent_path();
-  static std::atomic<unsigned> counter{0};
-  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp-" +
-                              std::to_string(::getpid()) + "-" + std::to_string(counter++));
-  try {
-    {
-      H5Session session;
-      Id file(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT));
-      if (!file.valid()) throw Error(tmp.string() + ": cannot create temporary file");
-      h5::write_string_attr(file.get(), "schema", kModelSchemaName);
-      h5::write_i32_attr(file.get(), "schema_version", kModelSchemaVersion);
-      write_state(file.get(), model);
-      write_basis(file.get(), model.basis);
-      write_agents(file.get(), model);
-      write_provenance(file.get(), model);
-      write_golden(file.get(), model);
-      h5::check_status(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), tmp.string(), "flush failed");
-    }
-    fsync_path(tmp.string(), O_RDONLY, "temporary file");
-    if (std::rename(tmp.c_str(), target.c_str()) != 0) {
-      throw Error(target.string() + ": rename from temporary file failed: " +
-                  std::strerror(errno));
-    }
-    fsync_path(dir.string(), O_RDONLY | O_DIRECTORY, "folder");
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
+  h5::write_atomically(path, [&](hid_t file) {
+    h5::write_string_attr(file, "schema", kModelSchemaName);
+    h5::write_i32_attr(file, "schema_version", kModelSchemaVersion);
+    write_state(file, model);
+    write_basis(file, model.basis);
+    write_agents(file, model);
+    write_provenance(file, model);
+    write_golden(file, model);
+  });
 }
 
 }  // namespace fsrl

@@ -1,0 +1,99 @@
+#pragma once
+/// @file
+/// Sarsa(lambda) for one or several agents over shared sparse features (the paper's D-RL: one
+/// agent per action dimension, acting in parallel on the same reward; or C-RL: one agent over
+/// the joint actions).
+///
+/// Features and Q-values come from the runtime's own code (FeatureMap::compute and
+/// accumulate_q over a fused weight matrix laid out exactly as Policy lays it out), so a model
+/// written from these weights decides in deployment exactly as it did in training, bit for bit.
+///
+/// Traces are sparse: per agent, a list of the (feature, action) pairs active recently, decayed
+/// by gamma * lambda each step and dropped below the cut-off; replacing (max(e, phi)) by default,
+/// accumulating (e + phi) as an option. Per step:
+///   delta_k = r + gamma Q_k(s', a'_k) - Q_k(s, a_k)   (no bootstrap at a terminal)
+///   e_k <- gamma lambda e_k; e_k(f, a_k) <- max(e_k, phi_f) or e_k + phi_f for active f
+///   w_k <- w_k + alpha delta_k e_k
+/// with Q_k(s, a_k) recomputed with the current weights.
+///
+/// Thread safety: one Learner per trial. Not real-time (the trainer's).
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "fsrl/feature_map.h"
+#include "fsrl/model.h"
+#include "fsrl/trainer/rng.h"
+#include "fsrl/trainer/scenario.h"
+
+namespace fsrl::trainer {
+
+class Learner {
+ public:
+  /// The agents of a bound scenario (Scenario::bind) on `plugin`. @throws Error if the basis
+  /// does not fit the plugin.
+  Learner(const ScenarioSpec& spec, std::shared_ptr<const BasisPlugin> plugin);
+
+  /// One decision: the state's features, every agent's Q-values, the chosen actions.
+  struct Step {
+    SparseFeatures features;
+    std::vector<float> q;               ///< row_stride() values, agent after agent
+    std::vector<std::int32_t> actions;  ///< one per agent
+  };
+  Step make_step() const;
+
+  /// Features and Q-values of `state`. @throws std::invalid_argument if the runtime refuses it.
+  void evaluate(std::span<const double> state, Step& step) const;
+  /// Epsilon-greedy per agent: each explores on its own coin; greedy ties go to the lowest index
+  /// (greedy_action, the runtime's rule).
+  void choose(Step& step, double epsilon, Rng& rng) const;
+  /// The command of the step's actions in SI units, one value per output.
+  void command(const Step& step, std::span<double> out) const;
+
+  /// Clears the traces.
+  void begin_episode();
+  /// The update for the transition from `s` (its features and actions) with reward `r` to
+  /// `next` (nullptr: `s` led to a terminal state).
+  void update(const Step& s, double reward, const Step* next);
+
+  std::size_t num_agents() const { return agents_.size(); }
+  std::size_t num_outputs() const { return outputs_; }
+  std::size_t row_stride() const { return row_stride_; }
+  const FeatureMap& features() const { return map_; }
+  /// The fused weights [num_features x row_stride] (padding columns stay 0).
+  std::vector<float>& weights() { return weights_; }
+  const std::vector<float>& weights() const { return weights_; }
+  /// Trace entries held now, over all agents.
+  std::size_t trace_size() const;
+
+  /// The learned policy as a model (state, basis, agents, weights; no provenance or golden
+  /// examples yet).
+  Model model() const;
+
+ private:
+  struct Agent {
+    fsrl::Agent layout;                    // name, outputs, units, action values (no weights)
+    std::size_t offset = 0, count = 0;     // its Q-values in the fused row
+    std::vector<std::size_t> output_index; // which command each output fills
+    std::vector<double> to_si;
+    struct Trace {
+      std::uint32_t key;  // feature * count + action
+      float value;
+    };
+    std::vector<Trace> traces;
+    std::vector<std::int32_t> slot;        // key -> index in traces, -1 if none
+  };
+  BasisSpec basis_;
+  std::vector<StateDim> state_;
+  FeatureMap map_;
+  std::vector<Agent> agents_;
+  std::size_t outputs_ = 0;
+  std::size_t row_stride_ = 0;
+  std::vector<float> weights_;
+  LearningParams params_;
+  mutable std::vector<float> q_scratch_;
+};
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,185 @@
+#include "fsrl/trainer/sarsa.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace fsrl::trainer {
+
+Learner::Learner(const ScenarioSpec& spec, std::shared_ptr<const BasisPlugin> plugin)
+    : basis_(spec.basis), state_(spec.state), map_(spec.state, spec.basis, std::move(plugin)),
+      outputs_(spec.actions.size()), params_(spec.learning) {
+  if (spec.centralized) {
+    Agent a;
+    a.layout.name = "joint";
+    for (std::size_t p = 0; p < spec.actions.size(); ++p) {
+      a.layout.outputs.push_back(spec.actions[p].name);
+      a.layout.output_units.push_back(spec.actions[p].unit);
+      a.output_index.push_back(p);
+      a.to_si.push_back(spec.actions[p].to_si);
+    }
+    if (!spec.joint_actions.empty()) {
+      for (const auto& row : spec.joint_actions) {
+        a.layout.action_values.insert(a.layout.action_values.end(), row.begin(), row.end());
+      }
+    } else {  // the product, the first dimension varying slowest
+      std::vector<std::size_t> digit(spec.actions.size(), 0);
+      for (bool more = true; more;) {
+        for (std::size_t p = 0; p < digit.size(); ++p) {
+          a.layout.action_values.push_back(spec.actions[p].values[digit[p]]);
+        }
+        more = false;
+        for (std::size_t p = digit.size(); p-- > 0;) {
+          if (++digit[p] < spec.actions[p].values.size()) {
+            more = true;
+            break;
+          }
+          digit[p] = 0;
+        }
+      }
+    }
+    agents_.push_back(std::move(a));
+  } else {
+    for (std::size_t p = 0; p < spec.actions.size(); ++p) {
+      Agent a;
+      a.layout.name = spec.actions[p].name;
+      a.layout.outputs = {spec.actions[p].name};
+      a.layout.output_units = {spec.actions[p].unit};
+      a.layout.action_values = spec.actions[p].values;
+      a.output_index = {p};
+      a.to_si = {spec.actions[p].to_si};
+      agents_.push_back(std::move(a));
+    }
+  }
+  std::size_t offset = 0;
+  const std::size_t features = map_.num_features();
+  for (Agent& a : agents_) {
+    a.offset = offset;
+    a.count = a.layout.num_actions();
+    offset += a.count;
+    a.slot.assign(features * a.count, -1);
+  }
+  row_stride_ = (offset + kRowAlign - 1) / kRowAlign * kRowAlign;
+  weights_.assign(features * row_stride_, 0.0f);
+  q_scratch_.assign(row_stride_, 0.0f);
+}
+
+Learner::Step Learner::make_step() const {
+  Step s;
+  s.features = map_.make_buffers();
+  s.q.assign(row_stride_, 0.0f);
+  s.actions.assign(agents_.size(), 0);
+  return s;
+}
+
+void Learner::evaluate(std::span<const double> state, Step& step) const {
+  const DecideStatus status = map_.compute(state, step.features);
+  if (status != DecideStatus::kOk) {
+    throw std::invalid_argument(std::string("the runtime refuses the state: ") + to_string(status));
+  }
+  accumulate_q(step.features, weights_.data(), row_stride_, step.q.data());
+}
+
+void Learner::choose(Step& step, double epsilon, Rng& rng) const {
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    const Agent& a = agents_[k];
+    if (rng.uniform() < epsilon) {
+      step.actions[k] = static_cast<std::int32_t>(rng.below(a.count));
+    } else {
+      step.actions[k] = static_cast<std::int32_t>(greedy_action(step.q.data() + a.offset, a.count));
+    }
+  }
+}
+
+void Learner::command(const Step& step, std::span<double> out) const {
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    const Agent& a = agents_[k];
+    const std::size_t p_count = a.layout.num_outputs();
+    const auto action = static_cast<std::size_t>(step.actions[k]);
+    for (std::size_t p = 0; p < p_count; ++p) {
+      out[a.output_index[p]] = a.layout.action_values[action * p_count + p] * a.to_si[p];
+    }
+  }
+}
+
+void Learner::begin_episode() {
+  for (Agent& a : agents_) {
+    for (const auto& t : a.traces) a.slot[t.key] = -1;
+    a.traces.clear();
+  }
+}
+
+void Learner::update(const Step& s, double reward, const Step* next) {
+  accumulate_q(s.features, weights_.data(), row_stride_, q_scratch_.data());  // current weights
+  const auto decay = static_cast<float>(params_.gamma * params_.lambda);
+  const auto cutoff = static_cast<float>(params_.trace_cutoff);
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    Agent& a = agents_[k];
+    const auto action = static_cast<std::size_t>(s.actions[k]);
+    double delta = reward - static_cast<double>(q_scratch_[a.offset + action]);
+    if (next) {
+      delta += params_.gamma *
+               static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]);
+    }
+    if (!std::isfinite(delta)) {
+      throw std::runtime_error("learning diverged: the TD error of agent '" + a.layout.name +
+                               "' is not finite (learning rate too large?)");
+    }
+    // Decay, dropping what falls below the cut-off.
+    for (std::size_t i = 0; i < a.traces.size();) {
+      a.traces[i].value *= decay;
+      if (a.traces[i].value < cutoff) {
+        a.slot[a.traces[i].key] = -1;
+        a.traces[i] = a.traces.back();
+        a.traces.pop_back();
+        if (i < a.traces.size()) a.slot[a.traces[i].key] = static_cast<std::int32_t>(i);
+      } else {
+        ++i;
+      }
+    }
+    // The active features of (s, a).
+    for (std::size_t j = 0; j < s.features.count; ++j) {
+      const float phi = s.features.value[j];
+      if (phi <= 0.0f) continue;
+      const auto key = static_cast<std::uint32_t>(s.features.index[j] * a.count + action);
+      std::int32_t& slot = a.slot[key];
+      if (slot < 0) {
+        slot = static_cast<std::int32_t>(a.traces.size());
+        a.traces.push_back({key, phi});
+      } else {
+        float& e = a.traces[static_cast<std::size_t>(slot)].value;
+        e = params_.accumulating ? e + phi : std::max(e, phi);
+      }
+    }
+    const auto step = static_cast<float>(params_.alpha * delta);
+    for (const auto& t : a.traces) {
+      const std::size_t f = t.key / a.count, act = t.key % a.count;
+      weights_[f * row_stride_ + a.offset + act] += step * t.value;
+    }
+  }
+}
+
+std::size_t Learner::trace_size() const {
+  std::size_t n = 0;
+  for (const Agent& a : agents_) n += a.traces.size();
+  return n;
+}
+
+Model Learner::model() const {
+  Model m;
+  m.state = state_;
+  m.basis = basis_;
+  const std::size_t features = map_.num_features();
+  for (const Agent& a : agents_) {
+    fsrl::Agent out = a.layout;
+    out.weights.resize(features * a.count);
+    for (std::size_t f = 0; f < features; ++f) {
+      std::copy_n(weights_.data() + f * row_stride_ + a.offset, a.count,
+                  out.weights.data() + f * a.count);
+    }
+    m.agents.push_back(std::move(out));
+  }
+  return m;
+}
+
+}  // namespace fsrl::trainer
