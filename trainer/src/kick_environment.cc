@@ -33,14 +33,26 @@ KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams&
   outputs_ = {{"vx", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vy", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vtheta", {{"deg/s", M_PI / 180}, {"rad/s", 1.0}}}};
-  if (period_ > 0) {
-    world_.set_trace([this](const sim::Observation& o) {
-      if (o.time >= next_decision_ - 1e-9) {
-        captured_.push_back(o);
-        next_decision_ += period_;
-      }
-    });
+  install_trace();
+}
+
+void KickEnvironment::set_trace(std::function<void(const sim::Observation&)> trace) {
+  user_trace_ = std::move(trace);
+  install_trace();
+}
+
+void KickEnvironment::install_trace() {
+  if (period_ <= 0 && !user_trace_) {
+    world_.set_trace({});
+    return;
   }
+  world_.set_trace([this](const sim::Observation& o) {
+    if (user_trace_) user_trace_(o);
+    if (period_ > 0 && o.time >= next_decision_ - 1e-9) {
+      captured_.push_back(o);
+      next_decision_ += period_;
+    }
+  });
 }
 
 void KickEnvironment::describe(TableWriter& world) const {

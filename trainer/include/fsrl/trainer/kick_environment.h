@@ -11,6 +11,7 @@
 /// the observations of decisions inside a phase are taken while the phase is simulated.
 
 #include <deque>
+#include <functional>
 
 #include "fsrl/sim/world.h"
 #include "fsrl/trainer/environment.h"
@@ -35,10 +36,14 @@ class KickEnvironment final : public Environment {
   void start_reset(const sim::EpisodeStart& start);
   const sim::Observation& observation() const { return obs_; }
   const KickMetrics& kick() const { return metrics_; }
-  sim::World& world() { return world_; }
+  const sim::World& world() const { return world_; }
+  /// Called with every report-interval observation of step() and the outcome (to draw).
+  void set_trace(std::function<void(const sim::Observation&)> trace);
 
  private:
   static bool terminal_event(const sim::Events& e);
+  void install_trace();
+  std::function<void(const sim::Observation&)> user_trace_;
   sim::World world_;
   double period_;
   std::vector<OutputSpec> outputs_;

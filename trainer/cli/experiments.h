@@ -1,0 +1,28 @@
+#pragma once
+// The paper's experiments, one command each: Figure 4 (proposed vs base state model, Gaussian
+// RBF), Figure 5 (the five kernels, proposed model), and the 3-D Mountain Car validation (D-RL
+// vs C-RL with 5 and 9 joint actions). Each condition is a resumable training run in its own
+// folder; the results folder gets table.md, table.csv and figure.png.
+
+#include <cstdint>
+#include <string>
+
+#include "paths.h"
+
+namespace fsrl::trainer::cli {
+
+struct ExperimentOptions {
+  std::string name;  ///< figure4, figure5, mountain-car
+  std::string out;
+  std::string scripts = default_scripts_dir();
+  int trials = 15;
+  std::int64_t episodes = 0;  ///< 0: the scenarios'
+  int jobs = 0;
+  std::uint64_t seed = 1;
+  bool resume = false, quiet = false;
+};
+
+/// False if interrupted. @throws on errors.
+bool run_experiment(const ExperimentOptions& options);
+
+}  // namespace fsrl::trainer::cli

@@ -1,0 +1,158 @@
+// fsrl-train: train a scenario, evaluate a model through the runtime, reproduce the paper.
+// Exit codes: 0 done; 1 bad input (model, plugin, checkpoint, files); 2 usage; 3 the scenario
+// script failed (or was stopped by a limit); 130 interrupted (checkpoints written).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "experiments.h"
+#include "fsrl/error.h"
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/evaluate.h"
+#include "fsrl/trainer/scenario.h"
+#include "fsrl/trainer/training_run.h"
+#include "paths.h"
+#include "training_ui.h"
+
+namespace fsrl::trainer::cli {
+namespace {
+
+int cmd_train(const std::string& scenario, RunOptions o, bool quiet, bool plot) {
+  o.scenario = scenario;
+  RunResult r;
+  if (!train_with_progress(o, quiet, r)) {
+    std::fprintf(stderr, "interrupted: checkpoints are in %s/checkpoints; continue with --resume\n",
+                 o.out.c_str());
+    return kExitInterrupted;
+  }
+  print_run_summary(r, o.out);
+  if (plot) {
+    const std::string png = o.out + "/curves.png";
+    if (plot_curves({{r.curves.label, o.out + "/curves.h5"}}, png, "learning curves: " + r.curves.label)) {
+      std::printf("plot: %s\n", png.c_str());
+    }
+  }
+  return 0;
+}
+
+int cmd_evaluate(const EvaluationOptions& o, bool json) {
+  const EvaluationResult r = evaluate(o);
+  auto at = [&](const std::string& name) {
+    for (std::size_t i = 0; i < r.metrics.size(); ++i) {
+      if (r.metrics[i] == name) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  if (json) {
+    nlohmann::json j;
+    j["model"] = o.random_policy ? "random policy" : o.model;
+    j["scenario"] = o.scenario;
+    j["episodes"] = o.episodes;
+    j["seed"] = o.seed;
+    for (std::size_t i = 0; i < r.metrics.size(); ++i) {
+      j["metrics"][r.metrics[i]] = {{"mean", r.mean[i]}, {"standard_error", r.standard_error[i]}};
+    }
+    if (!o.random_policy) j["decision_ns"] = {{"median", r.decide_ns_median}, {"p99", r.decide_ns_p99}};
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%s, %d greedy episodes from the random starts of %s (seed %llu)\n\n",
+              o.random_policy ? "random policy" : o.model.c_str(), o.episodes, o.scenario.c_str(),
+              static_cast<unsigned long long>(o.seed));
+  const std::pair<const char*, const char*> names[] = {
+      {"distance_error", "DistanceError"}, {"angle_error", "AngleError"}, {"goal", "goal rate"},
+      {"touched", "touch rate"},           {"steps", "steps"},            {"return", "return"},
+      {"decisions", "decisions"}};
+  for (const auto& [key, label] : names) {
+    const int i = at(key);
+    if (i < 0) continue;
+    const auto k = static_cast<std::size_t>(i);
+    std::printf("  %-14s %10.3f +- %.3f\n", label, r.mean[k], r.standard_error[k]);
+  }
+  if (!o.random_policy) {
+    std::printf("  %-14s %10.0f ns median, %.0f ns p99 (runtime decide: features, Q-values, argmax)\n",
+                "decision", r.decide_ns_median, r.decide_ns_p99);
+  }
+  if (!o.svg.empty()) std::printf("\npicture of the first episode: %s\n", o.svg.c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace fsrl::trainer::cli
+
+int main(int argc, char** argv) {
+  using namespace fsrl::trainer;
+  using namespace fsrl::trainer::cli;
+  CLI::App app{"fsrl-train: learn behaviours offline from Lua scenarios (Sarsa(lambda), D-RL over "
+               "finite-support bases), evaluate models through the runtime, reproduce the paper"};
+  app.require_subcommand(1);
+
+  RunOptions run;
+  std::string scenario;
+  bool quiet = false, no_plot = false;
+  auto* train = app.add_subcommand("train", "train a scenario: N trials in parallel, checkpointed");
+  train->add_option("scenario", scenario, "scenario script (scripts/*.lua)")->required()->check(CLI::ExistingFile);
+  train->add_option("-o,--out", run.out, "output folder")->required();
+  train->add_option("--trials", run.trials, "independent trials (seeds seed, seed+1, ...)")->capture_default_str()->check(CLI::Range(1, 1000));
+  train->add_option("-j,--jobs", run.jobs, "threads (default: the cores)")->check(CLI::Range(1, 256));
+  train->add_option("--seed", run.seed, "seed of the first trial")->capture_default_str();
+  train->add_option("--episodes", run.episodes, "episodes per trial (default: the scenario's)")->check(CLI::Range(1, 100000000));
+  train->add_option("--kernel", run.kernel, "basis kernel plugin (default: the scenario's)");
+  train->add_option("--checkpoint-every", run.checkpoint_every, "episodes between checkpoints")->capture_default_str()->check(CLI::Range(1, 100000000));
+  train->add_flag("--resume", run.resume, "continue from the checkpoints in the output folder");
+  train->add_flag("-q,--quiet", quiet, "no progress output");
+  train->add_flag("--no-plot", no_plot, "do not draw curves.png");
+
+  EvaluationOptions eval;
+  bool json = false;
+  auto* evaluate_cmd = app.add_subcommand("evaluate", "run a model file through the runtime in the simulator, greedily");
+  evaluate_cmd->add_option("model", eval.model, "model file (.h5)");
+  evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features")->required()->check(CLI::ExistingFile);
+  evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
+  evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
+  evaluate_cmd->add_flag("--random", eval.random_policy, "a uniformly random policy instead of a model");
+  evaluate_cmd->add_option("--svg", eval.svg, "draw the first episode top-down (kick)");
+  evaluate_cmd->add_flag("--json", json, "JSON instead of a table");
+
+  ExperimentOptions exp;
+  auto* experiment = app.add_subcommand("experiment", "reproduce a figure of the paper (or the Mountain Car validation)");
+  experiment->add_option("name", exp.name, "figure4 | figure5 | mountain-car")->required()->check(CLI::IsMember({"figure4", "figure5", "mountain-car"}));
+  experiment->add_option("-o,--out", exp.out, "results folder")->required();
+  experiment->add_option("--trials", exp.trials, "trials per condition")->capture_default_str()->check(CLI::Range(1, 1000));
+  experiment->add_option("--episodes", exp.episodes, "episodes per trial (default: the scenarios')");
+  experiment->add_option("-j,--jobs", exp.jobs, "threads (default: the cores)");
+  experiment->add_option("--seed", exp.seed, "seed of the first trial")->capture_default_str();
+  experiment->add_option("--scripts", exp.scripts, "scenario folder")->capture_default_str();
+  experiment->add_flag("--resume", exp.resume, "continue from checkpoints");
+  experiment->add_flag("-q,--quiet", exp.quiet, "no progress output");
+
+  CLI11_PARSE(app, argc, argv);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (run.jobs <= 0) run.jobs = cores;
+  if (exp.jobs <= 0) exp.jobs = cores;
+  install_stop_handlers();
+  try {
+    if (*train) return cmd_train(scenario, run, quiet, !no_plot);
+    if (*evaluate_cmd) {
+      if (eval.model.empty() && !eval.random_policy) {
+        std::fprintf(stderr, "evaluate: give a model file or --random\n");
+        return 2;
+      }
+      return cmd_evaluate(eval, json);
+    }
+    if (*experiment) return run_experiment(exp) ? 0 : kExitInterrupted;
+  } catch (const ScriptError& e) {
+    std::fprintf(stderr, "scenario error: %s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,54 @@
+#include "paths.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sys/wait.h>
+
+namespace fsrl::trainer::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path program_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path(".") : exe.parent_path();
+}
+
+std::string shared_file(const std::string& name, const std::string& source) {
+  const fs::path installed = program_dir() / ".." / "share" / "fsrl" / name;
+  if (fs::exists(installed)) return fs::weakly_canonical(installed).string();
+  return source;
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+std::string default_scripts_dir() {
+  if (const char* env = std::getenv("FSRL_SCRIPTS")) return env;
+  return shared_file("scripts", FSRL_SOURCE_SCRIPTS);
+}
+
+bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
+                 const std::string& png, const std::string& title) {
+  const std::string script = shared_file("plot_curves.py", FSRL_SOURCE_PLOT);
+  std::string cmd = "python3 " + quote(script) + " --title " + quote(title) + " -o " + quote(png);
+  for (const auto& [label, path] : runs) cmd += " " + quote(label + "=" + path);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "warning: no plot (%s exited with %d; needs python3 with matplotlib and h5py)\n",
+                 script.c_str(), WIFEXITED(rc) ? WEXITSTATUS(rc) : rc);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace fsrl::trainer::cli

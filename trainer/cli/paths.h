@@ -1,0 +1,19 @@
+#pragma once
+// Where the trainer finds its shipped files, and the plots it draws with them.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace fsrl::trainer::cli {
+
+/// The scenario folder: FSRL_SCRIPTS if set, the installed share/fsrl/scripts beside the
+/// program, or the source tree's scripts/ (a build tree: edits need no rebuild).
+std::string default_scripts_dir();
+
+/// Draws mean and standard error over trials of each (label, curves.h5) into `png` with
+/// trainer/plot_curves.py (matplotlib). Prints why and returns false if it cannot.
+bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
+                 const std::string& png, const std::string& title);
+
+}  // namespace fsrl::trainer::cli

@@ -1,0 +1,110 @@
+#include "training_ui.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/scenario.h"
+#include "progress.h"
+
+namespace fsrl::trainer::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true); }
+
+}  // namespace
+
+void install_stop_handlers() {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+// The columns a run's progress shows: the paper's metrics for the kick, else the return.
+std::vector<std::string> headline(const std::vector<std::string>& columns) {
+  for (const auto& c : columns) {
+    if (c == "distance_error") return {"distance_error", "angle_error", "goal"};
+  }
+  return {"return", "decisions"};
+}
+
+std::vector<std::string> columns_of(const std::string& scenario) {
+  auto s = Scenario::load(scenario);
+  auto env = make_environment(s->spec().environment, s->spec().decision_period);
+  std::vector<std::string> cols = {"return", "decisions", "epsilon"};
+  for (const auto& m : env->metric_names()) cols.push_back(m);
+  return cols;
+}
+
+static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {
+  return requested > 0 ? requested : Scenario::load(scenario)->spec().learning.episodes;
+}
+
+// Runs one training with progress and Ctrl-C handling; returns false if interrupted.
+bool train_with_progress(const RunOptions& options, bool quiet, RunResult& result) {
+  const auto columns = columns_of(options.scenario);
+  Progress progress(options.trials, episodes_of(options.scenario, options.episodes), columns,
+                    headline(columns), quiet);
+  RunOptions o = options;
+  o.stop = &g_stop;
+  o.on_episode = [&](int t, std::int64_t ep, const std::vector<double>& row) { progress.episode(t, ep, row); };
+  std::atomic<bool> done{false};
+  std::thread painter([&] {
+    while (!done) {
+      progress.draw();
+      for (int i = 0; i < 5 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  try {
+    result = run_training(o);
+  } catch (...) {
+    done = true;
+    painter.join();
+    throw;
+  }
+  done = true;
+  painter.join();
+  progress.draw(true);
+  return result.complete;
+}
+
+void print_run_summary(const RunResult& r, const std::string& out) {
+  const Curves& c = r.curves;
+  const std::size_t n = c.episodes();
+  const std::size_t tail = std::max<std::size_t>(1, n / 10);
+  std::printf("\n%-6s %-10s", "trial", "seed");
+  const auto shown = headline(c.columns);
+  for (const auto& s : shown) std::printf(" %16s", s.c_str());
+  std::printf("   (mean of the last %zu episodes)\n", tail);
+  for (std::size_t t = 0; t < c.trials.size(); ++t) {
+    std::printf("%-6zu %-10llu", t + 1, static_cast<unsigned long long>(c.seeds[t]));
+    for (const auto& s : shown) {
+      const int col = c.column(s);
+      double sum = 0;
+      for (std::size_t e = n - tail; e < n; ++e) sum += c.trials[t][e][static_cast<std::size_t>(col)];
+      std::printf(" %16.3f", sum / static_cast<double>(tail));
+    }
+    std::printf("%s\n", static_cast<int>(t) == r.best_trial ? "   <- model.h5" : "");
+  }
+  double sim = 0, lua = 0, learn = 0, total = 0;
+  std::int64_t decisions = 0;
+  for (const auto& t : r.trials) {
+    sim += t.seconds_sim, lua += t.seconds_lua, learn += t.seconds_learning, total += t.seconds_total;
+    decisions += t.decisions;
+  }
+  if (total > 0 && decisions > 0) {
+    std::printf("\ntime in trials: %.1f s (simulation %.0f %%, Lua %.0f %%, learning %.0f %%, other %.0f %%); "
+                "%.2f us Lua and %.2f us learning per decision; wall %.1f s\n",
+                total, 100 * sim / total, 100 * lua / total, 100 * learn / total,
+                100 * (total - sim - lua - learn) / total, 1e6 * lua / static_cast<double>(decisions),
+                1e6 * learn / static_cast<double>(decisions), r.seconds);
+  }
+  std::printf("wrote %s/model.h5, trial-*.h5, curves.h5\n", out.c_str());
+}
+
+}  // namespace fsrl::trainer::cli

@@ -1,0 +1,34 @@
+#pragma once
+/// @file
+/// Learning curves of a training run (HDF5, written atomically): one dataset per column
+/// (return, decisions, epsilon, then the environment's metrics) of shape [trials x episodes],
+/// plus the trials' seeds and what was trained. docs/trainer.md describes the file; the plots
+/// (trainer/plot_curves.py) read it.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fsrl::trainer {
+
+struct Curves {
+  std::string scenario, kernel, label;
+  std::vector<std::string> columns;
+  std::vector<std::uint64_t> seeds;
+  /// [trial][episode][column]; every trial has the same number of episodes.
+  std::vector<std::vector<std::vector<double>>> trials;
+
+  /// Index of `column`, or -1.
+  int column(const std::string& name) const;
+  /// Mean over trials and episodes [first, last) of a column.
+  double mean(int column, std::size_t first, std::size_t last) const;
+  /// Standard error over trials of the per-trial means over episodes [first, last).
+  double standard_error(int column, std::size_t first, std::size_t last) const;
+  std::size_t episodes() const { return trials.empty() ? 0 : trials.front().size(); }
+};
+
+/// @throws Error naming the path.
+void write_curves(const std::string& path, const Curves& curves);
+Curves read_curves(const std::string& path);
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,36 @@
+#pragma once
+/// @file
+/// Evaluating a model file the way a robot runs it: the runtime loads and validates it
+/// (Policy::load, plugin from the plugin path) and decides greedily (fsrl::decide); the trainer
+/// only supplies the world and the scenario's starts and features. Or a uniformly random policy
+/// over the scenario's actions, as the baseline.
+/// Thread safety: none needed; one call runs one evaluation.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fsrl::trainer {
+
+struct EvaluationOptions {
+  std::string model;      ///< model file; ignored with random_policy
+  std::string scenario;   ///< starts, features and termination
+  int episodes = 100;
+  std::uint64_t seed = 1;
+  bool random_policy = false;
+  std::string svg;        ///< the kick only: draw the first episode here (empty: no picture)
+};
+
+struct EvaluationResult {
+  std::vector<std::string> metrics;   ///< return, decisions, then the environment's
+  std::vector<double> mean, standard_error;
+  std::vector<std::vector<double>> rows;  ///< per episode
+  double decide_ns_median = 0;  ///< runtime decision latency (features + Q + argmax)
+  double decide_ns_p99 = 0;
+  std::int64_t decisions = 0;
+};
+
+/// @throws Error (model, plugin), ScriptError (scenario).
+EvaluationResult evaluate(const EvaluationOptions& options);
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,54 @@
+#pragma once
+/// @file
+/// A training run: N independent trials of one scenario on a pool of threads, each with its own
+/// seed (seed + trial index) and checkpoint, and the run's outputs in one folder:
+///   trial-01.h5 ...   the model of each trial (the runtime's format)
+///   model.h5          the best trial's model (lowest mean DistanceError + AngleError, or highest
+///                     mean return, over the last tenth of its episodes)
+///   curves.h5         every trial's learning curves (curves.h)
+///   checkpoints/      one checkpoint per trial; --resume continues from them
+/// Outputs are written atomically once every trial is complete.
+/// Thread safety: one run at a time per folder.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "fsrl/trainer/curves.h"
+#include "fsrl/trainer/trial.h"
+
+namespace fsrl::trainer {
+
+struct RunOptions {
+  std::string scenario;
+  std::string out;                 ///< output folder (created)
+  int trials = 1;
+  int jobs = 1;                    ///< threads
+  std::uint64_t seed = 1;
+  std::int64_t episodes = 0;       ///< 0: the scenario's
+  std::string kernel;              ///< empty: the scenario's
+  std::string label;               ///< for plots; default the scenario's name and kernel
+  std::int64_t checkpoint_every = 100;
+  bool resume = false;
+  const std::atomic<bool>* stop = nullptr;
+  /// Progress: (trial, episode, row) after every episode, from the trial's thread.
+  std::function<void(int trial, std::int64_t episode, const std::vector<double>& row)> on_episode;
+};
+
+struct RunResult {
+  bool complete = false;       ///< false: stopped, checkpoints written
+  Curves curves;
+  int best_trial = 0;
+  std::vector<TrialResult> trials;
+  double seconds = 0;
+};
+
+/// @throws what run_trial throws (the first error of any trial, after the others stopped).
+RunResult run_training(const RunOptions& options);
+
+/// The index of the best trial by the rule above.
+int best_trial(const Curves& curves);
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""Learning curves of fsrl training runs as a PNG: mean and standard error over trials per
+episode (smoothed by a moving average), one panel per metric, one line per run.
+
+usage: plot_curves.py -o OUT.png [--title T] [--window N] LABEL=curves.h5 [LABEL=curves.h5 ...]
+"""
+import argparse
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+PANELS = {
+    "distance_error": "DistanceError",
+    "angle_error": "AngleError",
+    "goal": "goal rate",
+    "steps": "steps per episode",
+    "return": "return",
+}
+
+
+def smooth(x, window):
+    if window <= 1 or x.shape[-1] < window:
+        return x
+    kernel = np.ones(window) / window
+    return np.stack([np.convolve(row, kernel, mode="valid") for row in x])
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("-o", "--out", required=True)
+    p.add_argument("--title", default="")
+    p.add_argument("--window", type=int, default=50)
+    p.add_argument("runs", nargs="+")
+    a = p.parse_args()
+    runs = []
+    for spec in a.runs:
+        label, _, path = spec.rpartition("=")
+        with h5py.File(path, "r") as f:
+            cols = [c.decode() if isinstance(c, bytes) else c for c in f["columns"][()]]
+            runs.append((label, {c: f[c][()] for c in cols}))
+    first = runs[0][1]
+    panels = [c for c in PANELS if c in first]
+    if "distance_error" in first:
+        panels = [c for c in panels if c != "return"]
+    elif "steps" in first:
+        panels = ["steps"]
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    for ax, col in zip(axes[0], panels):
+        for label, data in runs:
+            y = smooth(np.asarray(data[col], dtype=float), a.window)
+            mean = y.mean(axis=0)
+            se = y.std(axis=0, ddof=1) / np.sqrt(y.shape[0]) if y.shape[0] > 1 else 0 * mean
+            x = np.arange(mean.size) + (a.window if y.shape[-1] != data[col].shape[-1] else 1)
+            ax.plot(x, mean, label=f"{label} ({y.shape[0]} trials)")
+            ax.fill_between(x, mean - se, mean + se, alpha=0.25)
+        ax.set_xlabel("episode")
+        ax.set_ylabel(PANELS[col])
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)")
+    fig.tight_layout()
+    fig.savefig(a.out, dpi=110)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+#include "fsrl/trainer/curves.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "fsrl/error.h"
+#include "h5.h"
+
+namespace fsrl::trainer {
+
+int Curves::column(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+namespace {
+double trial_mean(const std::vector<std::vector<double>>& t, int c, std::size_t first,
+                  std::size_t last) {
+  double s = 0;
+  for (std::size_t e = first; e < last; ++e) s += t[e][static_cast<std::size_t>(c)];
+  return s / static_cast<double>(last - first);
+}
+}  // namespace
+
+double Curves::mean(int c, std::size_t first, std::size_t last) const {
+  double s = 0;
+  for (const auto& t : trials) s += trial_mean(t, c, first, last);
+  return s / static_cast<double>(trials.size());
+}
+
+double Curves::standard_error(int c, std::size_t first, std::size_t last) const {
+  const std::size_t n = trials.size();
+  if (n < 2) return 0;
+  const double m = mean(c, first, last);
+  double sq = 0;
+  for (const auto& t : trials) {
+    const double d = trial_mean(t, c, first, last) - m;
+    sq += d * d;
+  }
+  return std::sqrt(sq / static_cast<double>(n - 1) / static_cast<double>(n));
+}
+
+void write_curves(const std::string& path, const Curves& c) {
+  h5::write_atomically(path, [&](hid_t file) {
+    h5::write_string_attr(file, "schema", "fsrl.curves");
+    h5::write_i32_attr(file, "schema_version", 1);
+    h5::write_string_attr(file, "scenario", c.scenario);
+    h5::write_string_attr(file, "kernel", c.kernel);
+    h5::write_string_attr(file, "label", c.label);
+    std::vector<std::string> seeds;
+    for (const auto s : c.seeds) seeds.push_back(std::to_string(s));
+    h5::write_strings(file, "seeds", seeds);
+    h5::write_strings(file, "columns", c.columns);
+    const std::size_t episodes = c.episodes();
+    for (std::size_t col = 0; col < c.columns.size(); ++col) {
+      std::vector<double> data;
+      for (const auto& t : c.trials) {
+        for (const auto& row : t) data.push_back(row[col]);
+      }
+      h5::write_f64(file, c.columns[col], data, {c.trials.size(), episodes});
+    }
+  });
+}
+
+Curves read_curves(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw Error(path + ": no curves file");
+  h5::Session session;
+  h5::Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!file.valid()) throw Error(path + ": cannot open the curves as HDF5");
+  Curves c;
+  if (h5::read_string_attr(file.get(), "schema", path) != "fsrl.curves") {
+    throw Error(path + ": not an fsrl curves file");
+  }
+  c.scenario = h5::read_string_attr(file.get(), "scenario", path);
+  c.kernel = h5::read_string_attr(file.get(), "kernel", path);
+  c.label = h5::read_string_attr(file.get(), "label", path);
+  const auto cols = h5::dataset_dims(file.get(), "columns", path, 1);
+  c.columns = h5::read_strings(file.get(), "columns", path, cols[0]);
+  const auto sdims = h5::dataset_dims(file.get(), "seeds", path, 1);
+  for (const auto& s : h5::read_strings(file.get(), "seeds", path, sdims[0])) {
+    c.seeds.push_back(std::stoull(s));
+  }
+  for (std::size_t col = 0; col < c.columns.size(); ++col) {
+    const auto dims = h5::dataset_dims(file.get(), c.columns[col], path, 2);
+    const auto data = h5::read_f64(file.get(), c.columns[col], path, dims);
+    if (col == 0) {
+      c.trials.assign(dims[0], std::vector<std::vector<double>>(dims[1], std::vector<double>(c.columns.size())));
+    } else if (dims[0] != c.trials.size() || dims[1] != c.episodes()) {
+      throw Error(path + ": /" + c.columns[col] + ": shape differs from the other columns");
+    }
+    for (std::size_t t = 0; t < dims[0]; ++t) {
+      for (std::size_t e = 0; e < dims[1]; ++e) c.trials[t][e][col] = data[t * dims[1] + e];
+    }
+  }
+  return c;
+}
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,241 @@
+#include "fsrl/trainer/trial.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "fsrl/error.h"
+#include "fsrl/trainer/checkpoint.h"
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/rng.h"
+#include "fsrl/trainer/sarsa.h"
+#include "fsrl/trainer/scenario.h"
+
+#ifndef FSRL_VERSION
+#define FSRL_VERSION "unknown"
+#endif
+
+namespace fsrl::trainer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return fnv1a_hex(s.str());
+}
+
+// The reproducible-builds convention: SOURCE_DATE_EPOCH, if set, is the date a file records.
+std::string creation_date() {
+  std::time_t t = std::time(nullptr);
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH")) t = std::strtoll(epoch, nullptr, 10);
+  char buf[32];
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+constexpr std::size_t kGolden = 32;
+
+}  // namespace
+
+std::shared_ptr<const BasisPlugin> plugin_for(const std::string& kernel) {
+  return BasisPlugin::find(kernel);
+}
+
+TrialResult run_trial(const TrialOptions& o) {
+  const auto t_start = Clock::now();
+  auto scenario = Scenario::load(o.scenario, o.limits);
+  ScenarioSpec spec = scenario->spec();
+  auto env = make_environment(spec.environment, spec.decision_period);
+  scenario->bind(*env);
+  spec = scenario->spec();
+  if (!o.kernel.empty()) spec.basis.kernel = o.kernel;
+  const std::int64_t episodes = o.episodes > 0 ? o.episodes : spec.learning.episodes;
+  auto plugin = plugin_for(spec.basis.kernel);
+  const std::string plugin_hash = file_hash(plugin->path());
+  Learner learner(spec, plugin);
+
+  TrialResult result;
+  result.episodes = episodes;
+  result.columns = {"return", "decisions", "epsilon"};
+  for (const auto& m : env->metric_names()) result.columns.push_back(m);
+  Rng start_rng(derive_seed(o.seed, 0)), explore_rng(derive_seed(o.seed, 1));
+  std::int64_t first = 0;
+  std::vector<std::vector<double>> recent;  // last distinct states, for the golden examples
+
+  if (o.resume && !o.checkpoint.empty() && std::filesystem::exists(o.checkpoint)) {
+    const Checkpoint c = read_checkpoint(o.checkpoint);
+    auto refuse = [&](const std::string& what) {
+      throw Error(o.checkpoint + ": cannot resume: " + what +
+                  " (use another output folder, or train without --resume to start over)");
+    };
+    if (c.scenario_hash != spec.hash) {
+      refuse("the scenario changed (hash " + c.scenario_hash + ", now " + spec.hash + ")");
+    }
+    if (c.plugin_hash != plugin_hash) refuse("the basis plugin '" + plugin->path() + "' changed");
+    if (c.kernel != spec.basis.kernel) refuse("it was trained with kernel " + c.kernel);
+    if (c.seed != o.seed) refuse("it was trained with seed " + std::to_string(c.seed));
+    if (c.episodes != episodes) refuse("it plans " + std::to_string(c.episodes) + " episodes");
+    if (c.columns != result.columns || c.weights.size() != learner.weights().size()) {
+      refuse("its layout does not fit");
+    }
+    learner.weights() = c.weights;
+    start_rng.restore(c.rng_start);
+    explore_rng.restore(c.rng_explore);
+    first = c.next_episode;
+    if (c.recent.size() % spec.state.size() != 0) refuse("its recent states do not fit");
+    for (std::size_t i = 0; i < c.recent.size(); i += spec.state.size()) {
+      recent.emplace_back(c.recent.begin() + static_cast<std::ptrdiff_t>(i),
+                          c.recent.begin() + static_cast<std::ptrdiff_t>(i + spec.state.size()));
+    }
+    for (std::int64_t e = 0; e < first; ++e) {
+      result.curve.emplace_back(c.curve.begin() + e * static_cast<std::ptrdiff_t>(c.columns.size()),
+                                c.curve.begin() + (e + 1) * static_cast<std::ptrdiff_t>(c.columns.size()));
+    }
+  }
+
+  auto save = [&](std::int64_t next) {
+    if (o.checkpoint.empty()) return;
+    Checkpoint c;
+    c.scenario_hash = spec.hash;
+    c.plugin_hash = plugin_hash;
+    c.kernel = spec.basis.kernel;
+    c.seed = o.seed;
+    c.episodes = episodes;
+    c.next_episode = next;
+    c.rng_start = start_rng.save();
+    c.rng_explore = explore_rng.save();
+    c.weights = learner.weights();
+    c.columns = result.columns;
+    for (const auto& row : result.curve) c.curve.insert(c.curve.end(), row.begin(), row.end());
+    for (const auto& s : recent) c.recent.insert(c.recent.end(), s.begin(), s.end());
+    write_checkpoint(o.checkpoint, c);
+  };
+
+  Learner::Step cur = learner.make_step(), next = learner.make_step();
+  std::vector<double> state(spec.state.size()), command(learner.num_outputs());
+  std::vector<double> metrics(env->metric_names().size());
+  double t_sim = 0, t_lua = 0, t_learn = 0;
+  auto timed = [](double& acc, auto&& f) {
+    const auto t0 = Clock::now();
+    f();
+    acc += seconds_since(t0);
+  };
+  auto remember = [&](const std::vector<double>& s) {
+    if (!recent.empty() && recent.back() == s) return;
+    recent.push_back(s);
+    if (recent.size() > kGolden) recent.erase(recent.begin());
+  };
+
+  for (std::int64_t ep = first; ep < episodes; ++ep) {
+    if (o.stop && o.stop->load()) {
+      save(ep);
+      result.seconds_total = seconds_since(t_start);
+      return result;
+    }
+    const double epsilon =
+        std::exp(-spec.learning.decay * static_cast<double>(ep) / static_cast<double>(episodes));
+    timed(t_lua, [&] {
+      scenario->reset(start_rng, *env);
+      scenario->observe(*env);
+      scenario->features(state);
+    });
+    timed(t_learn, [&] {
+      learner.begin_episode();
+      learner.evaluate(state, cur);
+      learner.choose(cur, epsilon, explore_rng);
+    });
+    remember(state);
+    double ret = 0;
+    std::int64_t decisions = 0;
+    for (;;) {
+      ++decisions;
+      learner.command(cur, command);
+      timed(t_sim, [&] { env->step(command); });
+      double r = 0;
+      bool done = false;
+      timed(t_lua, [&] {
+        scenario->observe(*env);
+        r = scenario->reward();
+        done = scenario->terminal() || env->ended();
+        if (!done) scenario->features(state);
+      });
+      ret += r;
+      if (done) {
+        timed(t_learn, [&] { learner.update(cur, r, nullptr); });
+        break;
+      }
+      timed(t_learn, [&] {
+        learner.evaluate(state, next);
+        learner.choose(next, epsilon, explore_rng);
+        learner.update(cur, r, &next);
+      });
+      remember(state);
+      std::swap(cur, next);
+    }
+    env->metrics(metrics);
+    std::vector<double> row = {ret, static_cast<double>(decisions), epsilon};
+    row.insert(row.end(), metrics.begin(), metrics.end());
+    result.curve.push_back(row);
+    result.decisions += decisions;
+    if (o.on_episode) o.on_episode(ep, row);
+    if (o.checkpoint_every > 0 && (ep + 1) % o.checkpoint_every == 0 && ep + 1 < episodes) {
+      save(ep + 1);
+    }
+  }
+
+  save(episodes);  // resuming a finished trial rebuilds its outputs without training again
+  // The model: the learner's weights, its own Q-values for the last states it decided on.
+  Model model = learner.model();
+  Learner::Step probe = learner.make_step();
+  for (const auto& s : recent) {
+    learner.evaluate(s, probe);
+    learner.choose(probe, 0.0, explore_rng);  // epsilon 0: greedy, draws nothing
+    model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
+    for (std::size_t k = 0; k < model.agents.size(); ++k) {
+      std::size_t offset = 0;
+      for (std::size_t j = 0; j < k; ++j) offset += model.agents[j].num_actions();
+      for (std::size_t a = 0; a < model.agents[k].num_actions(); ++a) {
+        model.golden.q_values.push_back(static_cast<double>(probe.q[offset + a]));
+      }
+    }
+    model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
+  }
+  model.provenance = {
+      {"scenario", std::filesystem::path(o.scenario).filename().string()},
+      {"scenario_name", spec.name},
+      {"scenario_hash", spec.hash},
+      {"kernel", spec.basis.kernel},
+      {"plugin_hash", plugin_hash},
+      {"seed", static_cast<std::int64_t>(o.seed)},
+      {"episodes", episodes},
+      {"decomposition", std::string(spec.centralized ? "centralized" : "decentralized")},
+      {"decision", spec.decision_period > 0 ? std::to_string(spec.decision_period) + " s"
+                                            : std::string("half_step")},
+      {"trainer", std::string("fsrl ") + FSRL_VERSION},
+      {"date", creation_date()},
+  };
+  model.validate();
+  result.model = std::move(model);
+  result.complete = true;
+  result.seconds_sim = t_sim;
+  result.seconds_lua = t_lua;
+  result.seconds_learning = t_learn;
+  result.seconds_total = seconds_since(t_start);
+  return result;
+}
+
+}  // namespace fsrl::trainer
