@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <fstream>
 #include <thread>
 
@@ -111,6 +112,12 @@ int ChildProcess::wait() {
   }
   return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
 }
+
+void ChildProcess::kill(int signal) {
+  if (pid_ > 0) ::kill(pid_, signal);
+}
+
+int ChildProcess::signal() const { return WIFSIGNALED(status_) ? WTERMSIG(status_) : 0; }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);

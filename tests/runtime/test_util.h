@@ -53,6 +53,8 @@ class ChildProcess {
   void write_line(const std::string& line);
   void close_stdin();
   int wait();  // exit code (-1 if killed by a signal)
+  void kill(int signal);  // sends `signal` to the child (wait() afterwards)
+  int signal() const;     // after wait(): the signal that ended it, or 0
 
  private:
   int stdin_fd_ = -1;

@@ -1,0 +1,17 @@
+-- 3-D Mountain Car, decentralized: one agent per axis (push -1, 0, +1), full observability.
+local car = import "mountain_car_common"
+
+scenario { name = "mountain_car_3d", environment = "mountain_car_3d" }
+basis { kernel = "gaussian", sigma = 0.5 }
+learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 500 }
+state(car.state)
+agents {
+  decomposition = "decentralized",
+  agent { name = "fx", values = { -1, 0, 1 } },
+  agent { name = "fy", values = { -1, 0, 1 } },
+}
+
+function reset(rng, world) return car.reset(rng, world) end
+function features(obs) return car.features(obs) end
+function reward(obs, event) return car.reward(obs, event) end
+function terminal(obs, event) return car.terminal(obs, event) end

@@ -1,0 +1,18 @@
+-- 3-D Mountain Car, centralized over 5 joint actions: no push, or one axis pushed either way.
+local car = import "mountain_car_common"
+
+scenario { name = "mountain_car_3d_crl5", environment = "mountain_car_3d" }
+basis { kernel = "gaussian", sigma = 0.5 }
+learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 500 }
+state(car.state)
+agents {
+  decomposition = "centralized",
+  joint = { {0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1} },
+  agent { name = "fx", values = { -1, 0, 1 } },
+  agent { name = "fy", values = { -1, 0, 1 } },
+}
+
+function reset(rng, world) return car.reset(rng, world) end
+function features(obs) return car.features(obs) end
+function reward(obs, event) return car.reward(obs, event) end
+function terminal(obs, event) return car.terminal(obs, event) end

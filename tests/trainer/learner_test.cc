@@ -1,0 +1,220 @@
+// Sarsa(lambda) on hand-checkable cases, the environments' physics and the kick's metrics.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <lua.hpp>
+
+#include "fsrl/trainer/kick_metrics.h"
+#include "fsrl/trainer/lua_table.h"
+#include "fsrl/trainer/mountain_car_3d.h"
+#include "fsrl/trainer/sarsa.h"
+#include "test_util.h"
+
+namespace fsrl::trainer {
+namespace {
+
+// One continuous dimension with 3 cores on [0, 2] and a triangular kernel of width 2 spacings:
+// a state on a core activates that core alone with value 1.
+ScenarioSpec tiny(bool centralized = false, bool accumulating = false) {
+  ScenarioSpec s;
+  s.state = {{"x", "", StateDim::Kind::kContinuous, 0, 2, 3}};
+  s.basis = {"triangular", 0.5, 2.0, true};
+  s.centralized = centralized;
+  s.actions = {{"a", "", {0, 1}, 1.0}, {"b", "", {10, 20, 30}, 0.5}};
+  s.learning.alpha = 0.5;
+  s.learning.gamma = 0.9;
+  s.learning.lambda = 0.5;
+  s.learning.trace_cutoff = 0.1;
+  s.learning.accumulating = accumulating;
+  return s;
+}
+
+std::shared_ptr<const BasisPlugin> triangular() { return test::build_plugin("triangular"); }
+
+TEST(LearnerTest, DecentralizedLayoutAndCommands) {
+  Learner l(tiny(), triangular());
+  EXPECT_EQ(l.num_agents(), 2u);
+  EXPECT_EQ(l.row_stride(), 16u);  // 2 + 3 actions padded to 16
+  EXPECT_EQ(l.weights().size(), 3u * 16u);
+  auto step = l.make_step();
+  step.actions = {1, 2};
+  std::vector<double> cmd(2);
+  l.command(step, cmd);
+  EXPECT_EQ(cmd, (std::vector<double>{1.0, 15.0}));  // 30 * 0.5 to SI
+}
+
+TEST(LearnerTest, CentralizedJointActionsAreTheProduct) {
+  Learner l(tiny(true), triangular());
+  EXPECT_EQ(l.num_agents(), 1u);
+  const Model m = l.model();
+  ASSERT_EQ(m.agents[0].num_actions(), 6u);
+  EXPECT_EQ(m.agents[0].action_values,
+            (std::vector<double>{0, 10, 0, 20, 0, 30, 1, 10, 1, 20, 1, 30}));
+}
+
+TEST(LearnerTest, OneUpdateByHand) {
+  Learner l(tiny(), triangular());
+  auto s = l.make_step(), n = l.make_step();
+  l.evaluate(std::vector<double>{0.0}, s);  // core 0 alone
+  s.actions = {1, 2};
+  l.evaluate(std::vector<double>{1.0}, n);  // core 1 alone
+  n.actions = {0, 0};
+  l.weights()[1 * 16 + 0] = 4.0f;  // Q_a(core 1, action 0) = 4
+  l.evaluate(std::vector<double>{1.0}, n);
+  l.begin_episode();
+  l.update(s, -1.0, &n);
+  // agent a: delta = -1 + 0.9 * 4 - 0 = 2.6; w(core 0, action 1) += 0.5 * 2.6 * 1
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 1.3f);
+  // agent b: delta = -1 + 0.9 * 0 = -1; w(core 0, action 2 of b at offset 2) += -0.5
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 2 + 2], -0.5f);
+  EXPECT_EQ(l.trace_size(), 2u);
+  // A terminal update from n: traces decay by 0.45 (kept above the cut-off 0.1), n's added.
+  l.update(n, 1.0, nullptr);
+  EXPECT_EQ(l.trace_size(), 4u);
+  // agent a: Q(n, 0) = 4, delta = 1 - 4 = -3: w(core 1, 0) = 4 - 1.5; w(core 0, 1) -= 1.5 * 0.45
+  EXPECT_FLOAT_EQ(l.weights()[1 * 16 + 0], 2.5f);
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 1.3f - 0.5f * 3.0f * 0.45f);
+  // Two more decays (0.45^3 < 0.1) drop the first step's traces.
+  l.update(n, 0.0, nullptr);
+  l.update(n, 0.0, nullptr);
+  EXPECT_EQ(l.trace_size(), 2u);
+  l.begin_episode();
+  EXPECT_EQ(l.trace_size(), 0u);
+}
+
+TEST(LearnerTest, ReplacingAndAccumulatingTraces) {
+  for (const bool accumulating : {false, true}) {
+    Learner l(tiny(false, accumulating), triangular());
+    auto s = l.make_step();
+    l.evaluate(std::vector<double>{0.0}, s);
+    s.actions = {0, 0};
+    l.begin_episode();
+    l.update(s, 1.0, &s);  // trace 1
+    const float w1 = l.weights()[0];
+    l.evaluate(std::vector<double>{0.0}, s);  // the next state's Q with the new weights
+    l.update(s, 1.0, &s);  // trace 0.45 + 1 (accumulating) or max(0.45, 1) = 1 (replacing)
+    const float delta = 1.0f + 0.9f * w1 - w1;
+    const float e = accumulating ? 1.45f : 1.0f;
+    EXPECT_NEAR(l.weights()[0], w1 + 0.5f * delta * e, 1e-6) << accumulating;
+  }
+}
+
+TEST(LearnerTest, EpsilonGreedy) {
+  Learner l(tiny(), triangular());
+  auto s = l.make_step();
+  l.weights()[0 * 16 + 1] = 1.0f;  // agent a prefers action 1 at core 0
+  l.weights()[0 * 16 + 2 + 0] = 2.0f;
+  l.weights()[0 * 16 + 2 + 1] = 2.0f;  // agent b: a tie between 0 and 1 goes to 0
+  l.evaluate(std::vector<double>{0.0}, s);
+  Rng rng(3);
+  l.choose(s, 0.0, rng);
+  EXPECT_EQ(s.actions, (std::vector<std::int32_t>{1, 0}));
+  int explored = 0;
+  for (int i = 0; i < 2000; ++i) {
+    l.choose(s, 1.0, rng);
+    explored += s.actions[1] == 2;
+  }
+  EXPECT_NEAR(explored / 2000.0, 1.0 / 3, 0.05);  // uniform over b's three actions
+}
+
+TEST(LearnerTest, DivergenceIsAnError) {
+  Learner l(tiny(), triangular());
+  auto s = l.make_step();
+  s.actions = {0, 0};
+  l.begin_episode();
+  l.weights()[0] = INFINITY;
+  l.evaluate(std::vector<double>{0.0}, s);
+  EXPECT_THROW(l.update(s, 0.0, &s), std::runtime_error);
+}
+
+TEST(MountainCar3DTest, DynamicsOfThePaper) {
+  MountainCar3D car;
+  // Through the published equations: one push along x from rest at the start.
+  lua_State* L = luaL_newstate();
+  lua_newtable(L);
+  for (const char* k : {"x", "y"}) {
+    lua_pushnumber(L, -M_PI / 6);
+    lua_setfield(L, -2, k);
+  }
+  for (const char* k : {"vx", "vy"}) {
+    lua_pushnumber(L, 0);
+    lua_setfield(L, -2, k);
+  }
+  TableReader start(L, -1, "test");
+  car.reset(start);
+  start.finish();
+  car.step(std::vector<double>{1, 0});
+  double v = (0.001 - 0.0025 * std::cos(3 * -M_PI / 6)) * 0.999;
+  double vy = (-0.0025 * std::cos(3 * -M_PI / 6)) * 0.999;
+  double out[2];
+  car.metrics(out);
+  EXPECT_EQ(out[0], 1);  // steps
+  lua_newtable(L);
+  TableWriter w(L, -1);
+  car.observe(w);
+  lua_getfield(L, -1, "vx");
+  EXPECT_NEAR(lua_tonumber(L, -1), v, 1e-15);
+  lua_getfield(L, -2, "vy");
+  EXPECT_NEAR(lua_tonumber(L, -1), vy, 1e-15);
+  lua_getfield(L, -3, "x");
+  EXPECT_NEAR(lua_tonumber(L, -1), -M_PI / 6 + v, 1e-15);
+  lua_settop(L, 0);
+  // A diagonal push is 0.707 per axis.
+  MountainCar3D d;
+  lua_newtable(L);
+  lua_pushnumber(L, 0);
+  lua_setfield(L, -2, "x");
+  lua_pushnumber(L, 0);
+  lua_setfield(L, -2, "y");
+  lua_pushnumber(L, 0);
+  lua_setfield(L, -2, "vx");
+  lua_pushnumber(L, 0);
+  lua_setfield(L, -2, "vy");
+  TableReader s2(L, -1, "test");
+  d.reset(s2);
+  d.step(std::vector<double>{1, 1});
+  lua_newtable(L);
+  TableWriter w2(L, -1);
+  d.observe(w2);
+  lua_getfield(L, -1, "vx");
+  EXPECT_NEAR(lua_tonumber(L, -1), (0.001 * 0.707 - 0.0025) * 0.999, 1e-15);
+  lua_close(L);
+}
+
+TEST(KickMetricsTest, PaperNormalisations) {
+  const sim::Vec3d start{1.5, 0, 0.05};
+  sim::Outcome straight;
+  straight.touch_position = {1.45, 0, 0.05};
+  straight.rest_position = {0.45, 0, 0.05};
+  straight.direction = M_PI;
+  straight.distance = 1.0;
+  KickMetrics m = kick_metrics(start, straight, 0, 0);
+  EXPECT_NEAR(m.psi_error, 0.45, 1e-12);
+  EXPECT_NEAR(m.distance_error, 0.3, 1e-12);
+  EXPECT_NEAR(m.alpha_error, 0, 1e-12);
+  EXPECT_FALSE(m.goal);
+  // Half the scoring angle off: AngleError 0.5; a ball past the line between the posts scores.
+  sim::Outcome goal = straight;
+  const double max_angle = std::atan2(0.75, 1.45);
+  goal.direction = M_PI + max_angle / 2;
+  goal.rest_position = {-0.2, 1.65 * std::tan(max_angle / 2), 0.05};
+  m = kick_metrics(start, goal, 0, 0);
+  EXPECT_NEAR(m.angle_error, 0.5, 1e-12);
+  EXPECT_EQ(m.distance_error, 0);
+  EXPECT_TRUE(m.goal);
+  // Wide of the post: no goal; far off: AngleError capped at 1.
+  goal.rest_position = {-0.2, 0.9, 0.05};
+  goal.direction = M_PI / 2;
+  m = kick_metrics(start, goal, 0, 0);
+  EXPECT_FALSE(m.goal);
+  EXPECT_EQ(m.angle_error, 1);
+  const KickMetrics none = no_touch_metrics(start, 0, 0);
+  EXPECT_EQ(none.distance_error, 1);
+  EXPECT_EQ(none.angle_error, 1);
+  EXPECT_FALSE(none.touched);
+}
+
+}  // namespace
+}  // namespace fsrl::trainer

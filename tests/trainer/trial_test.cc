@@ -1,0 +1,272 @@
+// Training runs: the written model decides in the runtime exactly as in training; the same seed
+// gives the same model; stopping, SIGKILL and resuming change nothing; script errors stop a run
+// cleanly with nothing half-written.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "fsrl/error.h"
+#include "fsrl/model_file.h"
+#include "fsrl/policy.h"
+#include "fsrl/trainer/checkpoint.h"
+#include "fsrl/trainer/evaluate.h"
+#include "fsrl/trainer/training_run.h"
+#include "test_util.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::string kScripts = FSRL_SCRIPTS_DIR;
+const std::string kKick = kScripts + "/inwalk_kick.lua";
+
+TrialOptions short_trial(const std::string& checkpoint = "") {
+  TrialOptions o;
+  o.scenario = kKick;
+  o.seed = 11;
+  o.episodes = 12;
+  o.checkpoint = checkpoint;
+  o.checkpoint_every = 4;
+  return o;
+}
+
+std::vector<float> all_weights(const Model& m) {
+  std::vector<float> w;
+  for (const auto& a : m.agents) w.insert(w.end(), a.weights.begin(), a.weights.end());
+  return w;
+}
+
+TEST(TrialTest, DeployedModelDecidesBitForBitAsInTraining) {
+  test::TempDir dir;
+  const TrialResult r = run_trial(short_trial());
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.curve.size(), 12u);
+  const std::string path = dir.file("model.h5");
+  write_model_file(path, r.model);
+  // The runtime loads it (validating, and checking the golden examples with its plugin) ...
+  auto policy = Policy::load(path);
+  Workspace ws(*policy);
+  const GoldenExamples& g = r.model.golden;
+  const std::size_t dims = policy->model().state.size();
+  ASSERT_GE(g.count(dims), 10u);  // the last distinct states the trial decided on
+  for (std::size_t i = 0; i < g.count(dims); ++i) {
+    ASSERT_EQ(decide(*policy, std::span(g.states).subspan(i * dims, dims), ws), DecideStatus::kOk);
+    // ... and decides them with exactly the learner's Q-values and greedy actions.
+    const auto q = ws.q_values();
+    for (std::size_t a = 0; a < q.size(); ++a) {
+      ASSERT_EQ(static_cast<double>(q[a]), g.q_values[i * q.size() + a]) << "state " << i << " action " << a;
+    }
+    for (std::size_t k = 0; k < policy->num_agents(); ++k) {
+      ASSERT_EQ(ws.actions()[k], g.actions[i * policy->num_agents() + k]);
+    }
+  }
+  EXPECT_EQ(std::get<std::string>(r.model.provenance.at("scenario")), "inwalk_kick.lua");
+  EXPECT_EQ(std::get<std::int64_t>(r.model.provenance.at("episodes")), 12);
+  EXPECT_FALSE(std::get<std::string>(r.model.provenance.at("scenario_hash")).empty());
+}
+
+TEST(TrialTest, LearningChangesTheWeights) {
+  const TrialResult r = run_trial(short_trial());
+  std::size_t nonzero = 0;
+  for (const float w : all_weights(r.model)) nonzero += w != 0.0f;
+  EXPECT_GT(nonzero, 100u);
+  // Every episode's row: return, decisions, epsilon, then the kick's metrics.
+  EXPECT_EQ(r.columns, (std::vector<std::string>{"return", "decisions", "epsilon", "distance_error",
+                                                 "angle_error", "touched", "goal", "sim_time"}));
+  EXPECT_EQ(r.curve.front()[2], 1.0);  // epsilon = exp(0)
+  EXPECT_NEAR(r.curve.back()[2], std::exp(-15.0 * 11 / 12), 1e-12);
+}
+
+TEST(TrialTest, SameSeedSameModelBitForBit) {
+  test::TempDir dir;
+  setenv("SOURCE_DATE_EPOCH", "1700000000", 1);
+  const TrialResult a = run_trial(short_trial()), b = run_trial(short_trial());
+  TrialOptions other = short_trial();
+  other.seed = 12;
+  const TrialResult c = run_trial(other);
+  EXPECT_EQ(all_weights(a.model), all_weights(b.model));
+  EXPECT_EQ(a.curve, b.curve);
+  EXPECT_NE(all_weights(a.model), all_weights(c.model));
+  write_model_file(dir.file("a.h5"), a.model);
+  write_model_file(dir.file("b.h5"), b.model);
+  unsetenv("SOURCE_DATE_EPOCH");
+  EXPECT_EQ(test::read_file(dir.file("a.h5")), test::read_file(dir.file("b.h5")));  // the file too
+}
+
+TEST(TrialTest, StopAndResumeGiveTheUninterruptedModel) {
+  test::TempDir dir;
+  const TrialResult reference = run_trial(short_trial());
+  std::atomic<bool> stop{false};
+  TrialOptions o = short_trial(dir.file("ckpt.h5"));
+  o.stop = &stop;
+  o.on_episode = [&](std::int64_t ep, const std::vector<double>&) { stop = ep == 6; };
+  const TrialResult first = run_trial(o);
+  EXPECT_FALSE(first.complete);
+  EXPECT_EQ(first.curve.size(), 7u);
+  const Checkpoint c = read_checkpoint(o.checkpoint);
+  EXPECT_EQ(c.next_episode, 7);
+  stop = false;
+  o.on_episode = {};
+  o.resume = true;
+  const TrialResult resumed = run_trial(o);
+  ASSERT_TRUE(resumed.complete);
+  EXPECT_EQ(all_weights(resumed.model), all_weights(reference.model));
+  EXPECT_EQ(resumed.curve, reference.curve);
+  EXPECT_EQ(resumed.model.golden.states, reference.model.golden.states);
+}
+
+TEST(TrialTest, ResumeRefusesAChangedScenario) {
+  test::TempDir dir;
+  const std::string script = dir.file("kick.lua");
+  fs::copy_file(kKick, script);
+  fs::copy_file(kScripts + "/inwalk_kick_common.lua", dir.file("inwalk_kick_common.lua"));
+  std::atomic<bool> stop{true};
+  TrialOptions o = short_trial(dir.file("ckpt.h5"));
+  o.scenario = script;
+  o.stop = &stop;
+  run_trial(o);  // stops at once, checkpointing episode 0
+  ASSERT_TRUE(fs::exists(o.checkpoint));
+  std::ofstream(dir.file("inwalk_kick_common.lua"), std::ios::app) << "\n-- edited\n";
+  o.stop = nullptr;
+  o.resume = true;
+  try {
+    run_trial(o);
+    FAIL() << "resumed with a changed module";
+  } catch (const fsrl::Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("cannot resume: the scenario changed"));
+  }
+}
+
+TEST(TrialTest, ScriptErrorStopsTheRunWithNothingHalfWritten) {
+  test::TempDir dir;
+  fs::copy_file(kScripts + "/inwalk_kick_common.lua", dir.file("inwalk_kick_common.lua"));
+  std::string text = test::read_file(kKick);
+  // Fails on the 150th reward call, a few episodes in.
+  const std::string from = "function reward(obs, event)\n";
+  text.replace(text.find(from), from.size(),
+               "local calls = 0\nfunction reward(obs, event)\n  calls = calls + 1\n"
+               "  if calls == 150 then error('reward broke') end\n");
+  std::ofstream(dir.file("kick.lua")) << text;
+  RunOptions o;
+  o.scenario = dir.file("kick.lua");
+  o.out = dir.file("out");
+  o.episodes = 40;
+  o.checkpoint_every = 1;
+  try {
+    run_training(o);
+    FAIL() << "the run went on";
+  } catch (const ScriptError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("kick.lua:"));
+    EXPECT_THAT(e.what(), HasSubstr("reward broke"));
+    EXPECT_THAT(e.what(), HasSubstr("stack traceback"));
+  }
+  EXPECT_FALSE(fs::exists(o.out + "/model.h5"));
+  EXPECT_FALSE(fs::exists(o.out + "/curves.h5"));
+  const Checkpoint c = read_checkpoint(o.out + "/checkpoints/trial-01.ckpt.h5");  // intact
+  EXPECT_GT(c.next_episode, 0);
+  for (const auto& entry : fs::directory_iterator(o.out + "/checkpoints")) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos);
+  }
+}
+
+TEST(TrialTest, ParallelTrialsEqualSequentialOnes) {
+  test::TempDir dir;
+  RunOptions o;
+  o.scenario = kKick;
+  o.episodes = 6;
+  o.trials = 3;
+  o.seed = 5;
+  o.jobs = 3;
+  o.out = dir.file("parallel");
+  const RunResult parallel = run_training(o);
+  o.jobs = 1;
+  o.out = dir.file("sequential");
+  const RunResult sequential = run_training(o);
+  ASSERT_TRUE(parallel.complete && sequential.complete);
+  for (int t = 0; t < 3; ++t) {
+    EXPECT_EQ(parallel.curves.trials[t], sequential.curves.trials[t]);
+    const Model a = read_model_file(dir.file("parallel") + "/trial-0" + std::to_string(t + 1) + ".h5");
+    const Model b = read_model_file(dir.file("sequential") + "/trial-0" + std::to_string(t + 1) + ".h5");
+    EXPECT_EQ(all_weights(a), all_weights(b));
+  }
+  EXPECT_NE(parallel.curves.trials[0], parallel.curves.trials[1]);  // seeds 5, 6, 7
+  const Curves back = read_curves(dir.file("parallel") + "/curves.h5");
+  EXPECT_EQ(back.trials, parallel.curves.trials);
+  EXPECT_EQ(back.seeds, (std::vector<std::uint64_t>{5, 6, 7}));
+  EXPECT_TRUE(fs::exists(dir.file("parallel") + "/model.h5"));
+}
+
+TEST(TrialTest, KilledAtAnyMomentResumesToTheSameModel) {
+  test::TempDir dir;
+  const std::string out = dir.file("killed");
+  auto args = [&](bool resume) {
+    std::vector<std::string> a = {FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "60",
+                                  "--seed", "3", "--checkpoint-every", "2", "-q", "--no-plot"};
+    if (resume) a.push_back("--resume");
+    return a;
+  };
+  std::mt19937 rng(7);
+  int kills = 0;
+  for (int round = 0; round < 6; ++round) {
+    test::ChildProcess child(args(round > 0), dir.file("out.txt"), dir.file("err.txt"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(150 + rng() % 500));
+    child.kill(SIGKILL);
+    const int code = child.wait();
+    if (child.signal() == SIGKILL) ++kills;
+    else ASSERT_EQ(code, 0) << test::read_file(dir.file("err.txt"));
+    const std::string ckpt = out + "/checkpoints/trial-01.ckpt.h5";
+    if (fs::exists(ckpt)) read_checkpoint(ckpt);  // always complete, never torn
+  }
+  EXPECT_GE(kills, 3);
+  test::ChildProcess last(args(true), dir.file("out.txt"), dir.file("err.txt"));
+  ASSERT_EQ(last.wait(), 0) << test::read_file(dir.file("err.txt"));
+  test::ChildProcess reference({FSRL_TRAIN_CLI, "train", kKick, "-o", dir.file("reference"), "--episodes",
+                                "60", "--seed", "3", "-q", "--no-plot"},
+                               dir.file("out2.txt"), dir.file("err2.txt"));
+  ASSERT_EQ(reference.wait(), 0);
+  const Model a = read_model_file(out + "/trial-01.h5");
+  const Model b = read_model_file(dir.file("reference") + "/trial-01.h5");
+  EXPECT_EQ(all_weights(a), all_weights(b));
+  EXPECT_EQ(a.golden.q_values, b.golden.q_values);
+  EXPECT_EQ(read_curves(out + "/curves.h5").trials, read_curves(dir.file("reference") + "/curves.h5").trials);
+}
+
+TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
+  test::TempDir dir;
+  const TrialResult r = run_trial(short_trial());
+  write_model_file(dir.file("m.h5"), r.model);
+  EvaluationOptions e;
+  e.model = dir.file("m.h5");
+  e.scenario = kKick;
+  e.episodes = 3;
+  e.svg = dir.file("episode.svg");
+  const EvaluationResult a = evaluate(e), b = evaluate(e);
+  EXPECT_EQ(a.rows, b.rows);  // greedy and seeded: the same episodes
+  EXPECT_EQ(a.rows.size(), 3u);
+  EXPECT_GT(a.decisions, 3);
+  EXPECT_GT(a.decide_ns_median, 0);
+  EXPECT_THAT(test::read_file(e.svg), HasSubstr("<svg"));
+  // A model of another state space is refused, naming both.
+  e.scenario = kScripts + "/inwalk_kick_base.lua";
+  try {
+    evaluate(e);
+    FAIL();
+  } catch (const fsrl::Error& err) {
+    EXPECT_THAT(err.what(), HasSubstr("its state (rho, gamma, phi, phaseType) is not the scenario's (rho, gamma, phi)"));
+  }
+  e.random_policy = true;
+  e.svg.clear();
+  EXPECT_EQ(evaluate(e).rows.size(), 3u);
+}
+
+}  // namespace
+}  // namespace fsrl::trainer
