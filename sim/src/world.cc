@@ -300,7 +300,7 @@ bool World::Impl::try_start_roll(const BallParams& b) {
   const Vec3 om = ball.getBodyAngularVelocity(now);
   const double speed = std::hypot(v[0], v[1]);
   const Vec3 slip = v + om % Vec3(0, 0, -b.radius);
-  if (!(c[2] < b.radius && std::abs(v[2]) < 0.01 && slip.norm() < 0.005 && speed > 0)) return false;
+  if (!(c[2] < b.radius && std::abs(v[2]) < 0.01 && slip.norm() < 0.001 && speed > 0)) return false;
   roll = {true, now.getTime(), speed, b.rolling_resistance * 9.81 / (1.0 + b.inertia_factor), c,
           Vec3(v[0] / speed, v[1] / speed, 0)};
   // Clear of the feet for the rest of this phase (the feet hold still after the last one)?

@@ -32,7 +32,9 @@ struct BallParams {
   double ground_friction_static = 0.6, ground_friction_dynamic = 0.4;
   double foot_friction = 0.5;
   double stribeck_velocity = 0.01;     ///< [m/s]
-  double slip_regularisation = 1e-3;   ///< [m/s] below which friction fades linearly
+  /// [m/s] below which friction fades linearly: 1 cm/s, the transition velocity of Simbody's own
+  /// HuntCrossleyForce; 1 mm/s gave the same kicks (within 2 mm) at 5x the cost (stiff sticking).
+  double slip_regularisation = 0.01;
   /// Rolling resistance coefficient: torque mu_r r F_n against rolling; the rolling deceleration
   /// is mu_r g / (1 + inertia_factor). 0.017 (0.12 m/s^2) is calibrated so that the best
   /// straight kick at full speed rolls about 1.5 m, the paper's task (docs/simulator.md);
