@@ -32,16 +32,15 @@ function reset(rng, world)
 end
 
 function features(obs)
-  local rho, gamma, phi = kick.geometry(obs.robot, obs.ball, obs.target)
+  local rho, gamma, phi = kick.centre(obs)
   return { rho, gamma, phi, obs.phase_type }
 end
 
 function reward(obs, event)
-  local rho, gamma, phi = kick.geometry(obs.robot, obs.ball, obs.target)
+  local rho, gamma, phi = kick.centre(obs)
   return kick.reward(rho, gamma, phi, event)
 end
 
 function terminal(obs, event)
-  local _, gamma, phi = kick.geometry(obs.robot, obs.ball, obs.target)
-  return kick.terminal(gamma, phi, event)
+  return kick.terminal(event)
 end

@@ -26,11 +26,12 @@ agents {
   agent { name = "vtheta", unit = "deg/s", min = -30, max = 30,  count = 17 },
 }
 
--- The foot selector: the foot on the side where the ball is, seen from the robot's centre.
-local function selected_foot(obs)
-  local _, gamma = kick.geometry(obs.robot, obs.ball, obs.target)
+-- The foot selector: the foot on the side where the ball is, seen from the robot's centre;
+-- the state is seen from that foot, with the robot's heading.
+local function from_selected_foot(obs)
+  local _, gamma = kick.centre(obs)
   local foot = gamma >= 0 and obs.left_foot or obs.right_foot
-  return { x = foot.x, y = foot.y, theta = obs.robot.theta }
+  return kick.geometry(foot.x, foot.y, obs.robot.theta, obs.ball, obs.target)
 end
 
 function reset(rng, world)
@@ -38,16 +39,15 @@ function reset(rng, world)
 end
 
 function features(obs)
-  local rho, gamma, phi = kick.geometry(selected_foot(obs), obs.ball, obs.target)
+  local rho, gamma, phi = from_selected_foot(obs)
   return { rho, gamma, phi }
 end
 
 function reward(obs, event)
-  local rho, gamma, phi = kick.geometry(selected_foot(obs), obs.ball, obs.target)
+  local rho, gamma, phi = from_selected_foot(obs)
   return kick.reward(rho, gamma, phi, event)
 end
 
 function terminal(obs, event)
-  local _, gamma, phi = kick.geometry(obs.robot, obs.ball, obs.target)
-  return kick.terminal(gamma, phi, event)
+  return kick.terminal(event)
 end

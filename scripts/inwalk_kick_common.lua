@@ -6,14 +6,10 @@
 
 local M = {}
 
--- Reward and termination parameters: the paper's Table 2 (K, psi0, alpha0) and its state
--- ranges as the normalisers of the approach reward.
+-- Reward parameters: the paper's Table 2 (K, psi0, alpha0) and its state ranges as the
+-- normalisers of the approach reward.
 M.K, M.psi0, M.alpha0 = 50, 300, 14           -- -, mm, deg
 M.rho_max, M.gamma_max, M.phi_max = 800, 70, 90
--- Ending an episode by turning away must never pay better than walking on: the failure
--- penalty is the worst approach reward (-3 per decision) summed forever at gamma = 0.99.
--- (Not in the paper; the authors' prototype ends such episodes too.)
-M.failure_penalty = -300
 
 local deg = 180 / math.pi
 
@@ -24,15 +20,15 @@ local function wrap(a)  -- to (-180, 180] degrees
 end
 M.wrap = wrap
 
--- rho [mm], gamma [deg], phi [deg] of the ball seen from `frame` ({x, y, theta}, metres and
--- radians), with `target` the kick target. rho: distance to the ball; gamma: bearing of the
--- ball from the frame's heading; phi: angle between the frame-to-ball line and the
--- ball-to-target line (0 when frame, ball and target are aligned).
-function M.geometry(frame, ball, target)
-  local dx, dy = ball.x - frame.x, ball.y - frame.y
+-- rho [mm], gamma [deg], phi [deg] of the ball seen from a point (x, y) [m] heading theta
+-- [rad], with `target` the kick target. rho: distance to the ball; gamma: bearing of the ball
+-- from the heading; phi: angle between the point-to-ball line and the ball-to-target line (0
+-- when point, ball and target are aligned).
+function M.geometry(x, y, theta, ball, target)
+  local dx, dy = ball.x - x, ball.y - y
   local to_ball = math.atan(dy, dx) * deg
   local rho = math.sqrt(dx * dx + dy * dy) * 1000
-  local gamma = wrap(to_ball - frame.theta * deg)
+  local gamma = wrap(to_ball - theta * deg)
   local phi = wrap(math.atan(target.y - ball.y, target.x - ball.x) * deg - to_ball)
   return rho, gamma, phi
 end
@@ -48,24 +44,27 @@ function M.reset(rng, world)
   return { robot = robot, ball = ball, target = target }
 end
 
+-- From the robot's centre (the proposed model).
+function M.centre(obs)
+  local r = obs.robot
+  return M.geometry(r.x, r.y, r.theta, obs.ball, obs.target)
+end
+
 -- Equation 5. On a touch the world gives psi_error [m] and alpha_error [rad].
 function M.reward(rho, gamma, phi, event)
   if event.touched then
     return M.K * math.exp(-event.psi_error * 1000 / M.psi0) * math.exp(-event.alpha_error * deg / M.alpha0)
   end
-  if M.failed(gamma, phi, event) then return M.failure_penalty end
   return -(rho / M.rho_max + math.abs(phi) / M.phi_max + math.abs(gamma) / M.gamma_max)
 end
 
--- Episodes end on a touch or when the kick is lost: off the field, a foot on the ball, or (the
--- authors' prototype) the robot turned away from the ball or walked around it.
-function M.failed(gamma, phi, event)
-  return event.robot_off_field or event.ball_off_field or event.stepped_on_ball
-      or math.abs(gamma) > 120 or math.abs(phi) > 160
-end
-
-function M.terminal(gamma, phi, event)
-  return event.touched or event.timeout or M.failed(gamma, phi, event)
+-- Section 5.1: an episode ends when the ball is touched, the robot or the ball leaves the
+-- field, or after 200 s; and when a foot comes down on the ball. (The authors' prototype also
+-- ended episodes when the robot turned away from the ball; with the approach reward alone that
+-- invites ending episodes early, and training without it evaluated better: docs/results.md.)
+function M.terminal(event)
+  return event.touched or event.timeout or event.robot_off_field or event.ball_off_field
+      or event.stepped_on_ball
 end
 
 return M

@@ -37,3 +37,10 @@ target_compile_definitions(fsrl_train_cli PRIVATE
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scripts)
 install(PROGRAMS plot_curves.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
+
+if(FSRL_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(fsrl_bench_scenario bench/scenario_bench.cc)
+  target_link_libraries(fsrl_bench_scenario PRIVATE fsrl_trainer benchmark::benchmark fsrl_warnings)
+  target_compile_definitions(fsrl_bench_scenario PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
+endif()

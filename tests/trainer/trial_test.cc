@@ -150,11 +150,11 @@ TEST(TrialTest, ScriptErrorStopsTheRunWithNothingHalfWritten) {
   test::TempDir dir;
   fs::copy_file(kScripts + "/inwalk_kick_common.lua", dir.file("inwalk_kick_common.lua"));
   std::string text = test::read_file(kKick);
-  // Fails on the 150th reward call, a few episodes in.
+  // Fails in the fourth episode's reward.
   const std::string from = "function reward(obs, event)\n";
   text.replace(text.find(from), from.size(),
-               "local calls = 0\nfunction reward(obs, event)\n  calls = calls + 1\n"
-               "  if calls == 150 then error('reward broke') end\n");
+               "local calls = 0\nfunction reward(obs, event)\n  if obs.time == obs.phase_time then calls = calls + 1 end\n"
+               "  if calls == 4 then error('reward broke') end\n");
   std::ofstream(dir.file("kick.lua")) << text;
   RunOptions o;
   o.scenario = dir.file("kick.lua");
@@ -209,8 +209,8 @@ TEST(TrialTest, KilledAtAnyMomentResumesToTheSameModel) {
   test::TempDir dir;
   const std::string out = dir.file("killed");
   auto args = [&](bool resume) {
-    std::vector<std::string> a = {FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "60",
-                                  "--seed", "3", "--checkpoint-every", "2", "-q", "--no-plot"};
+    std::vector<std::string> a = {FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "200",
+                                  "--seed", "3", "--checkpoint-every", "5", "-q", "--no-plot"};
     if (resume) a.push_back("--resume");
     return a;
   };
@@ -230,7 +230,7 @@ TEST(TrialTest, KilledAtAnyMomentResumesToTheSameModel) {
   test::ChildProcess last(args(true), dir.file("out.txt"), dir.file("err.txt"));
   ASSERT_EQ(last.wait(), 0) << test::read_file(dir.file("err.txt"));
   test::ChildProcess reference({FSRL_TRAIN_CLI, "train", kKick, "-o", dir.file("reference"), "--episodes",
-                                "60", "--seed", "3", "-q", "--no-plot"},
+                                "200", "--seed", "3", "-q", "--no-plot"},
                                dir.file("out2.txt"), dir.file("err2.txt"));
   ASSERT_EQ(reference.wait(), 0);
   const Model a = read_model_file(out + "/trial-01.h5");

@@ -40,7 +40,10 @@ std::string default_scripts_dir() {
 bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
                  const std::string& png, const std::string& title) {
   const std::string script = shared_file("plot_curves.py", FSRL_SOURCE_PLOT);
-  std::string cmd = "python3 " + quote(script) + " --title " + quote(title) + " -o " + quote(png);
+  // Debian's interpreter has python3-matplotlib and python3-h5py; a python3 earlier on PATH
+  // (a virtual environment) may not.
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::string cmd = python + " " + quote(script) + " --title " + quote(title) + " -o " + quote(png);
   for (const auto& [label, path] : runs) cmd += " " + quote(label + "=" + path);
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
