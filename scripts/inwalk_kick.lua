@@ -9,7 +9,7 @@ scenario {
   decision = "half_step",
 }
 
-basis { kernel = "epanechnikov", sigma = 0.5, width = 3 }   -- Table 2: sigma 0.5, width 3 spacings
+basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
 
 learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }  -- Table 2
 

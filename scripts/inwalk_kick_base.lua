@@ -9,7 +9,7 @@ scenario {
   decision = 0.2,
 }
 
-basis { kernel = "epanechnikov", sigma = 0.5, width = 3 }
+basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }
 
 learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }
 

@@ -11,7 +11,5 @@ agents {
   agent { name = "fy", values = { -1, 0, 1 } },
 }
 
-function reset(rng, world) return car.reset(rng, world) end
-function features(obs) return car.features(obs) end
-function reward(obs, event) return car.reward(obs, event) end
-function terminal(obs, event) return car.terminal(obs, event) end
+-- The four functions are the module's.
+reset, features, reward, terminal = car.reset, car.features, car.reward, car.terminal

@@ -208,31 +208,35 @@ TEST(TrialTest, ParallelTrialsEqualSequentialOnes) {
 TEST(TrialTest, KilledAtAnyMomentResumesToTheSameModel) {
   test::TempDir dir;
   const std::string out = dir.file("killed");
-  auto args = [&](bool resume) {
-    std::vector<std::string> a = {FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "200",
+  auto args = [&](const std::string& folder, bool resume) {
+    std::vector<std::string> a = {FSRL_TRAIN_CLI, "train", kKick, "-o", folder, "--episodes", "200",
                                   "--seed", "3", "--checkpoint-every", "5", "-q", "--no-plot"};
     if (resume) a.push_back("--resume");
     return a;
   };
+  // The uninterrupted run, timed, so that the kills land anywhere inside a run on any machine.
+  const auto t0 = std::chrono::steady_clock::now();
+  test::ChildProcess reference(args(dir.file("reference"), false), dir.file("out2.txt"), dir.file("err2.txt"));
+  ASSERT_EQ(reference.wait(), 0) << test::read_file(dir.file("err2.txt"));
+  const auto run_ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count();
   std::mt19937 rng(7);
   int kills = 0;
   for (int round = 0; round < 6; ++round) {
-    test::ChildProcess child(args(round > 0), dir.file("out.txt"), dir.file("err.txt"));
-    std::this_thread::sleep_for(std::chrono::milliseconds(150 + rng() % 500));
+    test::ChildProcess child(args(out, round > 0), dir.file("out.txt"), dir.file("err.txt"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(run_ms / 20 + rng() % (run_ms / 4 + 1)));
     child.kill(SIGKILL);
     const int code = child.wait();
-    if (child.signal() == SIGKILL) ++kills;
-    else ASSERT_EQ(code, 0) << test::read_file(dir.file("err.txt"));
+    if (child.signal() == SIGKILL) {
+      ++kills;
+    } else {
+      ASSERT_EQ(code, 0) << test::read_file(dir.file("err.txt"));
+    }
     const std::string ckpt = out + "/checkpoints/trial-01.ckpt.h5";
     if (fs::exists(ckpt)) read_checkpoint(ckpt);  // always complete, never torn
   }
   EXPECT_GE(kills, 3);
-  test::ChildProcess last(args(true), dir.file("out.txt"), dir.file("err.txt"));
+  test::ChildProcess last(args(out, true), dir.file("out.txt"), dir.file("err.txt"));
   ASSERT_EQ(last.wait(), 0) << test::read_file(dir.file("err.txt"));
-  test::ChildProcess reference({FSRL_TRAIN_CLI, "train", kKick, "-o", dir.file("reference"), "--episodes",
-                                "200", "--seed", "3", "-q", "--no-plot"},
-                               dir.file("out2.txt"), dir.file("err2.txt"));
-  ASSERT_EQ(reference.wait(), 0);
   const Model a = read_model_file(out + "/trial-01.h5");
   const Model b = read_model_file(dir.file("reference") + "/trial-01.h5");
   EXPECT_EQ(all_weights(a), all_weights(b));

@@ -21,11 +21,11 @@ Progress::Progress(int trials, std::int64_t episodes, std::vector<std::string> c
 void Progress::episode(int trial, std::int64_t episode, const std::vector<double>& row) {
   std::lock_guard<std::mutex> lock(mutex_);
   Trial& t = trials_[static_cast<std::size_t>(trial)];
-  if (t.first < 0) {
-    t.first = episode;
+  t.done = episode + 1;
+  if (t.first < 0) {  // the rate counts from the first episode reported
+    t.first = t.done;
     t.start = std::chrono::steady_clock::now();
   }
-  t.done = episode + 1;
   t.epsilon = row[2];
   t.recent.push_back(row);
   if (t.recent.size() > 100) t.recent.pop_front();
@@ -51,10 +51,14 @@ std::string Progress::line(int index) const {
   }
   const double eta = rate > 0 ? static_cast<double>(episodes_ - t.done) / rate : 0;
   char buf[512];
-  int n = std::snprintf(buf, sizeof buf, "trial %2d [%s] %5lld/%lld %6.1f ep/s ETA %3d:%02d eps %.3f",
+  char eta_text[16] = " --:--";
+  if (rate > 0) {
+    std::snprintf(eta_text, sizeof eta_text, "%3d:%02d", static_cast<int>(eta) / 60,
+                  static_cast<int>(eta) % 60);
+  }
+  int n = std::snprintf(buf, sizeof buf, "trial %2d [%s] %5lld/%lld %6.1f ep/s ETA %s eps %.3f",
                         index + 1, bar.c_str(), static_cast<long long>(t.done),
-                        static_cast<long long>(episodes_), rate, static_cast<int>(eta) / 60,
-                        static_cast<int>(eta) % 60, t.epsilon);
+                        static_cast<long long>(episodes_), rate, eta_text, t.epsilon);
   for (const int c : shown_) {
     double sum = 0;
     for (const auto& r : t.recent) sum += r[static_cast<std::size_t>(c)];
