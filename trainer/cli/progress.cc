@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -49,7 +50,7 @@ std::string Progress::line(int index) const {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t.start).count();
     rate = s > 0 ? static_cast<double>(t.done - t.first) / s : 0;
   }
-  const double eta = rate > 0 ? static_cast<double>(episodes_ - t.done) / rate : 0;
+  const double eta = rate > 0 ? std::min(3.6e5, static_cast<double>(episodes_ - t.done) / rate) : 0;
   char buf[512];
   char eta_text[16] = " --:--";
   if (rate > 0) {
