@@ -244,6 +244,34 @@ TEST(TrialTest, KilledAtAnyMomentResumesToTheSameModel) {
   EXPECT_EQ(read_curves(out + "/curves.h5").trials, read_curves(dir.file("reference") + "/curves.h5").trials);
 }
 
+TEST(TrainCliTest, CtrlCCheckpointsAndExits130) {
+  test::TempDir dir;
+  const std::string out = dir.file("run");
+  test::ChildProcess child({FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "100000", "-q",
+                            "--no-plot"},
+                           dir.file("out.txt"), dir.file("err.txt"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  child.kill(SIGINT);
+  EXPECT_EQ(child.wait(), 130);
+  EXPECT_THAT(test::read_file(dir.file("err.txt")), HasSubstr("continue with --resume"));
+  const Checkpoint c = read_checkpoint(out + "/checkpoints/trial-01.ckpt.h5");
+  EXPECT_GT(c.next_episode, 0);
+  EXPECT_FALSE(fs::exists(out + "/model.h5"));
+}
+
+TEST(TrainCliTest, BrokenScriptExits3NamingFileAndLine) {
+  test::TempDir dir;
+  std::ofstream(dir.file("bad.lua")) << "scenario { name = 'x', environment = 'inwalk_kick' }\nstate {\n"
+                                        "  continuous { name = 'rho', min = 0, max = 1, core = 3 },\n}\n";
+  const auto r = test::run_command(std::string(FSRL_TRAIN_CLI) + " train " + dir.file("bad.lua") + " -o " +
+                                   dir.file("o") + " -q 2>&1");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_THAT(r.output, HasSubstr("bad.lua:3: continuous: unknown key 'core'"));
+  const auto usage = test::run_command(std::string(FSRL_TRAIN_CLI) + " train 2>&1");
+  EXPECT_EQ(usage.exit_code, 2);
+  EXPECT_THAT(usage.output, HasSubstr("scenario is required"));
+}
+
 TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
   test::TempDir dir;
   const TrialResult r = run_trial(short_trial());

@@ -132,7 +132,11 @@ int main(int argc, char** argv) {
   experiment->add_flag("--resume", exp.resume, "continue from checkpoints");
   experiment->add_flag("-q,--quiet", exp.quiet, "no progress output");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // --help is not an error; a usage error is 2
+  }
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (run.jobs <= 0) run.jobs = cores;
   if (exp.jobs <= 0) exp.jobs = cores;
