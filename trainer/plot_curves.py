@@ -48,7 +48,7 @@ def main():
         panels = [c for c in panels if c != "return"]
     elif "steps" in first:
         panels = ["steps"]
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(max(9, 5.5 * len(panels)), 4), squeeze=False)
     for ax, col in zip(axes[0], panels):
         for label, data in runs:
             y = smooth(np.asarray(data[col], dtype=float), a.window)
@@ -61,7 +61,7 @@ def main():
         ax.set_ylabel(PANELS[col])
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)")
+    fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)", fontsize=10)
     fig.tight_layout()
     fig.savefig(a.out, dpi=110)
 
