@@ -62,8 +62,9 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  std::printf("%s, %d greedy episodes from the random starts of %s (seed %llu)\n\n",
-              o.random_policy ? "random policy" : o.model.c_str(), o.episodes, o.scenario.c_str(),
+  std::printf("%s, %d %sepisodes from the random starts of %s (seed %llu)\n\n",
+              o.random_policy ? "a uniformly random policy" : o.model.c_str(), o.episodes,
+              o.random_policy ? "" : "greedy ", o.scenario.c_str(),
               static_cast<unsigned long long>(o.seed));
   const std::pair<const char*, const char*> names[] = {
       {"distance_error", "DistanceError"}, {"angle_error", "AngleError"}, {"goal", "goal rate"},
@@ -79,7 +80,7 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
     std::printf("  %-14s %10.0f ns median, %.0f ns p99 (runtime decide: features, Q-values, argmax)\n",
                 "decision", r.decide_ns_median, r.decide_ns_p99);
   }
-  if (!o.svg.empty()) std::printf("\npicture of the first episode: %s\n", o.svg.c_str());
+  if (!o.svg.empty()) std::printf("\npicture of the first episode with a touch: %s\n", o.svg.c_str());
   return 0;
 }
 
@@ -117,7 +118,7 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
   evaluate_cmd->add_flag("--random", eval.random_policy, "a uniformly random policy instead of a model");
-  evaluate_cmd->add_option("--svg", eval.svg, "draw the first episode top-down (kick)");
+  evaluate_cmd->add_option("--svg", eval.svg, "draw the first episode with a touch top-down (kick)");
   evaluate_cmd->add_flag("--json", json, "JSON instead of a table");
 
   ExperimentOptions exp;

@@ -84,13 +84,15 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   Rng start_rng(derive_seed(o.seed, 100)), action_rng(derive_seed(o.seed, 101));
   std::vector<double> state(spec.state.size()), command(env->outputs().size());
   std::vector<double> metrics(env->metric_names().size()), latency;
-  sim::EpisodeTrace trace;
+  // The picture: the first episode with a touch (the first episode if none touches).
+  sim::EpisodeTrace trace, drawn;
+  bool drawn_touch = false;
   auto* kick = dynamic_cast<KickEnvironment*>(env.get());
   for (int ep = 0; ep < o.episodes; ++ep) {
-    const bool draw = ep == 0 && !o.svg.empty() && kick;
+    const bool draw = !drawn_touch && !o.svg.empty() && kick;
     if (draw) {
+      trace.samples.clear();
       trace.field = kick->world().params().field;
-      trace.title = (o.random_policy ? std::string("random policy") : o.model) + ", episode 1";
       kick->set_trace([&](const sim::Observation& ob) { trace.samples.push_back(ob); });
     }
     scenario->reset(start_rng, *env);
@@ -120,7 +122,15 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
       ret += scenario->reward();
       if (scenario->terminal() || env->ended()) break;
     }
-    if (draw) kick->set_trace({});
+    if (draw) {
+      kick->set_trace({});
+      drawn_touch = kick->kick().touched;
+      if (ep == 0 || drawn_touch) {
+        drawn = trace;
+        drawn.title = (o.random_policy ? std::string("random policy") : o.model) + ", episode " +
+                      std::to_string(ep + 1) + (drawn_touch ? " (the first with a touch)" : "");
+      }
+    }
     env->metrics(metrics);
     std::vector<double> row = {ret, static_cast<double>(decisions)};
     row.insert(row.end(), metrics.begin(), metrics.end());
@@ -140,7 +150,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   r.decide_ns_p99 = percentile(latency, 0.99);
   if (!o.svg.empty() && kick) {
     std::ofstream out(o.svg);
-    out << sim::top_down_svg(trace);
+    out << sim::top_down_svg(drawn);
     if (!out) throw Error(o.svg + ": cannot write the picture");
   }
   return r;

@@ -18,7 +18,8 @@ struct EvaluationOptions {
   int episodes = 100;
   std::uint64_t seed = 1;
   bool random_policy = false;
-  std::string svg;        ///< the kick only: draw the first episode here (empty: no picture)
+  std::string svg;        ///< the kick only: draw the first episode with a touch (or, if none
+                          ///< touches, the first) here; empty: no picture
 };
 
 struct EvaluationResult {
