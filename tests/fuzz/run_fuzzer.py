@@ -57,14 +57,17 @@ def main():
     make_seeds(args.cli, seeds, args.work)
     run = subprocess.run([args.fuzzer, "-fork=1", "-ignore_crashes=1", "-ignore_timeouts=1",
                           "-ignore_ooms=1", f"-max_total_time={args.seconds}", "-timeout=10",
-                          "-rss_limit_mb=2048", "-max_len=65536",
+                          "-rss_limit_mb=2048", "-malloc_limit_mb=1024", "-max_len=65536",
                           f"-artifact_prefix={artifacts}/", corpus, seeds],
                          capture_output=True, text=True)
     stats = [l for l in run.stderr.splitlines() if "stat::" in l or "DONE" in l][-3:]
     found = sorted(glob.glob(os.path.join(artifacts, "*")))
     faults = {"libhdf5": 0, "fsrl": 0, "unknown": 0}
     for path in found:
-        replay = subprocess.run([args.fuzzer, path], capture_output=True, text=True, timeout=120)
+        # With a malloc limit an out-of-memory input reports the allocation's stack (libhdf5
+        # trusting a size in a crafted header), so it can be attributed like a crash.
+        replay = subprocess.run([args.fuzzer, "-rss_limit_mb=4096", "-malloc_limit_mb=1024", path],
+                                capture_output=True, text=True, timeout=120)
         fault = whose_fault(replay.stderr)
         faults[fault] += 1
         if fault != "libhdf5":
