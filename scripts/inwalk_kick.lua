@@ -44,3 +44,6 @@ end
 function terminal(obs, event)
   return kick.terminal(event)
 end
+
+-- A variant scenario can import this one and change its parameters (inwalk_kick_k500.lua).
+return kick

@@ -117,6 +117,16 @@ TEST_F(ScenarioTest, BaseModelDecidesEveryFifthOfASecondWithoutPhaseType) {
   for (const auto& d : s->spec().state) EXPECT_NE(d.name, "phaseType");
 }
 
+TEST_F(ScenarioTest, TheK500VariantIsTheProposedModelImported) {
+  auto paper = Scenario::load(kScripts + "/inwalk_kick.lua");
+  auto variant = Scenario::load(kScripts + "/inwalk_kick_k500.lua");
+  EXPECT_EQ(variant->spec().state.size(), paper->spec().state.size());
+  EXPECT_EQ(variant->spec().actions.size(), paper->spec().actions.size());
+  EXPECT_EQ(variant->spec().decision_period, paper->spec().decision_period);
+  EXPECT_EQ(variant->spec().basis.kernel, paper->spec().basis.kernel);
+  EXPECT_NE(variant->spec().hash, paper->spec().hash);
+}
+
 TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
   auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
   KickEnvironment env(0);
