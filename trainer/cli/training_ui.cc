@@ -35,10 +35,7 @@ std::vector<std::string> headline(const std::vector<std::string>& columns) {
 
 std::vector<std::string> columns_of(const std::string& scenario) {
   auto s = Scenario::load(scenario);
-  auto env = make_environment(s->spec().environment, s->spec().decision_period);
-  std::vector<std::string> cols = {"return", "decisions", "epsilon"};
-  for (const auto& m : env->metric_names()) cols.push_back(m);
-  return cols;
+  return curve_columns(*make_environment(s->spec().environment, s->spec().decision_period));
 }
 
 static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {
@@ -85,9 +82,7 @@ void print_run_summary(const RunResult& r, const std::string& out) {
     std::printf("%-6zu %-10llu", t + 1, static_cast<unsigned long long>(c.seeds[t]));
     for (const auto& s : shown) {
       const int col = c.column(s);
-      double sum = 0;
-      for (std::size_t e = n - tail; e < n; ++e) sum += c.trials[t][e][static_cast<std::size_t>(col)];
-      std::printf(" %16.3f", sum / static_cast<double>(tail));
+      std::printf(" %16.3f", c.trial_mean(t, col, n - tail, n));
     }
     std::printf("%s\n", static_cast<int>(t) == r.best_trial ? "   <- model.h5" : "");
   }

@@ -15,18 +15,15 @@ int Curves::column(const std::string& name) const {
   return -1;
 }
 
-namespace {
-double trial_mean(const std::vector<std::vector<double>>& t, int c, std::size_t first,
-                  std::size_t last) {
+double Curves::trial_mean(std::size_t trial, int c, std::size_t first, std::size_t last) const {
   double s = 0;
-  for (std::size_t e = first; e < last; ++e) s += t[e][static_cast<std::size_t>(c)];
+  for (std::size_t e = first; e < last; ++e) s += trials[trial][e][static_cast<std::size_t>(c)];
   return s / static_cast<double>(last - first);
 }
-}  // namespace
 
 double Curves::mean(int c, std::size_t first, std::size_t last) const {
   double s = 0;
-  for (const auto& t : trials) s += trial_mean(t, c, first, last);
+  for (std::size_t t = 0; t < trials.size(); ++t) s += trial_mean(t, c, first, last);
   return s / static_cast<double>(trials.size());
 }
 
@@ -35,7 +32,7 @@ double Curves::standard_error(int c, std::size_t first, std::size_t last) const 
   if (n < 2) return 0;
   const double m = mean(c, first, last);
   double sq = 0;
-  for (const auto& t : trials) {
+  for (std::size_t t = 0; t < n; ++t) {
     const double d = trial_mean(t, c, first, last) - m;
     sq += d * d;
   }

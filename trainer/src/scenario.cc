@@ -105,9 +105,9 @@ class DeclTable {
     return v;
   }
   /// A list of numbers under `key` (at stack top afterwards nothing is left).
-  std::vector<double> numbers(const char* key, int table_index = 1) const {
+  std::vector<double> numbers(const char* key) const {
     std::vector<double> out;
-    if (lua_getfield_raw(key, table_index) != LUA_TTABLE) {
+    if (lua_getfield_raw(key) != LUA_TTABLE) {
       lua_pop(L_, 1);
       throw std::runtime_error(what_ + ": '" + key + "' must be a list of numbers");
     }
@@ -132,9 +132,9 @@ class DeclTable {
   }
 
  private:
-  int lua_getfield_raw(const char* key, int index = 1) const {
+  int lua_getfield_raw(const char* key) const {
     lua_pushstring(L_, key);
-    return lua_rawget(L_, index);
+    return lua_rawget(L_, 1);
   }
   lua_State* L_;
   std::string what_;

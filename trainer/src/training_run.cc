@@ -18,12 +18,8 @@ int best_trial(const Curves& c) {
   int best = 0;
   double best_score = 0;
   for (std::size_t t = 0; t < c.trials.size(); ++t) {
-    double score = 0;
-    for (std::size_t e = first; e < n; ++e) {
-      const auto& row = c.trials[t][e];
-      score += d >= 0 && a >= 0 ? row[static_cast<std::size_t>(d)] + row[static_cast<std::size_t>(a)]
-                                : -row[static_cast<std::size_t>(r)];
-    }
+    const double score = d >= 0 && a >= 0 ? c.trial_mean(t, d, first, n) + c.trial_mean(t, a, first, n)
+                                          : -c.trial_mean(t, r, first, n);
     if (t == 0 || score < best_score) {
       best = static_cast<int>(t);
       best_score = score;

@@ -51,27 +51,27 @@ constexpr std::size_t kGolden = 32;
 
 }  // namespace
 
-std::shared_ptr<const BasisPlugin> plugin_for(const std::string& kernel) {
-  return BasisPlugin::find(kernel);
+std::vector<std::string> curve_columns(const Environment& env) {
+  std::vector<std::string> columns = {"return", "decisions", "epsilon"};
+  for (const auto& m : env.metric_names()) columns.push_back(m);
+  return columns;
 }
 
 TrialResult run_trial(const TrialOptions& o) {
   const auto t_start = Clock::now();
   auto scenario = Scenario::load(o.scenario, o.limits);
-  ScenarioSpec spec = scenario->spec();
-  auto env = make_environment(spec.environment, spec.decision_period);
+  auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
-  spec = scenario->spec();
+  ScenarioSpec spec = scenario->spec();
   if (!o.kernel.empty()) spec.basis.kernel = o.kernel;
   const std::int64_t episodes = o.episodes > 0 ? o.episodes : spec.learning.episodes;
-  auto plugin = plugin_for(spec.basis.kernel);
+  auto plugin = BasisPlugin::find(spec.basis.kernel);
   const std::string plugin_hash = file_hash(plugin->path());
   Learner learner(spec, plugin);
 
   TrialResult result;
   result.episodes = episodes;
-  result.columns = {"return", "decisions", "epsilon"};
-  for (const auto& m : env->metric_names()) result.columns.push_back(m);
+  result.columns = curve_columns(*env);
   Rng start_rng(derive_seed(o.seed, 0)), explore_rng(derive_seed(o.seed, 1));
   std::int64_t first = 0;
   std::vector<std::vector<double>> recent;  // last distinct states, for the golden examples
@@ -205,13 +205,9 @@ TrialResult run_trial(const TrialOptions& o) {
     learner.evaluate(s, probe);
     learner.choose(probe, 0.0, explore_rng);  // epsilon 0: greedy, draws nothing
     model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
-    for (std::size_t k = 0; k < model.agents.size(); ++k) {
-      std::size_t offset = 0;
-      for (std::size_t j = 0; j < k; ++j) offset += model.agents[j].num_actions();
-      for (std::size_t a = 0; a < model.agents[k].num_actions(); ++a) {
-        model.golden.q_values.push_back(static_cast<double>(probe.q[offset + a]));
-      }
-    }
+    // The agents' Q-values lie one after the other from the start of the fused row.
+    model.golden.q_values.insert(model.golden.q_values.end(), probe.q.begin(),
+                                 probe.q.begin() + static_cast<std::ptrdiff_t>(model.total_actions()));
     model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
   }
   model.provenance = {

@@ -20,6 +20,8 @@ struct Curves {
 
   /// Index of `column`, or -1.
   int column(const std::string& name) const;
+  /// Mean of a column over episodes [first, last) of one trial.
+  double trial_mean(std::size_t trial, int column, std::size_t first, std::size_t last) const;
   /// Mean over trials and episodes [first, last) of a column.
   double mean(int column, std::size_t first, std::size_t last) const;
   /// Standard error over trials of the per-trial means over episodes [first, last).

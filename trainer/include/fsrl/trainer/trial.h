@@ -22,6 +22,7 @@
 
 #include "fsrl/basis_plugin.h"
 #include "fsrl/model.h"
+#include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/lua_sandbox.h"
 
 namespace fsrl::trainer {
@@ -59,7 +60,7 @@ struct TrialResult {
 /// std::runtime_error (divergence).
 TrialResult run_trial(const TrialOptions& options);
 
-/// The plugin of `kernel` from the runtime's plugin path (shared by trials).
-std::shared_ptr<const BasisPlugin> plugin_for(const std::string& kernel);
+/// The curve columns of a trial in `env`: return, decisions, epsilon, then its metrics.
+std::vector<std::string> curve_columns(const Environment& env);
 
 }  // namespace fsrl::trainer
