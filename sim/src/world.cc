@@ -1,9 +1,12 @@
 #include "fsrl/sim/world.h"
 
+#include "fsrl/sim/carpet_motion.h"
+
 #include <Simbody.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace fsrl::sim {
@@ -30,9 +33,9 @@ double gap_to_foot(const Vec3& c, const FootState& f) {
   return gap.norm();
 }
 
-// Added to the ball's radius when deciding whether a foot can reach it: covers the foot's
-// travel between two samples of its path (at most 4 mm) and the ball's sag.
-constexpr double kReachMargin = 0.01;
+// A foot can reach the ball once the gap between them is below this: more than the ball's sag
+// and its ringing on the carpet.
+constexpr double kReachGap = 0.002;
 
 }  // namespace
 
@@ -63,30 +66,36 @@ struct World::Impl {
   EpisodeStart start;
   std::function<void(const Observation&)> trace;
   double phase_length = 0;  // the walk's half-step
+  double rest_height = 0;   // of the ball's centre, pressed into the carpet by its weight
+  double ball_radius = 0;
 
   explicit Impl(const WorldParams& p);
   FootState prescribed(int which, double t) const;
   Observation observe() const;
   // The robot at `time` (analytic), the ball as the integrator's state has it.
   Observation observe_at(double time) const;
-  // Fast path, after a touch: the ball rolls without slip along a line, clear of the feet, so
-  // only rolling resistance acts and its motion is analytic.
-  struct Roll {
+  // Fast path, after a touch: the ball on the carpet, clear of the feet, travelling along a line
+  // (sliding, then rolling without slip): its motion is analytic (carpet_motion.h).
+  struct Glide {
     bool on = false;
-    double t0 = 0, v0 = 0, decel = 0;
-    Vec3 p0, dir;
+    double t0 = 0;
+    Vec3 p0, dir;       // the start, at the resting height, and the line of travel
+    double spin_z = 0;  // spin about the vertical: kept, nothing acts on it
+    std::optional<CarpetMotion> motion;
   };
-  Roll roll;
-  // Ball centre and velocity at `time`: analytic while rolling, else the integrator's state.
+  Glide glide;
+  // Ball centre and velocity at `time`: analytic while gliding, else the integrator's state.
   void ball_at(double time, Vec3& position, Vec3& velocity) const;
-  // The earliest time into the current phase, from `from` on (a sample of the analytic foot and
-  // ball paths, one sample early), at which a foot can reach the ball; negative if none can.
-  double first_reach(double half_step, double radius, double from = 0) const;
-  // If the integrated ball now rolls without slip on the carpet and no foot can reach it for
-  // the rest of the phase, switches to the analytic roll and returns true.
-  bool try_start_roll(const BallParams& b);
-  // Puts the analytic ball into Simbody at `time` (rolling without slip) and restarts there.
-  void end_roll(double time, double radius);
+  // The earliest time into the current phase, in [from, until], at which a foot can reach the
+  // ball (the gap is below kReachGap, but still open); negative if none can.
+  double first_reach(double from, double until) const;
+  // No point of the swing foot moves faster than this during the current phase.
+  double foot_speed_bound() const;
+  // If the integrated ball now moves on the carpet along a line, clear of the feet, and no foot
+  // can reach it for the rest of the phase, switches to the analytic glide and returns true.
+  bool try_start_glide(const BallParams& b);
+  // Puts the analytic ball into Simbody at `time` and restarts there.
+  void end_glide(double time);
   void restart_at(double time);
 };
 
@@ -233,6 +242,9 @@ World::Impl::Impl(const WorldParams& p) {
   SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
   SimTK::Force::Custom(forces, new BallContact(this, b));
   system.realizeTopology();
+  ball_radius = b.radius;
+  // Hertz: m g = k d^1.5.
+  rest_height = b.radius - std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);
 }
 
 FootState World::Impl::prescribed(int which, double t) const {
@@ -262,63 +274,81 @@ Observation World::Impl::observe_at(double time) const {
   return o;
 }
 
-// When a foot box first comes within reach of the ball during the current phase, from the walk
-// engine's analytic trajectory sampled 32 times; the margin covers the foot's travel between
-// samples (at most 4 mm) and the ball's sag.
 void World::Impl::ball_at(double time, Vec3& position, Vec3& velocity) const {
-  if (!roll.on) {
+  if (!glide.on) {
     position = ball.getBodyOriginLocation(integrator->getState());
     velocity = ball.getBodyOriginVelocity(integrator->getState());
     return;
   }
-  const double tau = std::max(0.0, time - roll.t0);
-  const double stop = roll.v0 / roll.decel;
-  const double tc = std::min(tau, stop);
-  position = roll.p0 + roll.dir * (roll.v0 * tc - 0.5 * roll.decel * tc * tc);
-  velocity = roll.dir * std::max(0.0, roll.v0 - roll.decel * tau);
+  const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
+  position = glide.p0 + glide.dir * p.distance;
+  velocity = glide.dir * p.speed;
 }
 
-double World::Impl::first_reach(double half_step, double radius, double from) const {
-  constexpr int kSamples = 32;
-  for (int k = 0; k <= kSamples; ++k) {
-    const double t = from + (half_step - from) * k / kSamples;
+// Conservative advancement along the analytic paths of the feet and the ball: the gap cannot
+// close faster than their speed bounds, so the next look is as far ahead as the gap allows.
+double World::Impl::first_reach(double from, double until) const {
+  const double speed = foot_speed_bound() + (glide.on ? glide.motion->top_speed() : 0.0);
+  for (double t = from;;) {
     Vec3 c, unused;
     ball_at(phase_start + t, c, unused);
+    double gap = std::numeric_limits<double>::infinity();
     for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
-      if (gap_to_foot(c, engine->foot(foot, t)) < radius + kReachMargin) {
-        return from + (half_step - from) * std::max(0, k - 1) / kSamples;
-      }
+      gap = std::min(gap, gap_to_foot(c, engine->foot(foot, t)) - ball_radius);
     }
+    if (gap < kReachGap) return t;
+    if (t >= until || speed <= 0) return -1.0;
+    t = std::min(until, t + (gap - kReachGap / 2) / speed);
   }
-  return -1.0;
 }
 
-bool World::Impl::try_start_roll(const BallParams& b) {
+// The quintic blend peaks at 15/8 of its mean rate; the raised-cosine lift at pi h / T.
+double World::Impl::foot_speed_bound() const {
+  const double T = engine->params().half_step;
+  const Foot swing = engine->swing_foot();
+  const Pose2 a = engine->foot(swing, 0).pose, b = engine->foot(swing, T).pose;
+  const double corner = std::hypot(kFootHalf[0], kFootHalf[1]);
+  const double travel = std::hypot(b.x - a.x, b.y - a.y) + corner * std::abs(b.theta - a.theta);
+  return (15.0 / 8.0 * travel + M_PI * engine->params().foot_lift) / T;
+}
+
+bool World::Impl::try_start_glide(const BallParams& b) {
   const SimTK::State& now = integrator->getState();
   const Vec3 c = ball.getBodyOriginLocation(now);
   const Vec3 v = ball.getBodyOriginVelocity(now);
   const Vec3 om = ball.getBodyAngularVelocity(now);
   const double speed = std::hypot(v[0], v[1]);
-  const Vec3 slip = v + om % Vec3(0, 0, -b.radius);
-  if (!(c[2] < b.radius && std::abs(v[2]) < 0.01 && slip.norm() < 0.001 && speed > 0)) return false;
-  roll = {true, now.getTime(), speed, b.rolling_resistance * 9.81 / (1.0 + b.inertia_factor), c,
-          Vec3(v[0] / speed, v[1] / speed, 0)};
+  // On the carpet (ringing on it, or in a hop of well under a millimetre) and moving.
+  if (!(c[2] < b.radius + 1e-3 && std::abs(v[2]) < 0.1 && speed > 0)) return false;
+  const Vec3 dir(v[0] / speed, v[1] / speed, 0);
+  // No spin about the line of travel: it would turn the slip sideways (at most 1 mm/s of it).
+  if (std::abs(~om * dir) * b.radius > 1e-3) return false;
+  const Vec3 axis(-dir[1], dir[0], 0);  // z x dir: the axis of rolling forward
+  const CarpetMotion::Ball carpet{b.radius, b.inertia_factor, b.ground_friction_dynamic,
+                                  b.rolling_resistance};
+  glide.motion = CarpetMotion::plan(carpet, speed, ~om * axis);
+  if (!glide.motion) return false;
+  glide.on = true;
+  glide.t0 = now.getTime();
+  glide.p0 = Vec3(c[0], c[1], rest_height);
+  glide.dir = dir;
+  glide.spin_z = om[2];
   // Clear of the feet for the rest of this phase (the feet hold still after the last one)?
-  if (first_reach(phase_length, b.radius, std::min(phase_length, now.getTime() - phase_start)) >= 0) {
-    roll.on = false;
+  if (first_reach(std::min(phase_length, now.getTime() - phase_start), phase_length) >= 0) {
+    glide.on = false;
   }
-  return roll.on;
+  return glide.on;
 }
 
-void World::Impl::end_roll(double time, double radius) {
-  Vec3 c, v;
-  ball_at(time, c, v);
-  roll.on = false;
+void World::Impl::end_glide(double time) {
+  const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
+  glide.on = false;
   SimTK::State s = integrator->getState();
   s.setTime(time);
-  ball.setQToFitTranslation(s, c);
-  // Rolling without slip: v + w x (-r z) = 0.
-  ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(-v[1] / radius, v[0] / radius, 0), v));
+  ball.setQToFitTranslation(s, glide.p0 + glide.dir * p.distance);
+  const Vec3 axis(-glide.dir[1], glide.dir[0], 0);
+  ball.setUToFitVelocity(s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z),
+                                              glide.dir * p.speed));
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
   integrator->initialize(s);
@@ -379,15 +409,12 @@ Observation World::reset(const EpisodeStart& s) {
   w.ignore_phase_end = false;
   w.ball_asleep = true;
   w.clock = 0;
-  w.roll.on = false;
+  w.glide.on = false;
   w.phase_length = params_.walk.half_step;
   w.state = w.system.getDefaultState();
   w.state.setTime(0);
   w.system.realizeModel(w.state);
-  // The ball rests on the carpet, pressed in by its weight (Hertz: m g = k d^1.5).
-  const BallParams& b = params_.ball;
-  const double sag = std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);
-  w.ball.setQToFitTranslation(w.state, Vec3(s.ball_x, s.ball_y, b.radius - sag));
+  w.ball.setQToFitTranslation(w.state, Vec3(s.ball_x, s.ball_y, w.rest_height));
   w.ball.setUToFitVelocity(w.state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
   w.system.realize(w.state, SimTK::Stage::Time);
   w.system.prescribe(w.state);
@@ -413,12 +440,12 @@ StepResult World::step(const WalkCommand& command) {
   // Fast path: a resting ball does not move until a foot can reach it; if none can this phase,
   // nothing is integrated, else integration starts where the feet first come within reach.
   double integrate_from = 0;
-  if (params_.fast_path && (w.ball_asleep || w.roll.on)) {
-    integrate_from = w.first_reach(T, params_.ball.radius);
+  if (params_.fast_path && (w.ball_asleep || w.glide.on)) {
+    integrate_from = w.first_reach(0, T);
   }
   const bool skip = integrate_from < 0;
-  if (!skip && w.roll.on) {
-    w.end_roll(w.phase_start + integrate_from, params_.ball.radius);  // a foot may meet it
+  if (!skip && w.glide.on) {
+    w.end_glide(w.phase_start + integrate_from);  // a foot may meet it
   } else if (!skip) {
     // The prescribed velocities jump at a phase boundary: re-prescribe and restart the
     // integrator (also catching up with what was skipped).
@@ -437,8 +464,8 @@ StepResult World::step(const WalkCommand& command) {
   Vec3d ball_before = w.observe_at(w.phase_start).ball;
   for (double t = w.phase_start; t < end - 1e-12;) {
     t = std::min(end, t + params_.report_interval);
-    if (skip || w.roll.on || t <= w.phase_start + integrate_from) {
-      // Nothing is integrated: the ball rests or rolls analytically. Events at the phase end.
+    if (skip || w.glide.on || t <= w.phase_start + integrate_from) {
+      // Nothing is integrated: the ball rests or glides analytically. Events at the phase end.
       if (w.trace) w.trace(w.observe_at(t));
       continue;
     }
@@ -453,12 +480,12 @@ StepResult World::step(const WalkCommand& command) {
     if (w.touched) {
       const double speed = std::hypot(o.ball_velocity.x, o.ball_velocity.y);
       r.events.ball_at_rest = speed < params_.rest_speed && o.time > w.touch_time + 0.05;
-      if (params_.fast_path && w.try_start_roll(params_.ball)) continue;
+      if (params_.fast_path && w.try_start_glide(params_.ball)) continue;
     }
     ball_before = o.ball;
   }
   w.clock = end;
-  if (skip || w.roll.on) {
+  if (skip || w.glide.on) {
     const Observation o = w.observe_at(end);
     check_field(o);
     if (w.touched) {
@@ -489,9 +516,9 @@ Outcome World::outcome(double max_time) {
   w.ignore_phase_end = true;
   const BallParams& b = params_.ball;
   auto analytic_rest = [&] {
-    const Impl::Roll& roll = w.roll;
-    const double travel = (roll.v0 * roll.v0 - params_.rest_speed * params_.rest_speed) / (2.0 * roll.decel);
-    const Vec3 c = roll.p0 + roll.dir * std::max(0.0, travel);
+    const Impl::Glide& g = w.glide;
+    const double travel = g.motion->at(g.motion->time_to_speed(params_.rest_speed)).distance;
+    const Vec3 c = g.p0 + g.dir * travel;
     out.rest_position = {c[0], c[1], c[2]};
     const double dx = out.rest_position.x - out.touch_position.x;
     const double dy = out.rest_position.y - out.touch_position.y;
@@ -499,24 +526,15 @@ Outcome World::outcome(double max_time) {
     out.direction = std::atan2(dy, dx);
     return out;
   };
-  // Fast path: a ball that rolls freely and can never reach the resting feet again stops where
-  // the analytic roll says. (In the phase clock, the feet rest at the end of the last phase.)
+  // Fast path: a gliding ball that can never reach the resting feet again stops where the
+  // analytic glide says. (In the phase clock, the feet rest at the end of the last phase.)
   auto path_clear = [&] {
-    const double stop = w.roll.v0 / w.roll.decel;
-    for (int k = 0; k <= 64; ++k) {
-      Vec3 c, unused;
-      w.ball_at(w.roll.t0 + stop * k / 64, c, unused);
-      for (const Foot foot : {Foot::kLeft, Foot::kRight}) {
-        if (gap_to_foot(c, w.engine->foot(foot, w.phase_length)) < b.radius + kReachMargin) {
-          return false;
-        }
-      }
-    }
-    return true;
+    const double stop = w.glide.t0 + w.glide.motion->stop_time() - w.phase_start;
+    return w.first_reach(w.clock - w.phase_start, std::max(stop, w.clock - w.phase_start)) < 0;
   };
-  if (params_.fast_path && w.roll.on) {
+  if (params_.fast_path && w.glide.on) {
     if (path_clear()) return analytic_rest();
-    w.end_roll(w.clock, b.radius);
+    w.end_glide(w.clock);
   }
   const double until = w.integrator->getState().getTime() + max_time;
   for (double t = w.integrator->getState().getTime(); t < until;) {
@@ -525,8 +543,8 @@ Outcome World::outcome(double max_time) {
     if (w.trace) w.trace(w.observe());
     const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator->getState());
     if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
-    if (params_.fast_path && w.try_start_roll(b) && path_clear()) return analytic_rest();
-    w.roll.on = false;
+    if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest();
+    w.glide.on = false;
   }
   const Vec3 c = w.ball.getBodyOriginLocation(w.integrator->getState());
   out.rest_position = {c[0], c[1], c[2]};
