@@ -207,15 +207,16 @@ class BallContact : public SimTK::Force::Custom::Implementation {
     const double slip = vt.norm();
     const double u = slip / p_.stribeck_velocity;
     const double mu = mu_dynamic + (mu_static - mu_dynamic) * std::exp(-u * u);
-    const Vec3 ft = -mu * fn * vt / std::sqrt(slip * slip + p_.slip_regularisation * p_.slip_regularisation);
+    const double reg = rolling ? p_.slip_regularisation : p_.foot_slip_regularisation;
+    const Vec3 ft = -mu * fn * vt / std::sqrt(slip * slip + reg * reg);
     const Vec3 r = -p_.radius * n;  // centre to contact point
     force += fn * n + ft;
     torque += r % ft;
     if (rolling) {
       const Vec3 wh = w - (~w * n) * n;
       const double wn = wh.norm();
-      const double reg = p_.slip_regularisation / p_.radius;
-      torque += -p_.rolling_resistance * p_.radius * fn * wh / std::sqrt(wn * wn + reg * reg);
+      const double spin_reg = p_.slip_regularisation / p_.radius;
+      torque += -p_.rolling_resistance * p_.radius * fn * wh / std::sqrt(wn * wn + spin_reg * spin_reg);
     }
   }
 
@@ -371,7 +372,7 @@ World::World(const WorldParams& params) : params_(params) {
   params_.walk.validate();
   const BallParams& b = params_.ball;
   for (const double v : {b.radius, b.mass, b.inertia_factor, b.stiffness, b.stribeck_velocity,
-                         b.slip_regularisation, params_.accuracy, params_.report_interval,
+                         b.slip_regularisation, b.foot_slip_regularisation, params_.accuracy, params_.report_interval,
                          params_.timeout}) {
     require(std::isfinite(v) && v > 0, "world parameter must be positive and finite");
   }

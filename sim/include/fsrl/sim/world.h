@@ -35,6 +35,10 @@ struct BallParams {
   /// [m/s] below which friction fades linearly: 1 cm/s, the transition velocity of Simbody's own
   /// HuntCrossleyForce; 1 mm/s gave the same kicks (within 2 mm) at 5x the cost (stiff sticking).
   double slip_regularisation = 0.01;
+  /// The same between the ball and a foot [m/s]. At 1 cm/s, sticking during the 10 ms of a kick
+  /// holds the integrator to 0.2 ms steps; 3 cm/s halves a kick episode's cost and changes the
+  /// scripted kick by 2 mm (1.567 to 1.569 m).
+  double foot_slip_regularisation = 0.03;
   /// Rolling resistance coefficient: torque mu_r r F_n against rolling; the rolling deceleration
   /// is mu_r g / (1 + inertia_factor). 0.017 (0.12 m/s^2) is calibrated so that the best
   /// straight kick at full speed rolls about 1.5 m, the paper's task (docs/simulator.md);
