@@ -1,6 +1,6 @@
 # The simulated world: the walk engine (pure kinematics) and the Simbody world built on it.
 # No Lua, no trainer code.
-add_library(fsrl_sim STATIC src/carpet_motion.cc src/kick_sweep.cc src/top_down_svg.cc src/walk_engine.cc
+add_library(fsrl_sim STATIC src/carpet_motion.cc src/kick_sweep.cc src/leg_kinematics.cc src/top_down_svg.cc src/walk_engine.cc
             src/world.cc)
 target_include_directories(fsrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(fsrl_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})

@@ -45,7 +45,7 @@ target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util GTest::gtest_mai
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # The simulator.
-add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/top_down_svg_test.cc sim/walk_engine_test.cc
+add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/leg_kinematics_test.cc sim/top_down_svg_test.cc sim/walk_engine_test.cc
                sim/world_test.cc)
 target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock GTest::gtest_main
                       fsrl_warnings)

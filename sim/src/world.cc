@@ -1,6 +1,7 @@
 #include "fsrl/sim/world.h"
 
 #include "fsrl/sim/carpet_motion.h"
+#include "fsrl/sim/leg_kinematics.h"
 
 #include <Simbody.h>
 
@@ -15,7 +16,9 @@ namespace {
 using SimTK::Real;
 using SimTK::Vec3;
 
-constexpr double kTorsoHeight = 0.35;  // torso origin above the ground; the torso has no contact
+// The torso origin above the ground (the hips 215 mm): the legs' 203 mm reach the ankles with the
+// knees bent about 60 degrees, as in a NAO's walk. The torso and the legs have no contact.
+constexpr double kTorsoHeight = 0.30;
 const Vec3 kFootHalf(0.075, 0.0375, 0.015);  // NAO foot collision box 150 x 75 x 30 mm
 
 void require(bool ok, const std::string& what) {
@@ -32,6 +35,8 @@ double gap_to_foot(const Vec3& c, const FootState& f) {
   for (int i = 0; i < 3; ++i) gap[i] = local[i] - std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
   return gap.norm();
 }
+
+enum RobotBody { kTorso, kLeftFoot, kRightFoot, kLeftThigh, kLeftTibia, kRightThigh, kRightTibia, kRobotBodies };
 
 // A foot can reach the ball once the gap between them is below this: more than the ball's sag
 // and its ringing on the carpet.
@@ -55,7 +60,8 @@ struct World::Impl {
   SimTK::SimbodyMatterSubsystem matter{system};
   SimTK::GeneralForceSubsystem forces{system};
   SimTK::MobilizedBody::Free ball;
-  SimTK::MobilizedBody::Bushing torso, left, right;
+  // The robot's bodies, in the order of RobotBody, each on a Bushing prescribed from the walk.
+  std::array<SimTK::MobilizedBody::Bushing, kRobotBodies> robot;
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
   SimTK::State state;  // scratch for resets; the live state is integrator->getState()
   bool started = false;
@@ -70,7 +76,13 @@ struct World::Impl {
   double ball_radius = 0;
 
   explicit Impl(const WorldParams& p);
-  FootState prescribed(int which, double t) const;
+  // The prescribed motion of robot body `which` at time `t` into the phase. Computed for all
+  // bodies at once and kept until the time or the phase changes (Simbody asks for q, qdot and
+  // qdotdot of each body separately).
+  const SegmentMotion& prescribed(int which, double t) const;
+  mutable std::array<SegmentMotion, kRobotBodies> motions;
+  mutable double motions_time = std::numeric_limits<double>::quiet_NaN();
+  void forget_motions() const { motions_time = std::numeric_limits<double>::quiet_NaN(); }
   Observation observe() const;
   // The robot at `time` (analytic), the ball as the integrator's state has it.
   Observation observe_at(double time) const;
@@ -102,7 +114,7 @@ struct World::Impl {
 namespace {
 
 // Prescribes a Bushing (q = rotations x, y, z, then translations x, y, z in the ground frame)
-// from the walk engine: 0 the torso, 1 the left foot, 2 the right foot.
+// from the walk engine: robot body `which` (RobotBody).
 class WalkMotion : public SimTK::Motion::Custom::Implementation {
  public:
   WalkMotion(const World::Impl* world, int which) : world_(world), which_(which) {}
@@ -111,28 +123,18 @@ class WalkMotion : public SimTK::Motion::Custom::Implementation {
     return SimTK::Motion::Position;
   }
   void calcPrescribedPosition(const SimTK::State& s, int nq, Real* q) const override {
-    const FootState f = at(s);
-    fill(nq, q, {0, 0, f.pose.theta, f.pose.x, f.pose.y, f.z + height()});
+    std::copy_n(at(s).q.begin(), nq, q);
   }
   void calcPrescribedPositionDot(const SimTK::State& s, int nq, Real* qd) const override {
-    const FootState f = at(s);
-    fill(nq, qd, {0, 0, f.velocity.omega, f.velocity.vx, f.velocity.vy, f.vz});
+    std::copy_n(at(s).qdot.begin(), nq, qd);
   }
   void calcPrescribedPositionDotDot(const SimTK::State& s, int nq, Real* qdd) const override {
-    const FootState f = at(s);
-    fill(nq, qdd, {0, 0, f.acceleration.omega, f.acceleration.vx, f.acceleration.vy, f.az});
+    std::copy_n(at(s).qdotdot.begin(), nq, qdd);
   }
 
  private:
-  FootState at(const SimTK::State& s) const {
+  const SegmentMotion& at(const SimTK::State& s) const {
     return world_->prescribed(which_, s.getTime() - world_->phase_start);
-  }
-  double height() const { return which_ == 0 ? kTorsoHeight : kFootHalf[2]; }
-  static void fill(int nq, Real* out, std::initializer_list<double> v) {
-    int i = 0;
-    for (double x : v) {
-      if (i < nq) out[i++] = x;
-    }
   }
   const World::Impl* world_;
   int which_;
@@ -159,8 +161,8 @@ class BallContact : public SimTK::Force::Custom::Implementation {
               p_.ground_friction_static, p_.ground_friction_dynamic, force, torque, w, true);
     }
     if (!world_->ignore_feet) {
-      foot(s, world_->left, Foot::kLeft, c, v, w, force, torque);
-      foot(s, world_->right, Foot::kRight, c, v, w, force, torque);
+      foot(s, world_->robot[kLeftFoot], Foot::kLeft, c, v, w, force, torque);
+      foot(s, world_->robot[kRightFoot], Foot::kRight, c, v, w, force, torque);
     }
     world_->ball.applyBodyForce(s, SimTK::SpatialVec(torque, force), body_forces);
   }
@@ -231,15 +233,30 @@ World::Impl::Impl(const WorldParams& p) {
   SimTK::Body::Rigid ball_body(SimTK::MassProperties(
       b.mass, Vec3(0), SimTK::UnitInertia(b.inertia_factor * b.radius * b.radius)));
   ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body, SimTK::Transform());
-  // The robot is kinematic: its masses do not matter to the ball; NAO values for completeness.
-  SimTK::Body::Rigid torso_body(SimTK::MassProperties(1.05, Vec3(0), SimTK::UnitInertia(0.01)));
-  SimTK::Body::Rigid foot_body(SimTK::MassProperties(0.172, Vec3(0), SimTK::UnitInertia(0.001)));
-  torso = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), torso_body, SimTK::Transform());
-  left = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), foot_body, SimTK::Transform());
-  right = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), foot_body, SimTK::Transform());
-  SimTK::Motion::Custom(torso, new WalkMotion(this, 0));
-  SimTK::Motion::Custom(left, new WalkMotion(this, 1));
-  SimTK::Motion::Custom(right, new WalkMotion(this, 2));
+  // The robot is kinematic: its masses do not matter to the ball; the NAO's, as uniform boxes
+  // (torso 100 x 120 x 190 mm, feet their collision boxes) and rods (the leg segments, their
+  // centres halfway down).
+  const LegGeometry legs;
+  const SimTK::Body::Rigid torso_body(SimTK::MassProperties(
+      1.05, Vec3(0), SimTK::UnitInertia::brick(0.05, 0.06, 0.095)));
+  const SimTK::Body::Rigid foot_body(SimTK::MassProperties(
+      0.172, Vec3(0), SimTK::UnitInertia::brick(kFootHalf[0], kFootHalf[1], kFootHalf[2])));
+  auto segment_body = [](double mass, double length) {
+    const Vec3 centre(0, 0, -length / 2);
+    return SimTK::Body::Rigid(SimTK::MassProperties(
+        mass, centre, SimTK::UnitInertia::cylinderAlongZ(0.02, length / 2).shiftFromCentroid(centre)));
+  };
+  const SimTK::Body::Rigid thigh_body = segment_body(0.390, legs.thigh);
+  const SimTK::Body::Rigid tibia_body = segment_body(0.301, legs.tibia);
+  for (int i = 0; i < kRobotBodies; ++i) {
+    const SimTK::Body::Rigid& body =
+        i == kTorso ? torso_body
+        : (i == kLeftFoot || i == kRightFoot) ? foot_body
+        : (i == kLeftThigh || i == kRightThigh) ? thigh_body
+        : tibia_body;
+    robot[i] = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), body, SimTK::Transform());
+    SimTK::Motion::Custom(robot[i], new WalkMotion(this, i));
+  }
   SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
   SimTK::Force::Custom(forces, new BallContact(this, b));
   system.realizeTopology();
@@ -248,11 +265,36 @@ World::Impl::Impl(const WorldParams& p) {
   rest_height = b.radius - std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);
 }
 
-FootState World::Impl::prescribed(int which, double t) const {
-  if (!engine) return {};
-  if (which == 0) return engine->body(std::min(t, engine->params().half_step));
-  const FootState f = engine->foot(which == 1 ? Foot::kLeft : Foot::kRight, t);
-  return f;
+const SegmentMotion& World::Impl::prescribed(int which, double t) const {
+  if (!engine) return motions[which];
+  if (t == motions_time) return motions[which];
+  // After the last phase (outcome()) the robot holds still where the phase ended.
+  const double T = engine->params().half_step;
+  const double at = ignore_phase_end ? T : std::min(t, T);
+  FootState body = engine->body(at), left = engine->foot(Foot::kLeft, at),
+            right = engine->foot(Foot::kRight, at);
+  if (ignore_phase_end) {
+    for (FootState* f : {&body, &left, &right}) {
+      f->velocity = f->acceleration = {};
+      f->vz = f->az = 0;
+    }
+  }
+  auto planar = [](const FootState& f, double height) {
+    return SegmentMotion{{0, 0, f.pose.theta, f.pose.x, f.pose.y, f.z + height},
+                         {0, 0, f.velocity.omega, f.velocity.vx, f.velocity.vy, f.vz},
+                         {0, 0, f.acceleration.omega, f.acceleration.vx, f.acceleration.vy, f.az}};
+  };
+  motions[kTorso] = planar(body, kTorsoHeight);
+  motions[kLeftFoot] = planar(left, kFootHalf[2]);
+  motions[kRightFoot] = planar(right, kFootHalf[2]);
+  const LegMotion l = leg_motion(body, kTorsoHeight, left, Foot::kLeft);
+  const LegMotion r = leg_motion(body, kTorsoHeight, right, Foot::kRight);
+  motions[kLeftThigh] = l.thigh;
+  motions[kLeftTibia] = l.tibia;
+  motions[kRightThigh] = r.thigh;
+  motions[kRightTibia] = r.tibia;
+  motions_time = t;
+  return motions[which];
 }
 
 Observation World::Impl::observe() const { return observe_at(integrator->getState().getTime()); }
@@ -403,6 +445,7 @@ Observation World::reset(const EpisodeStart& s) {
   }
   Impl& w = *impl_;
   w.engine.emplace(params_.walk, s.robot);
+  w.forget_motions();
   w.start = s;
   w.phase_start = 0;
   w.touched = w.stepped_on = false;
@@ -434,6 +477,7 @@ StepResult World::step(const WalkCommand& command) {
   if (!w.started) throw std::logic_error("World::step before reset");
   StepResult r;
   r.command = w.engine->begin_phase(command);  // throws for a non-finite command, unchanged
+  w.forget_motions();
   w.phase_start = w.clock;
   const bool touched_before = w.touched;
   const double T = params_.walk.half_step;
@@ -504,6 +548,26 @@ StepResult World::step(const WalkCommand& command) {
   return r;
 }
 
+RobotFrames World::robot_frames() const {
+  const Impl& w = *impl_;
+  if (!w.started) throw std::logic_error("World::robot_frames before reset");
+  SimTK::State s = w.integrator->getState();
+  s.setTime(w.clock);
+  w.system.realize(s, SimTK::Stage::Time);
+  w.system.prescribe(s);
+  w.system.realize(s, SimTK::Stage::Position);
+  auto frame = [&](int body) {
+    const SimTK::Transform& X = w.robot[body].getBodyTransform(s);
+    BodyFrame f;
+    f.origin = {X.p()[0], X.p()[1], X.p()[2]};
+    const SimTK::Mat33& R = X.R().asMat33();
+    for (int i = 0; i < 9; ++i) f.rotation[i] = R(i / 3, i % 3);
+    return f;
+  };
+  return {frame(kTorso),     frame(kLeftFoot),   frame(kRightFoot), frame(kLeftThigh),
+          frame(kLeftTibia), frame(kRightThigh), frame(kRightTibia)};
+}
+
 void World::set_trace(std::function<void(const Observation&)> trace) {
   impl_->trace = std::move(trace);
 }
@@ -513,8 +577,9 @@ Outcome World::outcome(double max_time) {
   if (!w.started || !w.touched) throw std::logic_error("World::outcome without a touch");
   Outcome out;
   out.touch_position = w.touch_position;
-  // The feet hold their last poses (the phase clock runs past the phase: they stay still).
+  // The robot holds its last pose (the phase clock runs past the phase: it stays still).
   w.ignore_phase_end = true;
+  w.forget_motions();
   const BallParams& b = params_.ball;
   auto analytic_rest = [&] {
     const Impl::Glide& g = w.glide;
@@ -536,6 +601,8 @@ Outcome World::outcome(double max_time) {
   if (params_.fast_path && w.glide.on) {
     if (path_clear()) return analytic_rest();
     w.end_glide(w.clock);
+  } else {
+    w.restart_at(w.clock);  // the robot stopped: prescribe it so
   }
   const double until = w.integrator->getState().getTime() + max_time;
   for (double t = w.integrator->getState().getTime(); t < until;) {

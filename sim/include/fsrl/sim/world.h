@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// The Simbody world of the in-walk kick: an SPL field, a NAO-sized biped whose torso and feet
-/// are moved kinematically by the walk engine (prescribed motion with the engine's analytic
+/// The Simbody world of the in-walk kick: an SPL field, a NAO-sized biped whose torso, legs
+/// (thigh and tibia each) and feet are moved kinematically by the walk engine (prescribed motion with the engine's analytic
 /// positions, velocities and accelerations), and a free ball with Hunt-Crossley contact,
 /// regularised Stribeck friction and rolling resistance against the ground and both feet.
 ///
@@ -10,6 +10,7 @@
 /// Determinism: the same parameters, reset and commands give the same results bit for bit on
 /// the same build. Thread safety: one World per thread. Not real-time: this is the trainer's.
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -99,6 +100,19 @@ struct StepResult {
   WalkCommand command;  ///< the command the phase held (clipped, change-limited)
 };
 
+/// A body's frame in the ground frame: origin and rotation (row-major; columns: the body's axes).
+struct BodyFrame {
+  Vec3d origin;
+  std::array<double, 9> rotation{};
+};
+
+/// The robot's bodies as Simbody holds them. Torso: origin at its centre, x forward, z up. Feet:
+/// the collision box's centre. Leg segments (leg_kinematics.h): origin at the upper joint, z up
+/// along the segment, y the knee's axis.
+struct RobotFrames {
+  BodyFrame torso, left_foot, right_foot, left_thigh, left_tibia, right_thigh, right_tibia;
+};
+
 /// Where a touched ball ends up, and the direction of its travel (for psi and alpha errors).
 struct Outcome {
   Vec3d touch_position;   ///< ball centre at the first touch
@@ -129,6 +143,10 @@ class World {
   Outcome outcome(double max_time = 30.0);
 
   const WorldParams& params() const { return params_; }
+
+  /// The robot's bodies now, from the Simbody state (for visualisers and checks).
+  /// @throws std::logic_error before reset().
+  RobotFrames robot_frames() const;
 
   /// Called with the observation at every report interval of step() and outcome(), e.g. to draw
   /// an episode. Empty: no tracing.
