@@ -43,8 +43,8 @@ inline Jet asin(const Jet& a) {
 // atan2 with the value's branch chosen within pi of `near` (angles stay continuous).
 inline Jet atan2(const Jet& y, const Jet& x, double near) {
   const double r2 = x.v * x.v + y.v * y.v;
-  const double n = x.v * y.d - y.v * x.d;      // r2 * dtheta
-  const double nd = x.v * y.dd - y.v * x.dd;   // d/dt of n
+  const double n = x.v * y.d - y.v * x.d;     // r2 * dtheta
+  const double nd = x.v * y.dd - y.v * x.dd;  // d/dt of n
   const double r2d = 2 * (x.v * x.d + y.v * y.d);
   const double v = std::atan2(y.v, x.v);
   return {near + std::remainder(v - near, 2 * M_PI), n / r2, (nd * r2 - n * r2d) / (r2 * r2)};
@@ -52,8 +52,12 @@ inline Jet atan2(const Jet& y, const Jet& x, double near) {
 
 using Vec3J = std::array<Jet, 3>;
 
-inline Vec3J operator+(const Vec3J& a, const Vec3J& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-inline Vec3J operator-(const Vec3J& a, const Vec3J& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3J operator+(const Vec3J& a, const Vec3J& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline Vec3J operator-(const Vec3J& a, const Vec3J& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 inline Vec3J operator*(const Jet& k, const Vec3J& a) { return {k * a[0], k * a[1], k * a[2]}; }
 inline Jet dot(const Vec3J& a, const Vec3J& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline Vec3J cross(const Vec3J& a, const Vec3J& b) {

@@ -26,7 +26,8 @@ Vec3J point_of(const PoseJ& p, double forward, double left, const Jet& z) {
 
 // q of the frame with axes x, y, z (unit, right-handed) at `origin`: body-fixed x-y-z angles
 // (R = Rx(a) Ry(b) Rz(c)), the last one on the branch nearest `yaw`.
-SegmentMotion segment(const Vec3J& x, const Vec3J& y, const Vec3J& z, const Vec3J& origin, double yaw) {
+SegmentMotion segment(const Vec3J& x, const Vec3J& y, const Vec3J& z, const Vec3J& origin,
+                      double yaw) {
   // Columns of R are the axes: R02 = z[0], R12 = z[1], R22 = z[2], R01 = y[0], R00 = x[0].
   const Jet b = asin(z[0]);
   const Jet a = atan2(-z[1], z[2], 0.0);
@@ -48,14 +49,16 @@ LegMotion leg_motion(const FootState& torso, double torso_height, const FootStat
   const PoseJ body = pose_jet(torso), sole = pose_jet(foot);
   const double left = side == Foot::kLeft ? g.hip_offset_y : -g.hip_offset_y;
   const Vec3J hip = point_of(body, 0.0, left, constant(torso_height + g.hip_offset_z));
-  const Vec3J ankle = point_of(sole, -g.ankle_back, 0.0, Jet{foot.z, foot.vz, foot.az} + constant(g.ankle_height));
+  const Vec3J ankle =
+      point_of(sole, -g.ankle_back, 0.0, Jet{foot.z, foot.vz, foot.az} + constant(g.ankle_height));
   const Vec3J heading{cos(sole.theta), sin(sole.theta), constant(0)};
   // Along the ankle-to-hip line, the knee's foot point lies `along` above the ankle; the knee
   // stands `out` in front of the line (law of cosines).
   const Vec3J up = hip - ankle;
   const Jet length = norm(up);
   const Vec3J line = unit(up);
-  const Jet along = (length * length + constant(g.tibia * g.tibia - g.thigh * g.thigh)) / (2.0 * length);
+  const Jet along =
+      (length * length + constant(g.tibia * g.tibia - g.thigh * g.thigh)) / (2.0 * length);
   const Jet out2 = constant(g.tibia * g.tibia) - along * along;
   const Jet out = out2.v > 1e-6 ? sqrt(out2) : constant(1e-3);
   const Vec3J front = unit(heading - dot(heading, line) * line);

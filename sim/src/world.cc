@@ -1,14 +1,14 @@
 #include "fsrl/sim/world.h"
 
-#include "fsrl/sim/carpet_motion.h"
-#include "fsrl/sim/leg_kinematics.h"
-
 #include <Simbody.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
+
+#include "fsrl/sim/carpet_motion.h"
+#include "fsrl/sim/leg_kinematics.h"
 
 namespace fsrl::sim {
 namespace {
@@ -36,7 +36,16 @@ double gap_to_foot(const Vec3& c, const FootState& f) {
   return gap.norm();
 }
 
-enum RobotBody { kTorso, kLeftFoot, kRightFoot, kLeftThigh, kLeftTibia, kRightThigh, kRightTibia, kRobotBodies };
+enum RobotBody {
+  kTorso,
+  kLeftFoot,
+  kRightFoot,
+  kLeftThigh,
+  kLeftTibia,
+  kRightThigh,
+  kRightTibia,
+  kRobotBodies
+};
 
 // A foot can reach the ball once the gap between them is below this: more than the ball's sag
 // and its ringing on the carpet.
@@ -199,11 +208,12 @@ class BallContact : public SimTK::Force::Custom::Implementation {
   }
 
   void contact(const Vec3& n, double depth, const Vec3& ball_point_velocity,
-               const Vec3& other_velocity, double dissipation, double mu_static,
-               double mu_dynamic, Vec3& force, Vec3& torque, const Vec3& w, bool rolling) const {
+               const Vec3& other_velocity, double dissipation, double mu_static, double mu_dynamic,
+               Vec3& force, Vec3& torque, const Vec3& w, bool rolling) const {
     const Vec3 vrel = ball_point_velocity - other_velocity;
     const double vn = ~vrel * n;
-    const double fn = std::max(0.0, p_.stiffness * std::pow(depth, 1.5) * (1.0 - 1.5 * dissipation * vn));
+    const double fn =
+        std::max(0.0, p_.stiffness * std::pow(depth, 1.5) * (1.0 - 1.5 * dissipation * vn));
     if (fn <= 0) return;
     const Vec3 vt = vrel - vn * n;
     const double slip = vt.norm();
@@ -218,7 +228,8 @@ class BallContact : public SimTK::Force::Custom::Implementation {
       const Vec3 wh = w - (~w * n) * n;
       const double wn = wh.norm();
       const double spin_reg = p_.slip_regularisation / p_.radius;
-      torque += -p_.rolling_resistance * p_.radius * fn * wh / std::sqrt(wn * wn + spin_reg * spin_reg);
+      torque +=
+          -p_.rolling_resistance * p_.radius * fn * wh / std::sqrt(wn * wn + spin_reg * spin_reg);
     }
   }
 
@@ -232,29 +243,31 @@ World::Impl::Impl(const WorldParams& p) {
   const BallParams& b = p.ball;
   SimTK::Body::Rigid ball_body(SimTK::MassProperties(
       b.mass, Vec3(0), SimTK::UnitInertia(b.inertia_factor * b.radius * b.radius)));
-  ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body, SimTK::Transform());
+  ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body,
+                                    SimTK::Transform());
   // The robot is kinematic: its masses do not matter to the ball; the NAO's, as uniform boxes
   // (torso 100 x 120 x 190 mm, feet their collision boxes) and rods (the leg segments, their
   // centres halfway down).
   const LegGeometry legs;
-  const SimTK::Body::Rigid torso_body(SimTK::MassProperties(
-      1.05, Vec3(0), SimTK::UnitInertia::brick(0.05, 0.06, 0.095)));
+  const SimTK::Body::Rigid torso_body(
+      SimTK::MassProperties(1.05, Vec3(0), SimTK::UnitInertia::brick(0.05, 0.06, 0.095)));
   const SimTK::Body::Rigid foot_body(SimTK::MassProperties(
       0.172, Vec3(0), SimTK::UnitInertia::brick(kFootHalf[0], kFootHalf[1], kFootHalf[2])));
   auto segment_body = [](double mass, double length) {
     const Vec3 centre(0, 0, -length / 2);
     return SimTK::Body::Rigid(SimTK::MassProperties(
-        mass, centre, SimTK::UnitInertia::cylinderAlongZ(0.02, length / 2).shiftFromCentroid(centre)));
+        mass, centre,
+        SimTK::UnitInertia::cylinderAlongZ(0.02, length / 2).shiftFromCentroid(-centre)));
   };
   const SimTK::Body::Rigid thigh_body = segment_body(0.390, legs.thigh);
   const SimTK::Body::Rigid tibia_body = segment_body(0.301, legs.tibia);
   for (int i = 0; i < kRobotBodies; ++i) {
-    const SimTK::Body::Rigid& body =
-        i == kTorso ? torso_body
-        : (i == kLeftFoot || i == kRightFoot) ? foot_body
-        : (i == kLeftThigh || i == kRightThigh) ? thigh_body
-        : tibia_body;
-    robot[i] = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), body, SimTK::Transform());
+    const SimTK::Body::Rigid& body = i == kTorso                             ? torso_body
+                                     : (i == kLeftFoot || i == kRightFoot)   ? foot_body
+                                     : (i == kLeftThigh || i == kRightThigh) ? thigh_body
+                                                                             : tibia_body;
+    robot[i] = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), body,
+                                             SimTK::Transform());
     SimTK::Motion::Custom(robot[i], new WalkMotion(this, i));
   }
   SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
@@ -390,8 +403,8 @@ void World::Impl::end_glide(double time) {
   s.setTime(time);
   ball.setQToFitTranslation(s, glide.p0 + glide.dir * p.distance);
   const Vec3 axis(-glide.dir[1], glide.dir[0], 0);
-  ball.setUToFitVelocity(s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z),
-                                              glide.dir * p.speed));
+  ball.setUToFitVelocity(
+      s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z), glide.dir * p.speed));
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
   integrator->initialize(s);
@@ -413,9 +426,9 @@ void World::Impl::restart_at(double time) {
 World::World(const WorldParams& params) : params_(params) {
   params_.walk.validate();
   const BallParams& b = params_.ball;
-  for (const double v : {b.radius, b.mass, b.inertia_factor, b.stiffness, b.stribeck_velocity,
-                         b.slip_regularisation, b.foot_slip_regularisation, params_.accuracy, params_.report_interval,
-                         params_.timeout}) {
+  for (const double v :
+       {b.radius, b.mass, b.inertia_factor, b.stiffness, b.stribeck_velocity, b.slip_regularisation,
+        b.foot_slip_regularisation, params_.accuracy, params_.report_interval, params_.timeout}) {
     require(std::isfinite(v) && v > 0, "world parameter must be positive and finite");
   }
   impl_ = std::make_unique<Impl>(params_);
@@ -424,7 +437,8 @@ World::World(const WorldParams& params) : params_(params) {
 World::~World() = default;
 
 Observation World::reset(const EpisodeStart& s) {
-  for (const double v : {s.robot.x, s.robot.y, s.robot.theta, s.ball_x, s.ball_y, s.target_x, s.target_y}) {
+  for (const double v :
+       {s.robot.x, s.robot.y, s.robot.theta, s.ball_x, s.ball_y, s.target_x, s.target_y}) {
     require(std::isfinite(v), "episode start must be finite");
   }
   // The field's frame: the target goal line at x = 0, the field towards +x.

@@ -62,8 +62,8 @@ TEST(LegKinematicsTest, SimbodysLegBodiesJoinTheTorsoToTheFeet) {
   world.reset({{5.0, 1.0, 0.7}, 1.5, 0.0, 0.0, 0.0});
   expect_joined(world.robot_frames());
   // Forward, sideways, turning, backward, at and beyond the limits (clipped).
-  for (const WalkCommand c : {WalkCommand{0.12, 0, 0}, WalkCommand{0.2, 0.1, 1.0}, WalkCommand{0, -0.05, -0.5},
-                              WalkCommand{-0.08, 0.05, 0.5}}) {
+  for (const WalkCommand c : {WalkCommand{0.12, 0, 0}, WalkCommand{0.2, 0.1, 1.0},
+                              WalkCommand{0, -0.05, -0.5}, WalkCommand{-0.08, 0.05, 0.5}}) {
     for (int i = 0; i < 5; ++i) {
       world.step(c);
       expect_joined(world.robot_frames());
@@ -75,9 +75,10 @@ TEST(LegKinematicsTest, SimbodysLegBodiesJoinTheTorsoToTheFeet) {
 template <typename Check>
 void over_gaits(Check check) {
   const WalkParams params;
-  for (const WalkCommand c : {WalkCommand{0.12, 0, 0}, WalkCommand{-0.08, 0, 0}, WalkCommand{0.12, 0.05, 0.5},
-                              WalkCommand{0.12, -0.05, -0.5}, WalkCommand{-0.08, 0.05, -0.5},
-                              WalkCommand{0, 0.05, 0}, WalkCommand{0, 0, 0.5}}) {
+  for (const WalkCommand c :
+       {WalkCommand{0.12, 0, 0}, WalkCommand{-0.08, 0, 0}, WalkCommand{0.12, 0.05, 0.5},
+        WalkCommand{0.12, -0.05, -0.5}, WalkCommand{-0.08, 0.05, -0.5}, WalkCommand{0, 0.05, 0},
+        WalkCommand{0, 0, 0.5}}) {
     WalkEngine walk(params, {1.0, 2.0, -0.3});
     for (int phase = 0; phase < 8; ++phase) {
       walk.begin_phase(c);
@@ -93,7 +94,8 @@ TEST(LegKinematicsTest, TheKneesStayBentWithinTheGaitsLimits) {
     for (const Foot side : {Foot::kLeft, Foot::kRight}) {
       const LegMotion m = leg_motion(walk.body(t), 0.30, walk.foot(side, t), side);
       // The hip-ankle distance from the knee angle between the segments' z axes (x-y-z angles).
-      const V hip{m.thigh.q[3], m.thigh.q[4], m.thigh.q[5]}, knee{m.tibia.q[3], m.tibia.q[4], m.tibia.q[5]};
+      const V hip{m.thigh.q[3], m.thigh.q[4], m.thigh.q[5]},
+          knee{m.tibia.q[3], m.tibia.q[4], m.tibia.q[5]};
       EXPECT_NEAR(norm(hip - knee), g.thigh, 1e-12);
       const FootState f = walk.foot(side, t);
       const double c = std::cos(f.pose.theta), s = std::sin(f.pose.theta);
@@ -110,12 +112,15 @@ TEST(LegKinematicsTest, PrescribedDerivativesMatchFiniteDifferences) {
   over_gaits([&](const WalkEngine& walk, double t) {
     if (t < h || t > walk.params().half_step - h) return;
     for (const Foot side : {Foot::kLeft, Foot::kRight}) {
-      auto at = [&](double tt) { return leg_motion(walk.body(tt), 0.30, walk.foot(side, tt), side); };
+      auto at = [&](double tt) {
+        return leg_motion(walk.body(tt), 0.30, walk.foot(side, tt), side);
+      };
       const LegMotion m = at(t - h), c = at(t), p = at(t + h);
       for (const auto seg : {&LegMotion::thigh, &LegMotion::tibia}) {
         for (int i = 0; i < 6; ++i) {
           EXPECT_NEAR((c.*seg).qdot[i], ((p.*seg).q[i] - (m.*seg).q[i]) / (2 * h), 1e-6) << i;
-          EXPECT_NEAR((c.*seg).qdotdot[i], ((p.*seg).qdot[i] - (m.*seg).qdot[i]) / (2 * h), 1e-4) << i;
+          EXPECT_NEAR((c.*seg).qdotdot[i], ((p.*seg).qdot[i] - (m.*seg).qdot[i]) / (2 * h), 1e-4)
+              << i;
         }
       }
     }

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
 /// The Simbody world of the in-walk kick: an SPL field, a NAO-sized biped whose torso, legs
-/// (thigh and tibia each) and feet are moved kinematically by the walk engine (prescribed motion with the engine's analytic
-/// positions, velocities and accelerations), and a free ball with Hunt-Crossley contact,
-/// regularised Stribeck friction and rolling resistance against the ground and both feet.
+/// (thigh and tibia each) and feet are moved kinematically by the walk engine (prescribed motion
+/// with the engine's analytic positions, velocities and accelerations), and a free ball with
+/// Hunt-Crossley contact, regularised Stribeck friction and rolling resistance against the ground
+/// and both feet.
 ///
 /// See docs/simulator.md for the model, the calibration and the fast path.
 ///
@@ -24,15 +25,15 @@ struct Vec3d {
 };
 
 struct BallParams {
-  double radius = 0.050;          ///< SPL ball, 100 mm
-  double mass = 0.045;            ///< [kg]
-  double inertia_factor = 0.4;    ///< I = f m r^2 (0.4: solid foam sphere)
-  double stiffness = 3.0e5;       ///< Hertz k in F = k d^1.5 [N/m^1.5]
+  double radius = 0.050;            ///< SPL ball, 100 mm
+  double mass = 0.045;              ///< [kg]
+  double inertia_factor = 0.4;      ///< I = f m r^2 (0.4: solid foam sphere)
+  double stiffness = 3.0e5;         ///< Hertz k in F = k d^1.5 [N/m^1.5]
   double ground_dissipation = 2.0;  ///< Hunt-Crossley c against the carpet [s/m]
   double foot_dissipation = 0.3;    ///< against a foot [s/m]
   double ground_friction_static = 0.6, ground_friction_dynamic = 0.4;
   double foot_friction = 0.5;
-  double stribeck_velocity = 0.01;     ///< [m/s]
+  double stribeck_velocity = 0.01;  ///< [m/s]
   /// [m/s] below which friction fades linearly: 1 cm/s, the transition velocity of Simbody's own
   /// HuntCrossleyForce; 1 mm/s gave the same kicks (within 2 mm) at 5x the cost (stiff sticking).
   double slip_regularisation = 0.01;
@@ -48,7 +49,7 @@ struct BallParams {
 };
 
 struct FieldParams {
-  double length = 9.0, width = 6.0;               ///< inside the lines [m]
+  double length = 9.0, width = 6.0;  ///< inside the lines [m]
   double carpet_length = 10.4, carpet_width = 7.4;
 };
 
@@ -63,13 +64,13 @@ struct WorldParams {
   double timeout = 200.0;          ///< episode time limit [s]
   double rest_speed = 0.005;       ///< the ball is at rest below this speed [m/s]
   /// Fast path (docs/simulator.md): a resting ball that no foot can reach during a phase is not
-  /// integrated (the phase is advanced analytically), and the roll-out is extrapolated once the
-  /// ball rolls without slip. false: integrate everything (the reference).
+  /// integrated (the phase is advanced analytically), and a ball on the carpet clear of the feet
+  /// glides in closed form (carpet_motion.h). false: integrate everything (the reference).
   bool fast_path = true;
 };
 
 struct EpisodeStart {
-  Pose2 robot;           ///< body pose on the ground
+  Pose2 robot;  ///< body pose on the ground
   double ball_x = 0, ball_y = 0;
   double target_x = 0, target_y = 0;  ///< the kick target (goal centre)
 };
@@ -77,14 +78,14 @@ struct EpisodeStart {
 struct Observation {
   Pose2 robot, left_foot, right_foot;
   Vec3d ball, ball_velocity;
-  int phase_type = 0;      ///< 1: the left foot ends this phase in front
-  double phase_time = 0;   ///< time into the current phase [s]
-  double time = 0;         ///< simulated time since reset [s]
+  int phase_type = 0;     ///< 1: the left foot ends this phase in front
+  double phase_time = 0;  ///< time into the current phase [s]
+  double time = 0;        ///< simulated time since reset [s]
   double target_x = 0, target_y = 0;
 };
 
 struct Events {
-  bool touched = false;        ///< a foot touched the ball during this step
+  bool touched = false;  ///< a foot touched the ball during this step
   Foot touch_foot = Foot::kLeft;
   double touch_time = 0;
   bool stepped_on_ball = false;  ///< a foot came down on top of the ball
@@ -115,10 +116,10 @@ struct RobotFrames {
 
 /// Where a touched ball ends up, and the direction of its travel (for psi and alpha errors).
 struct Outcome {
-  Vec3d touch_position;   ///< ball centre at the first touch
-  Vec3d rest_position;    ///< where it comes to rest
-  double direction = 0;   ///< heading of its travel [rad], from touch to rest
-  double distance = 0;    ///< from touch to rest [m]
+  Vec3d touch_position;  ///< ball centre at the first touch
+  Vec3d rest_position;   ///< where it comes to rest
+  double direction = 0;  ///< heading of its travel [rad], from touch to rest
+  double distance = 0;   ///< from touch to rest [m]
 };
 
 class World {
