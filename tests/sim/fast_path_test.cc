@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "fsrl/sim/world.h"
@@ -47,6 +48,7 @@ TEST(FastPathTest, AgreesWithFullIntegrationOverThirtyRandomKicks) {
     return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
   };
   int compared = 0;
+  double worst_share = 0, worst_angle = 0;  // of the kicks that roll over 10 cm
   for (int i = 0; i < 80 && compared < 30; ++i) {
     const double behind = uniform(0.3, 0.6), offset = uniform(-0.06, 0.06);
     const EpisodeStart start{{1.5 + behind, offset, M_PI + uniform(-0.14, 0.14)}, 1.5, 0, 0, 0};
@@ -63,12 +65,21 @@ TEST(FastPathTest, AgreesWithFullIntegrationOverThirtyRandomKicks) {
     // by 1.05 mm: the friction's 1 cm/s regularisation acts over most of such a roll).
     EXPECT_LE(std::hypot(dx, dy), std::max(0.02 * full.outcome.distance, 2e-3))
         << "roll " << full.outcome.distance;
+    if (full.outcome.distance > 0.1) {
+      worst_share = std::max(worst_share, std::hypot(dx, dy) / full.outcome.distance);
+      worst_angle = std::max(
+          worst_angle,
+          std::abs(std::remainder(full.outcome.direction - fast.outcome.direction, 2 * M_PI)));
+    }
     if (full.outcome.distance > 0.02) {
       EXPECT_LE(std::abs(std::remainder(full.outcome.direction - fast.outcome.direction, 2 * M_PI)),
                 M_PI / 180);
     }
   }
   EXPECT_EQ(compared, 30);
+  std::printf(
+      "rolls over 10 cm: rest positions within %.2f %% of the roll, directions within %.3f deg\n",
+      100 * worst_share, worst_angle * 180 / M_PI);
 }
 
 }  // namespace
