@@ -62,7 +62,7 @@ struct World::Impl {
   mutable double touch_time = 0;
   mutable Foot touch_foot = Foot::kLeft;
   bool ignore_feet = false;
-  bool ignore_phase_end = false;  // outcome(): the feet rest after the last phase
+  bool ignore_phase_end = false;  // outcome(): the robot holds still after the last phase
   Vec3d touch_position;
 
   SimTK::MultibodySystem system;
