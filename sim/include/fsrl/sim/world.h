@@ -107,9 +107,9 @@ struct BodyFrame {
   std::array<double, 9> rotation{};
 };
 
-/// The robot's bodies as Simbody holds them. Torso: origin at its centre, x forward, z up. Feet:
-/// the collision box's centre. Leg segments (leg_kinematics.h): origin at the upper joint, z up
-/// along the segment, y the knee's axis.
+/// The robot's bodies as Simbody holds them. Torso: the NAO's torso frame (hips 85 mm below its
+/// origin), x forward, z up. Feet: the collision box's centre. Leg segments (leg_kinematics.h):
+/// origin at the upper joint, z up along the segment, y the knee's axis.
 struct RobotFrames {
   BodyFrame torso, left_foot, right_foot, left_thigh, left_tibia, right_thigh, right_tibia;
 };
