@@ -61,7 +61,7 @@ class CarpetMotion {
   struct Piece {
     double t = 0, distance = 0, speed = 0, accel = 0, spin = 0, spin_rate = 0;
   };
-  std::array<Piece, 4> pieces_{};
+  std::array<Piece, 3> pieces_{};  // at most two sliding pieces and the roll
   int count_ = 0;
   double stop_ = 0, top_speed_ = 0;
 };
