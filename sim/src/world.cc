@@ -595,16 +595,17 @@ Outcome World::outcome(double max_time) {
   w.ignore_phase_end = true;
   w.forget_motions();
   const BallParams& b = params_.ball;
-  auto analytic_rest = [&] {
-    const Impl::Glide& g = w.glide;
-    const double travel = g.motion->at(g.motion->time_to_speed(params_.rest_speed)).distance;
-    const Vec3 c = g.p0 + g.dir * travel;
+  auto rest_at = [&](const Vec3& c) {
     out.rest_position = {c[0], c[1], c[2]};
-    const double dx = out.rest_position.x - out.touch_position.x;
-    const double dy = out.rest_position.y - out.touch_position.y;
+    const double dx = c[0] - out.touch_position.x, dy = c[1] - out.touch_position.y;
     out.distance = std::hypot(dx, dy);
     out.direction = std::atan2(dy, dx);
     return out;
+  };
+  auto analytic_rest = [&] {
+    const Impl::Glide& g = w.glide;
+    const double travel = g.motion->at(g.motion->time_to_speed(params_.rest_speed)).distance;
+    return rest_at(g.p0 + g.dir * travel);
   };
   // Fast path: a gliding ball that can never reach the resting feet again stops where the
   // analytic glide says. (In the phase clock, the feet rest at the end of the last phase.)
@@ -628,12 +629,7 @@ Outcome World::outcome(double max_time) {
     if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest();
     w.glide.on = false;
   }
-  const Vec3 c = w.ball.getBodyOriginLocation(w.integrator->getState());
-  out.rest_position = {c[0], c[1], c[2]};
-  const double dx = c[0] - out.touch_position.x, dy = c[1] - out.touch_position.y;
-  out.distance = std::hypot(dx, dy);
-  out.direction = std::atan2(dy, dx);
-  return out;
+  return rest_at(w.ball.getBodyOriginLocation(w.integrator->getState()));
 }
 
 }  // namespace fsrl::sim

@@ -63,9 +63,9 @@ TEST(CarpetMotionTest, ARollingBallStopsAfterItsRollingDistance) {
   ASSERT_TRUE(m);
   const double a = 0.017 * 9.81 / 1.4;
   EXPECT_NEAR(m->stop_time(), 0.6 / a, 1e-9);
-  EXPECT_NEAR(m->total_distance(), 0.36 / (2 * a), 1e-9);
+  EXPECT_NEAR(m->at(m->stop_time()).distance, 0.36 / (2 * a), 1e-9);
   EXPECT_EQ(m->at(m->stop_time() + 5).speed, 0);
-  EXPECT_NEAR(m->at(m->stop_time() + 5).distance, m->total_distance(), 1e-12);
+  EXPECT_NEAR(m->at(m->stop_time() + 5).distance, m->at(m->stop_time()).distance, 1e-12);
   EXPECT_NEAR(m->time_to_speed(0.3), 0.3 / a, 1e-9);
   EXPECT_DOUBLE_EQ(m->top_speed(), 0.6);
 }

@@ -50,8 +50,6 @@ class CarpetMotion {
   Point at(double t) const;
   /// When it stops.
   double stop_time() const { return stop_; }
-  /// How far it travels.
-  double total_distance() const { return at(stop_).distance; }
   /// Its highest speed (a ball with topspin speeds up while it slides).
   double top_speed() const { return top_speed_; }
   /// The first time its speed is at most `speed` (0 if it already is at the start).
