@@ -56,14 +56,7 @@ class DeclTable {
     return present;
   }
   double number(const char* key) const {
-    if (lua_getfield_raw(key) != LUA_TNUMBER) {
-      const bool missing = lua_isnil(L_, -1);
-      const std::string got = luaL_typename(L_, -1);
-      lua_pop(L_, 1);
-      throw std::runtime_error(what_ + ": " + (missing ? "missing key '" + std::string(key) + "'"
-                                                       : "'" + std::string(key) +
-                                                             "' must be a number, got " + got));
-    }
+    push_field(key, LUA_TNUMBER, "a number");
     const double v = lua_tonumber(L_, -1);
     lua_pop(L_, 1);
     if (!std::isfinite(v)) throw std::runtime_error(what_ + ": '" + key + "' must be finite");
@@ -81,14 +74,7 @@ class DeclTable {
     return static_cast<std::int64_t>(v);
   }
   std::string string(const char* key) const {
-    if (lua_getfield_raw(key) != LUA_TSTRING) {
-      const bool missing = lua_isnil(L_, -1);
-      const std::string got = luaL_typename(L_, -1);
-      lua_pop(L_, 1);
-      throw std::runtime_error(what_ + ": " + (missing ? "missing key '" + std::string(key) + "'"
-                                                       : "'" + std::string(key) +
-                                                             "' must be a string, got " + got));
-    }
+    push_field(key, LUA_TSTRING, "a string");
     std::string s = lua_tostring(L_, -1);
     lua_pop(L_, 1);
     return s;
@@ -135,6 +121,17 @@ class DeclTable {
   int lua_getfield_raw(const char* key) const {
     lua_pushstring(L_, key);
     return lua_rawget(L_, 1);
+  }
+  // Pushes the field `key`, which must be of Lua type `type` (`name` in the error), or throws
+  // naming it missing or of the wrong type (the stack as it was).
+  void push_field(const char* key, int type, const char* name) const {
+    if (lua_getfield_raw(key) == type) return;
+    const bool missing = lua_isnil(L_, -1);
+    const std::string got = luaL_typename(L_, -1);
+    lua_pop(L_, 1);
+    throw std::runtime_error(what_ + ": " + (missing ? "missing key '" + std::string(key) + "'"
+                                                     : "'" + std::string(key) + "' must be " +
+                                                           name + ", got " + got));
   }
   lua_State* L_;
   std::string what_;
