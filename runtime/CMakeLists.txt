@@ -11,7 +11,8 @@ add_library(fsrl_runtime SHARED
   src/model_builder.cc
   src/model_file.cc
   src/policy.cc
-  src/policy_slot.cc)
+  src/policy_slot.cc
+  src/text.cc)
 add_library(fsrl::runtime ALIAS fsrl_runtime)
 target_include_directories(fsrl_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -110,7 +110,7 @@ add_test(NAME install_and_find_package
 set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 
 # The trainer: the Lua sandbox, scenarios, learning, runs.
-add_executable(fsrl_trainer_tests trainer/learner_test.cc trainer/sandbox_test.cc trainer/scenario_test.cc
+add_executable(fsrl_trainer_tests trainer/learner_test.cc trainer/sandbox_attack_test.cc trainer/sandbox_test.cc trainer/scenario_test.cc
                trainer/trial_test.cc)
 target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_trainer fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"

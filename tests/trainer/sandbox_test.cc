@@ -187,9 +187,11 @@ TEST_F(SandboxTest, StackOverflowIsAnError) {
 }
 
 TEST_F(SandboxTest, HostileErrorObjectsDoNotHangTheHost) {
+  // Described by type: the host never runs an error object's metamethods.
   EXPECT_THAT(run("error(setmetatable({}, {__tostring = function() while true do end end}))"),
-              HasSubstr("stopped"));
-  EXPECT_THAT(run("error({})"), HasSubstr("table"));
+              HasSubstr("(error object is a table value)"));
+  EXPECT_THAT(run("error({})"), HasSubstr("(error object is a table value)"));
+  EXPECT_THAT(run("error(42)"), HasSubstr("(error object is 42)"));
 }
 
 TEST_F(SandboxTest, FinalizersAreRefused) {

@@ -1,18 +1,23 @@
 #include "fsrl/trainer/lua_sandbox.h"
 
+#include <fcntl.h>
 #include <lua.hpp>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <mutex>
-#include <regex>
 #include <sstream>
 #include <thread>
+
+#include "fsrl/text.h"
+#include "fsrl/trainer/lua_table.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -21,61 +26,121 @@ using Clock = std::chrono::steady_clock;
 constexpr int kHookEvery = 1000;  // instructions between checks of the limits
 constexpr const char* kEnvKey = "fsrl.sandbox.env";
 constexpr const char* kModulesKey = "fsrl.sandbox.modules";
+constexpr std::int64_t kWatchEveryNs = 10'000'000;  // the watchdog's polling period
 
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
       .count();
 }
 
+std::int64_t to_ns(double seconds) {
+  return seconds >= 1e9 ? INT64_MAX / 4 : static_cast<std::int64_t>(seconds * 1e9);
+}
+
+void limits_hook(lua_State* L, lua_Debug*);
+
 }  // namespace
 
 struct Sandbox::State {
+  lua_State* L = nullptr;
   std::size_t used = 0;
   std::size_t memory_limit = 0;
+  int host = 0;  // > 0: the host works on the state, allocations pass the cap
   std::uint64_t budget = 0;
   std::uint64_t count = 0;
   double seconds = 0;
-  Clock::time_point deadline;
   std::string abort;  // non-empty once a limit was hit in the current host call
+  std::string abort_where;  // "file:line" of the script where the memory cap was hit
+  bool abort_is_interrupt = false;
   std::string folder;
   std::string script = "<none>";
+  bool loading = false;  // run_file() is running: import is allowed
+  std::size_t printed = 0;  // print bytes this episode
+  bool print_cut_noted = false;
 
-  // Watchdog for C functions that the hook cannot interrupt.
+  // Shared with the watchdog thread.
+  const std::atomic<bool>* stop = nullptr;
+  std::atomic<bool> in_call{false};
+  std::atomic<std::uint64_t> call_seq{0};
+  std::atomic<std::int64_t> deadline_ns{0};
+  std::atomic<bool> interrupted{false};
   std::atomic<int> c_depth{0};
-  std::atomic<std::int64_t> c_since{0};
   std::atomic<const char*> c_name{nullptr};
+  lua_State* running = nullptr;  // the coroutine running now (nullptr: the main thread); mutex
   std::thread watchdog;
   std::mutex mutex;
   std::condition_variable wake;
-  bool stop = false;
+  bool quit = false;
 
   void start_call() {
     count = 0;
     abort.clear();
-    deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                  std::chrono::duration<double>(seconds));
+    abort_where.clear();
+    abort_is_interrupt = false;
+    c_depth.store(0);
+    c_name.store(nullptr);
+    deadline_ns.store(now_ns() + to_ns(seconds));
+    call_seq.fetch_add(1);
+    in_call.store(true);
   }
+  void end_call() { in_call.store(false); }
   void enter_c(const char* name) {
-    if (c_depth.fetch_add(1) == 0) {
-      c_name.store(name);
-      c_since.store(now_ns());
-    }
-    if (!watchdog.joinable()) watchdog = std::thread([this] { watch(); });
+    if (c_depth.fetch_add(1) == 0) c_name.store(name);
   }
   void leave_c() { c_depth.fetch_sub(1); }
+
+  [[noreturn]] void exit_stuck(int code, const char* why) {
+    const char* fn = c_name.load();
+    std::fprintf(stderr,
+                 "fsrl: scenario %s: %s%s%s, and it cannot be interrupted; stopping the process "
+                 "(files written so far are complete; a training run resumes from its last "
+                 "checkpoint)\n",
+                 script.c_str(), fn ? "the C function " : "a single operation", fn ? fn : "",
+                 why);
+    std::fflush(stderr);
+    _exit(code);
+  }
+
+  // Every kWatchEveryNs: a call past its deadline gets a count hook of 1 (the next instruction
+  // stops it); one still running kWatchdogGraceSeconds later ends the process. A stop request
+  // interrupts the running call after kStopSeconds and ends the process after 0.9 s.
+  // The hook of 1 on the main thread and on the coroutine running now (kept alive by its
+  // resumer's stack while `running` names it; mutex held).
+  void interrupt_now() {
+    lua_sethook(L, limits_hook, LUA_MASKCOUNT, 1);
+    if (running) lua_sethook(running, limits_hook, LUA_MASKCOUNT, 1);
+  }
   void watch() {
     std::unique_lock<std::mutex> lock(mutex);
-    const auto limit_ns = static_cast<std::int64_t>(seconds * 1e9);
-    while (!stop) {
-      wake.wait_for(lock, std::chrono::milliseconds(50));
-      if (c_depth.load() > 0 && now_ns() - c_since.load() > limit_ns) {
-        std::fprintf(stderr,
-                     "fsrl: scenario %s: the C function %s ran longer than the wall-clock limit "
-                     "of %g s and cannot be interrupted; stopping the process (files written "
-                     "so far are complete; a training run resumes from its last checkpoint)\n",
-                     script.c_str(), c_name.load(), seconds);
-        std::fflush(stderr);
-        _exit(kWatchdogExitCode);
+    std::uint64_t seen_seq = 0;
+    std::int64_t seen_since = 0, stop_since = 0;
+    while (!quit) {
+      wake.wait_for(lock, std::chrono::nanoseconds(kWatchEveryNs));
+      if (quit) break;
+      const std::int64_t now = now_ns();
+      const bool stopping = stop && stop->load();
+      if (stopping && stop_since == 0) stop_since = now;
+      if (!in_call.load()) continue;
+      const std::uint64_t seq = call_seq.load();
+      const std::int64_t deadline = deadline_ns.load();
+      if (call_seq.load() != seq) continue;  // a call ended and another began meanwhile
+      if (seq != seen_seq) {
+        seen_seq = seq;
+        seen_since = now;
+      }
+      if (stopping && now - stop_since > to_ns(kStopSeconds)) {
+        interrupted.store(true);
+        interrupt_now();
+      }
+      if (now > deadline) interrupt_now();
+      const bool same_call = in_call.load() && call_seq.load() == seq;
+      if (stopping && same_call && now - std::max(stop_since, seen_since) > to_ns(0.9)) {
+        exit_stuck(kInterruptExitCode, " was running when a stop was requested");
+      }
+      if (same_call && now > deadline + to_ns(kWatchdogGraceSeconds)) {
+        char why[96];
+        std::snprintf(why, sizeof why, " ran longer than the wall-clock limit of %g s", seconds);
+        exit_stuck(kWatchdogExitCode, why);
       }
     }
   }
@@ -89,6 +154,22 @@ Sandbox::State& state_of(lua_State* L) {
   return *static_cast<Sandbox::State*>(ud);
 }
 
+// "file:line" of the innermost Lua function running in `L`, or "" (read-only: lua_getinfo with
+// "Sl" neither allocates nor raises, so the allocator may call it).
+std::string script_place(lua_State* L) {
+  lua_Debug ar;
+  for (int level = 0; L && lua_getstack(L, level, &ar); ++level) {
+    if (lua_getinfo(L, "Sl", &ar) && ar.currentline > 0) {
+      return std::string(ar.short_src) + ":" + std::to_string(ar.currentline);
+    }
+  }
+  return {};
+}
+
+std::string memory_cap_text(const Sandbox::State& s) {
+  return "memory cap of " + std::to_string(s.memory_limit >> 20) + " MiB exceeded";
+}
+
 void* limited_alloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
   auto& s = *static_cast<Sandbox::State*>(ud);
   const std::size_t old = ptr ? osize : 0;
@@ -97,11 +178,12 @@ void* limited_alloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
     s.used -= old;
     return nullptr;
   }
-  if (nsize > old && s.used - old + nsize > s.memory_limit) {
+  if (nsize > old && s.host == 0 && s.used - old + nsize > s.memory_limit) {
     // Reaching the cap ends the call, even if Lua's emergency collection could make room or
     // the script catches the error: every protected call re-raises it from now on.
     if (s.abort.empty()) {
-      s.abort = "memory cap of " + std::to_string(s.memory_limit >> 20) + " MiB exceeded";
+      s.abort = memory_cap_text(s);
+      if (s.in_call.load()) s.abort_where = script_place(s.L);
     }
     return nullptr;
   }
@@ -123,9 +205,12 @@ void limits_hook(lua_State* L, lua_Debug*) {
   Sandbox::State& s = state_of(L);
   s.count += static_cast<std::uint64_t>(lua_gethookcount(L));
   if (s.abort.empty()) {
-    if (s.count > s.budget) {
+    if (s.interrupted.load()) {
+      s.abort = "interrupted (a stop was requested: Ctrl-C or SIGTERM)";
+      s.abort_is_interrupt = true;
+    } else if (s.count > s.budget) {
       s.abort = "instruction budget of " + std::to_string(s.budget) + " exceeded";
-    } else if (Clock::now() > s.deadline) {
+    } else if (now_ns() > s.deadline_ns.load()) {
       std::ostringstream m;
       m << "wall-clock limit of " << s.seconds << " s exceeded";
       s.abort = m.str();
@@ -135,14 +220,14 @@ void limits_hook(lua_State* L, lua_Debug*) {
     lua_sethook(L, limits_hook, LUA_MASKCOUNT, 1);  // no instruction runs unchecked now
     raise_abort(L);
   }
+  // The watchdog's count of 1 for a call that has ended meanwhile.
+  if (lua_gethookcount(L) != kHookEvery) lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
 }
 
 // pcall / xpcall / coroutine.resume that re-raise a limit instead of returning it.
 int note_memory(lua_State* L, int status) {
   Sandbox::State& s = state_of(L);
-  if (status == LUA_ERRMEM && s.abort.empty()) {
-    s.abort = "memory cap of " + std::to_string(s.memory_limit >> 20) + " MiB exceeded";
-  }
+  if (status == LUA_ERRMEM && s.abort.empty()) s.abort = memory_cap_text(s);
   return status;
 }
 
@@ -188,14 +273,84 @@ int safe_xpcall(lua_State* L) {
   return finish_pcall(L, status, 2);
 }
 
+// Resumes `co` with the `nargs` values on top of L; moves its results (or its error) to L.
+// Returns the number of results, or -1 after an error (the error object on top). The running
+// coroutine is recorded for the watchdog around lua_resume, which never raises.
+int resume_coroutine(lua_State* L, lua_State* co, int nargs) {
+  Sandbox::State& s = state_of(L);
+  if (!lua_checkstack(co, nargs + 1)) {
+    lua_pushliteral(L, "too many arguments to resume");
+    return -1;
+  }
+  const int status = lua_status(co);
+  if ((status == LUA_OK && lua_gettop(co) == 0) || (status != LUA_OK && status != LUA_YIELD)) {
+    lua_pushliteral(L, "cannot resume dead coroutine");
+    return -1;
+  }
+  lua_xmove(L, co, nargs);
+  lua_State* outer = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    outer = s.running;
+    s.running = co;
+  }
+  const int result = lua_resume(co, L, nargs);
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.running = outer;
+  }
+  note_memory(L, result);
+  if (!s.abort.empty()) raise_abort(L);
+  if (result == LUA_OK || result == LUA_YIELD) {
+    const int n = lua_gettop(co);
+    if (!lua_checkstack(L, n + 1)) {
+      lua_pop(co, n);
+      lua_pushliteral(L, "too many results to resume");
+      return -1;
+    }
+    lua_xmove(co, L, n);
+    return n;
+  }
+  lua_xmove(co, L, 1);
+  return -1;
+}
+
 int safe_resume(lua_State* L) {
   lua_State* co = lua_tothread(L, 1);
-  lua_pushvalue(L, lua_upvalueindex(1));
-  lua_insert(L, 1);
-  lua_call(L, lua_gettop(L) - 1, LUA_MULTRET);
-  if (co) note_memory(L, lua_status(co));
-  if (!state_of(L).abort.empty()) raise_abort(L);
-  return lua_gettop(L);
+  luaL_argcheck(L, co, 1, "coroutine expected");
+  const int n = resume_coroutine(L, co, lua_gettop(L) - 1);
+  if (n < 0) {
+    lua_pushboolean(L, 0);
+    lua_insert(L, -2);
+    return 2;
+  }
+  lua_pushboolean(L, 1);
+  lua_insert(L, -(n + 1));
+  return n + 1;
+}
+
+// coroutine.wrap through the same resume (upvalue 1: the coroutine).
+int wrapped_call(lua_State* L) {
+  lua_State* co = lua_tothread(L, lua_upvalueindex(1));
+  const int n = resume_coroutine(L, co, lua_gettop(L));
+  if (n < 0) {
+    if (lua_type(L, -1) == LUA_TSTRING) {  // the place of the wrapped call, as Lua's own wrap
+      luaL_where(L, 1);
+      lua_insert(L, -2);
+      lua_concat(L, 2);
+    }
+    return lua_error(L);
+  }
+  return n;
+}
+
+int safe_wrap(lua_State* L) {
+  luaL_checktype(L, 1, LUA_TFUNCTION);
+  lua_State* co = lua_newthread(L);
+  lua_pushvalue(L, 1);
+  lua_xmove(L, co, 1);
+  lua_pushcclosure(L, wrapped_call, 1);
+  return 1;
 }
 
 // A string-library function under the watchdog (upvalue 1: the original, 2: its name).
@@ -224,6 +379,75 @@ int watched_gmatch(lua_State* L) {
   lua_call(L, lua_gettop(L) - 1, 1);
   push_watched(L, "string.gmatch");
   return 1;
+}
+
+// The longest loop a table function may run: more elements than the memory cap could hold
+// (16 bytes a slot) can only come from metamethods or holes, never from data.
+lua_Integer loop_limit(const Sandbox::State& s) {
+  return static_cast<lua_Integer>(s.memory_limit / 16);
+}
+
+// Elements from `first` to `last` minus one (so the whole integer range fits), or -1 as
+// "none"; unsigned, without overflow.
+struct Span {
+  bool empty = true;
+  lua_Unsigned minus_one = 0;
+};
+Span span_of(lua_Integer first, lua_Integer last) {
+  if (last < first) return {};
+  return {false, static_cast<lua_Unsigned>(last) - static_cast<lua_Unsigned>(first)};
+}
+
+// The table functions (upvalue 1: the original, 2: its name) check the number of elements they
+// will loop over before running, then run under the watchdog. luaL_len runs a script's __len,
+// which the original runs again: should it answer differently then, the watchdog still bounds
+// the time.
+int bounded_table_call(lua_State* L) {
+  const Sandbox::State& s = state_of(L);
+  const char* name = lua_tostring(L, lua_upvalueindex(2));
+  Span n;
+  if (std::strcmp(name, "table.move") == 0) {
+    n = span_of(luaL_checkinteger(L, 2), luaL_checkinteger(L, 3));
+  } else if (std::strcmp(name, "table.concat") == 0) {
+    const lua_Integer last = lua_isnoneornil(L, 4) ? luaL_len(L, 1) : luaL_checkinteger(L, 4);
+    n = span_of(luaL_optinteger(L, 3, 1), last);
+  } else {  // insert, remove, sort: the length
+    n = span_of(1, luaL_len(L, 1));
+  }
+  const auto limit = static_cast<lua_Unsigned>(loop_limit(s));
+  if (!n.empty && n.minus_one >= limit) {
+    char message[256];
+    std::snprintf(message, sizeof message,
+                  "%s: %.0Lf elements exceed the sandbox's limit of %llu (more than the memory "
+                  "cap of %zu MiB could hold)",
+                  name, static_cast<long double>(n.minus_one) + 1.0L,
+                  static_cast<unsigned long long>(limit), s.memory_limit >> 20);
+    return luaL_error(L, "%s", message);
+  }
+  return watched(L);
+}
+
+// string.rep with its result's size checked first: an empty result is returned at once (the
+// original loops n times even then), and one larger than the memory cap ends the call as the
+// cap does.
+int bounded_rep(lua_State* L) {
+  Sandbox::State& s = state_of(L);
+  std::size_t len = 0, sep = 0;
+  luaL_checklstring(L, 1, &len);
+  const lua_Integer n = luaL_checkinteger(L, 2);
+  luaL_optlstring(L, 3, "", &sep);
+  if (n <= 0 || len + sep == 0) {
+    lua_pushliteral(L, "");
+    return 1;
+  }
+  if (static_cast<lua_Unsigned>(n) > s.memory_limit / (len + sep) + 1) {
+    if (s.abort.empty()) {
+      s.abort = memory_cap_text(s) + " (string.rep of " + std::to_string(n) + " copies of " +
+                std::to_string(len + sep) + " bytes)";
+    }
+    raise_abort(L);
+  }
+  return watched(L);
 }
 
 int safe_load(lua_State* L) {
@@ -282,19 +506,44 @@ int safe_rawset(lua_State* L) {
   return 1;
 }
 
+// print: every argument through tostring (a script's __tostring runs as script code), the line
+// cut at kPrintCallBytes and escaped, at most kPrintEpisodeBytes per episode. The raw bytes are
+// gathered in a plain buffer first: a Lua error may unwind through here while converting.
 int script_print(lua_State* L) {
+  Sandbox::State& s = state_of(L);
+  char raw[kPrintCallBytes];
+  std::size_t used = 0, total = 0;
+  auto append = [&](const char* text, std::size_t len) {
+    const std::size_t take = std::min(len, sizeof raw - used);
+    std::memcpy(raw + used, text, take);
+    used += take;
+    total += len;
+  };
   const int n = lua_gettop(L);
   for (int i = 1; i <= n; ++i) {
-    if (i > 1) lua_pushliteral(L, "\t");
-    luaL_tolstring(L, i, nullptr);
+    std::size_t len = 0;
+    const char* text = luaL_tolstring(L, i, &len);  // pushes one value
+    if (i > 1) append("\t", 1);
+    append(text, len);
+    lua_pop(L, 1);
   }
-  lua_concat(L, n == 0 ? 0 : 2 * n - 1);
-  std::fprintf(stderr, "[%s] %s\n", state_of(L).script.c_str(), lua_tostring(L, -1));
+  if (s.printed >= kPrintEpisodeBytes) return 0;
+  std::string line = fsrl::escape_text(std::string_view(raw, used), kPrintCallBytes);
+  if (total > used) line += "... (" + std::to_string(total - used) + " more bytes)";
+  s.printed += line.size();
+  std::fprintf(stderr, "[%s] %s\n", s.script.c_str(), line.c_str());
+  if (s.printed >= kPrintEpisodeBytes && !s.print_cut_noted) {
+    std::fprintf(stderr, "[%s] print: %zu KiB this episode; further output of this episode is dropped\n",
+                 s.script.c_str(), kPrintEpisodeBytes >> 10);
+    s.print_cut_noted = true;
+  }
   return 0;
 }
 
 int env_index(lua_State* L) {
-  return luaL_error(L, "unknown global '%s'", luaL_tolstring(L, 2, nullptr));
+  char key[96];
+  describe_value(L, 2, key, sizeof key);
+  return luaL_error(L, "unknown global %s", key);
 }
 
 int env_newindex(lua_State* L) {
@@ -304,26 +553,67 @@ int env_newindex(lua_State* L) {
     lua_rawset(L, 1);
     return 0;
   }
+  char key[96];
+  describe_value(L, 2, key, sizeof key);
   return luaL_error(L,
-                    "assignment to unknown global '%s' (a scenario defines only reset, features, "
+                    "assignment to unknown global %s (a scenario defines only reset, features, "
                     "reward and terminal; use local for anything else)",
-                    luaL_tolstring(L, 2, nullptr));
+                    key);
 }
 
+// The traceback, with the error object described without running any of its metamethods.
 int message_handler(lua_State* L) {
-  const char* msg = lua_tostring(L, 1);
-  if (!msg && !state_of(L).abort.empty()) msg = state_of(L).abort.c_str();
-  if (!msg) msg = luaL_tolstring(L, 1, nullptr);
+  const Sandbox::State& s = state_of(L);
+  char described[128];
+  const char* msg = nullptr;
+  if (lua_type(L, 1) == LUA_TSTRING) {
+    msg = lua_tostring(L, 1);
+  } else if (!s.abort.empty()) {
+    msg = s.abort.c_str();
+  } else {
+    char value[96];
+    describe_value(L, 1, value, sizeof value);
+    std::snprintf(described, sizeof described, "(error object is %s)", value);
+    msg = described;
+  }
   luaL_traceback(L, L, msg, 1);
   return 1;
 }
 
+// A script file: a regular file (no FIFO or device can block or stream forever) of at most
+// kMaxScriptBytes, read once.
 std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScriptError("cannot read scenario file '" + path + "': " + std::strerror(errno));
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  auto fail = [&](const std::string& why) {
+    return ScriptError("cannot read scenario file '" + fsrl::escape_text(path) + "': " + why);
+  };
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw fail(std::strerror(errno));
+  struct stat st {};
+  std::string text;
+  std::string error;
+  if (::fstat(fd, &st) != 0) {
+    error = std::strerror(errno);
+  } else if (!S_ISREG(st.st_mode)) {
+    error = "not a regular file";
+  } else if (static_cast<std::uint64_t>(st.st_size) > kMaxScriptBytes) {
+    error = std::to_string(st.st_size) + " bytes, more than the limit of " +
+            std::to_string(kMaxScriptBytes >> 20) + " MiB";
+  } else {
+    text.resize(static_cast<std::size_t>(st.st_size) + 1);  // one more: a file that grew
+    std::size_t got = 0;
+    while (got < text.size()) {
+      const ssize_t r = ::read(fd, text.data() + got, text.size() - got);
+      if (r < 0 && errno == EINTR) continue;
+      if (r < 0) error = std::strerror(errno);
+      if (r <= 0) break;
+      got += static_cast<std::size_t>(r);
+    }
+    if (error.empty() && got > static_cast<std::size_t>(st.st_size)) error = "it changed while being read";
+    text.resize(got);
+  }
+  ::close(fd);
+  if (!error.empty()) throw fail(error);
+  return text;
 }
 
 // Copies the named fields of the table at `from` into the table at the top of the stack.
@@ -343,14 +633,19 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   s.budget = limits.instructions;
   s.seconds = limits.seconds;
   s.folder = folder_;
+  s.stop = limits.stop;
+  s.host = 1;  // building the environment is the host's work
   L_ = lua_newstate(limited_alloc, &s);
-  if (!L_) throw ScriptError("cannot create a Lua state (memory cap too small?)");
+  if (!L_) throw ScriptError("cannot create a Lua state (out of memory)");
   lua_State* L = L_;
-  // The host touches the state outside protected calls only to fill reused tables; should
-  // that ever fail (the memory cap), say so before Lua aborts the process.
+  s.L = L;
+  // The host touches the state outside protected calls only with raw accesses whose
+  // allocations the cap does not refuse (HostScope): only the process running out of memory
+  // can end here. Say so before Lua aborts.
   lua_atpanic(L, [](lua_State* S) -> int {
     std::fprintf(stderr, "fsrl: Lua error outside a protected call (scenario %s): %s\n",
-                 state_of(S).script.c_str(), lua_tostring(S, -1) ? lua_tostring(S, -1) : "?");
+                 state_of(S).script.c_str(),
+                 lua_type(S, -1) == LUA_TSTRING ? lua_tostring(S, -1) : "?");
     return 0;  // Lua then aborts
   });
   // The libraries go to the registry only; the script sees the sandbox table built from them.
@@ -382,12 +677,17 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   lua_pushcfunction(L, script_print);
   lua_setfield(L, env, "print");
   lua_getfield(L, base, "load");
+  push_watched(L, "load");  // the compiler runs in C
   lua_pushcclosure(L, safe_load, 1);
   lua_setfield(L, env, "load");
 
   lua_newtable(L);  // string, without dump; pattern matching under the watchdog
-  copy_fields(L, str, {"byte", "char", "format", "len", "lower", "pack", "packsize", "rep",
+  copy_fields(L, str, {"byte", "char", "format", "len", "lower", "pack", "packsize",
                        "reverse", "sub", "unpack", "upper"});
+  lua_getfield(L, str, "rep");
+  lua_pushliteral(L, "string.rep");
+  lua_pushcclosure(L, bounded_rep, 2);
+  lua_setfield(L, -2, "rep");
   for (const char* f : {"find", "match", "gsub"}) {
     lua_getfield(L, str, f);
     push_watched(L, (std::string("string.") + f).c_str());
@@ -407,7 +707,13 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   lua_setfield(L, env, "string");
 
   lua_newtable(L);
-  copy_fields(L, tab, {"concat", "insert", "move", "pack", "remove", "sort", "unpack"});
+  copy_fields(L, tab, {"pack", "unpack"});  // unpack: bounded by Lua's stack limit
+  for (const char* f : {"concat", "insert", "move", "remove", "sort"}) {
+    lua_getfield(L, tab, f);
+    lua_pushstring(L, (std::string("table.") + f).c_str());
+    lua_pushcclosure(L, bounded_table_call, 2);
+    lua_setfield(L, -2, f);
+  }
   lua_setfield(L, env, "table");
   lua_newtable(L);  // math without random numbers: the host's rng keeps runs reproducible
   copy_fields(L, math, {"abs", "acos", "asin", "atan", "ceil", "cos", "deg", "exp", "floor",
@@ -418,10 +724,11 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   copy_fields(L, utf, {"char", "charpattern", "codepoint", "codes", "len", "offset"});
   lua_setfield(L, env, "utf8");
   lua_newtable(L);
-  copy_fields(L, co, {"create", "isyieldable", "running", "status", "wrap", "yield"});
-  lua_getfield(L, co, "resume");
-  lua_pushcclosure(L, safe_resume, 1);
+  copy_fields(L, co, {"create", "isyieldable", "running", "status", "yield"});
+  lua_pushcfunction(L, safe_resume);
   lua_setfield(L, -2, "resume");
+  lua_pushcfunction(L, safe_wrap);
+  lua_setfield(L, -2, "wrap");
   lua_setfield(L, env, "coroutine");
 
   lua_pushvalue(L, env);
@@ -452,86 +759,147 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   lua_rawset(L, env);  // the environment refuses new names through __newindex
   lua_settop(L, 0);
   lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
+  s.host = 0;
+  s.watchdog = std::thread([&s] { s.watch(); });
 }
+
+namespace {
+
+bool is_module_name(const char* name, std::size_t len) {
+  if (len == 0 || len > kMaxModuleName) return false;
+  for (std::size_t i = 0; i < len; ++i) {
+    const char c = name[i];
+    const bool letter = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+    if (!letter && !(i > 0 && c >= '0' && c <= '9')) return false;
+  }
+  return true;
+}
+
+// A message from Lua for a C++ exception: each line escaped (fsrl::escape_text) and cut, so a
+// script cannot forge lines or send terminal controls through its errors.
+std::string clean_message(const std::string& msg) {
+  std::string out;
+  std::size_t start = 0, lines = 0;
+  while (start <= msg.size() && lines < 64) {
+    std::size_t end = msg.find('\n', start);
+    if (end == std::string::npos) end = msg.size();
+    if (lines++ > 0) out += '\n';
+    out += fsrl::escape_text(std::string_view(msg).substr(start, end - start), 1024);
+    start = end + 1;
+  }
+  if (start < msg.size()) out += "\n... (" + std::to_string(msg.size() - start) + " more bytes)";
+  return out;
+}
+
+}  // namespace
 
 // Lua errors unwind with longjmp: no C++ object with a destructor may be alive when one is
 // raised, so every step that can fail in C++ ends its scope first.
 int Sandbox::import(lua_State* L) {
   auto* self = static_cast<Sandbox*>(lua_touserdata(L, lua_upvalueindex(1)));
-  const char* name = luaL_checkstring(L, 1);
-  static const std::regex kName("[A-Za-z_][A-Za-z0-9_]*");
-  if (!std::regex_match(name, kName)) {
-    return luaL_error(L, "import: '%s' is not a module name (letters, digits, _)", name);
+  State& s = *self->state_;
+  std::size_t len = 0;
+  const char* name = luaL_checklstring(L, 1, &len);
+  if (!s.loading) {
+    return luaL_error(L,
+                      "import: modules are imported while the scenario loads (at the top level of "
+                      "the scenario or of a module, so that its hash covers them), not from "
+                      "reset, features, reward or terminal");
+  }
+  if (!is_module_name(name, len)) {
+    char shown[96];
+    describe_value(L, 1, shown, sizeof shown);
+    return luaL_error(L, "import: %s is not a module name (1 to %d letters, digits and _)", shown,
+                      static_cast<int>(kMaxModuleName));
   }
   lua_getfield(L, LUA_REGISTRYINDEX, kModulesKey);
   const int modules = lua_gettop(L);
-  if (lua_getfield(L, modules, name) != LUA_TNIL) {
+  lua_pushvalue(L, 1);
+  if (lua_rawget(L, modules) != LUA_TNIL) {
     if (lua_isboolean(L, -1)) return luaL_error(L, "import: circular import of '%s'", name);
     return 1;
   }
   lua_pop(L, 1);
+  lua_pushvalue(L, 1);
   lua_pushboolean(L, 0);  // loading
-  lua_setfield(L, modules, name);
+  lua_rawset(L, modules);
   int status = LUA_OK;
+  char error[512] = {0};
   {
     const std::string path = self->folder_ + "/" + name + ".lua";
-    std::string text, error;
     try {
-      text = read_text(path);
+      const std::string text = read_text(path);
       self->sources_ += text;
-    } catch (const ScriptError& e) {
-      error = std::string("import: ") + e.what();
-    }
-    if (error.empty()) {
       const std::string chunk = "@" + path;
-      status = luaL_loadbufferx(L, text.data(), text.size(), chunk.c_str(), "t");
-    } else {
-      lua_pushstring(L, error.c_str());
-      status = LUA_ERRFILE;
+      status = luaL_loadbufferx(L, text.data(), text.size(), chunk.c_str(), "t");  // protected
+    } catch (const ScriptError& e) {
+      std::snprintf(error, sizeof error, "import: %s", e.what());
     }
   }
+  if (error[0]) return luaL_error(L, "%s", error);
+  if (status == LUA_ERRMEM) raise_abort(L);
   if (status != LUA_OK) return lua_error(L);
   self->push_env();
   lua_setupvalue(L, -2, 1);
   lua_call(L, 0, 1);
   if (!lua_istable(L, -1)) return luaL_error(L, "import: module '%s' must return a table", name);
-  lua_pushvalue(L, -1);
-  lua_setfield(L, modules, name);
+  lua_pushvalue(L, 1);
+  lua_pushvalue(L, -2);
+  lua_rawset(L, modules);
   return 1;
 }
 
 Sandbox::~Sandbox() {
-  if (state_->watchdog.joinable()) {
-    {
-      std::lock_guard<std::mutex> lock(state_->mutex);
-      state_->stop = true;
-    }
-    state_->wake.notify_all();
-    state_->watchdog.join();
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    state_->quit = true;
   }
+  state_->wake.notify_all();
+  if (state_->watchdog.joinable()) state_->watchdog.join();
   if (L_) lua_close(L_);
 }
+
+Sandbox::HostScope::HostScope(const Sandbox& sandbox) : state_(*sandbox.state_) { ++state_.host; }
+Sandbox::HostScope::HostScope(lua_State* L) : state_(state_of(L)) { ++state_.host; }
+Sandbox::HostScope::~HostScope() { --state_.host; }
 
 void Sandbox::push_env() const { lua_getfield(L_, LUA_REGISTRYINDEX, kEnvKey); }
 
 std::size_t Sandbox::memory_used() const { return state_->used; }
 
+void Sandbox::new_episode() {
+  state_->printed = 0;
+  state_->print_cut_noted = false;
+}
+
 void Sandbox::load_file(const std::string& path, const char* mode) {
   const std::string text = read_text(path);
   sources_ += text;
   const std::string chunk = "@" + path;
-  if (luaL_loadbufferx(L_, text.data(), text.size(), chunk.c_str(), mode) != LUA_OK) {
-    std::string msg = lua_tostring(L_, -1) ? lua_tostring(L_, -1) : "unknown load error";
+  const int status = luaL_loadbufferx(L_, text.data(), text.size(), chunk.c_str(), mode);
+  if (status != LUA_OK) {
+    std::string msg = status == LUA_ERRMEM
+                          ? fsrl::escape_text(path) + ": " + memory_cap_text(*state_) + " while compiling"
+                      : lua_type(L_, -1) == LUA_TSTRING ? clean_message(lua_tostring(L_, -1))
+                                                        : "unknown load error";
     lua_pop(L_, 1);
+    state_->abort.clear();
     throw ScriptError(msg);
   }
+  HostScope host(*this);
   push_env();
   lua_setupvalue(L_, -2, 1);
 }
 
 void Sandbox::run_file(const std::string& path) {
-  state_->script = path;
+  State& s = *state_;
+  s.script = path;
   load_file(path, "t");
+  struct Loading {
+    State& s;
+    explicit Loading(State& state) : s(state) { s.loading = true; }
+    ~Loading() { s.loading = false; }
+  } loading(s);
   call("the scenario's main chunk", 0, 0);
 }
 
@@ -539,20 +907,37 @@ void Sandbox::call(const char* what, int nargs, int nresults) {
   lua_State* L = L_;
   State& s = *state_;
   const int func = lua_gettop(L) - nargs;
-  lua_pushcfunction(L, message_handler);
-  lua_insert(L, func);
+  {
+    HostScope host(*this);
+    if (!lua_checkstack(L, 8)) throw ScriptError(std::string(what) + ": the Lua stack is full");
+    lua_pushcfunction(L, message_handler);
+    lua_insert(L, func);
+  }
+  const int host = s.host;
+  s.host = 0;  // the script's allocations are capped
   s.start_call();
   lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
   const int status = note_memory(L, lua_pcall(L, nargs, nresults, func));
+  s.end_call();
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.running = nullptr;
+  }
+  s.host = host;
   lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
   s.c_depth.store(0);
   if (status != LUA_OK) {
-    std::string msg = lua_tostring(L, -1) ? lua_tostring(L, -1) : "(error object is not a string)";
+    std::string msg = lua_type(L, -1) == LUA_TSTRING ? clean_message(lua_tostring(L, -1))
+                                                     : "(error object is not a string)";
     lua_settop(L, func - 1);
     if (!s.abort.empty()) {
-      // The traceback starts with the place the limit was hit.
-      throw ScriptError(std::string(what) + ": stopped: " + s.abort +
-                        (msg.find(s.abort) == std::string::npos ? " (" + msg + ")" : "\n" + msg));
+      // The traceback starts with the place the limit was hit; a memory error has none.
+      const std::string where = s.abort_where.empty() ? "" : " at " + s.abort_where;
+      const std::string text =
+          std::string(what) + ": stopped: " + s.abort + where +
+          (msg.find(s.abort) == std::string::npos ? " (" + msg + ")" : "\n" + msg);
+      if (s.abort_is_interrupt) throw Interrupted(text);
+      throw ScriptError(text);
     }
     if (status == LUA_ERRERR) msg = "error in the error handler: " + msg;
     throw ScriptError(std::string(what) + ": " + msg);

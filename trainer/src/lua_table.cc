@@ -3,38 +3,77 @@
 #include <lua.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
+
+#include "fsrl/text.h"
 
 namespace fsrl::trainer {
 
+void describe_value(lua_State* L, int index, char* out, std::size_t size) {
+  if (size == 0) return;
+  switch (lua_type(L, index)) {
+    case LUA_TSTRING: {
+      std::size_t len = 0;
+      const char* s = lua_tolstring(L, index, &len);
+      std::snprintf(out, size, "'%s'", fsrl::escape_text(std::string_view(s, len), 48).c_str());
+      break;
+    }
+    case LUA_TNUMBER:
+      if (lua_isinteger(L, index)) {
+        std::snprintf(out, size, "%lld", static_cast<long long>(lua_tointeger(L, index)));
+      } else {
+        std::snprintf(out, size, "%.14g", static_cast<double>(lua_tonumber(L, index)));
+      }
+      break;
+    case LUA_TBOOLEAN:
+      std::snprintf(out, size, "%s", lua_toboolean(L, index) ? "true" : "false");
+      break;
+    case LUA_TNIL:
+    case LUA_TNONE:
+      std::snprintf(out, size, "nil");
+      break;
+    default:
+      std::snprintf(out, size, "a %s value", lua_typename(L, lua_type(L, index)));
+  }
+}
+
 TableWriter::TableWriter(lua_State* L, int index) : L_(L), index_(lua_absindex(L, index)) {}
 
+// Every write is raw: a script's __index or __newindex on the tables it is handed never runs.
 void TableWriter::number(const char* key, double value) {
+  lua_pushstring(L_, key);
   lua_pushnumber(L_, value);
-  lua_setfield(L_, index_, key);
+  lua_rawset(L_, index_);
 }
 
 void TableWriter::boolean(const char* key, bool value) {
+  lua_pushstring(L_, key);
   lua_pushboolean(L_, value);
-  lua_setfield(L_, index_, key);
+  lua_rawset(L_, index_);
 }
 
 void TableWriter::string(const char* key, const char* value) {
+  lua_pushstring(L_, key);
   lua_pushstring(L_, value);
-  lua_setfield(L_, index_, key);
+  lua_rawset(L_, index_);
 }
 
 void TableWriter::clear(const char* key) {
+  lua_pushstring(L_, key);
   lua_pushnil(L_);
-  lua_setfield(L_, index_, key);
+  lua_rawset(L_, index_);
 }
 
 TableWriter TableWriter::child(const char* key) {
-  if (lua_getfield(L_, index_, key) != LUA_TTABLE) {
+  lua_checkstack(L_, 4);
+  lua_pushstring(L_, key);
+  if (lua_rawget(L_, index_) != LUA_TTABLE) {
     lua_pop(L_, 1);
     lua_newtable(L_);
-    lua_pushvalue(L_, -1);
-    lua_setfield(L_, index_, key);
+    lua_pushstring(L_, key);
+    lua_pushvalue(L_, -2);
+    lua_rawset(L_, index_);
   }
   return TableWriter(L_, -1);
 }
@@ -107,12 +146,15 @@ void TableReader::finish() {
     lua_pop(L_, 1);
     std::string key;
     if (lua_type(L_, -1) == LUA_TSTRING) {
-      key = lua_tostring(L_, -1);
+      std::size_t len = 0;
+      const char* s = lua_tolstring(L_, -1, &len);
+      key.assign(s, len);
       if (read_.count(key)) continue;
+      key = fsrl::escape_text(key, 48);
     } else {
-      lua_pushvalue(L_, -1);
-      key = std::string("[") + luaL_tolstring(L_, -1, nullptr) + "]";
-      lua_pop(L_, 2);
+      char shown[96];
+      describe_value(L_, -1, shown, sizeof shown);
+      key = std::string("[") + shown + "]";
     }
     lua_pop(L_, 1);
     std::string known;

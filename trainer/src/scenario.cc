@@ -6,10 +6,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "fsrl/error.h"
+#include "fsrl/text.h"
 #include "fsrl/trainer/lua_table.h"
 
 namespace fsrl::trainer {
@@ -36,12 +38,15 @@ class DeclTable {
     while (lua_next(L, 1) != 0) {
       lua_pop(L, 1);
       if (lua_type(L, -1) == LUA_TSTRING) {
-        const std::string key = lua_tostring(L, -1);
+        std::size_t len = 0;
+        const char* text = lua_tolstring(L, -1, &len);
+        const std::string_view key(text, len);
         bool ok = false;
         for (const auto& k : known_) ok = ok || k == key;
         if (!ok) {
+          const std::string shown = fsrl::escape_text(key, 48);
           lua_pop(L, 1);
-          throw std::runtime_error(what + ": unknown key '" + key + "' (expected: " +
+          throw std::runtime_error(what + ": unknown key '" + shown + "' (expected: " +
                                    list(known_) + ")");
         }
       } else if (!(list_allowed && lua_isinteger(L, -1))) {
@@ -73,10 +78,24 @@ class DeclTable {
     }
     return static_cast<std::int64_t>(v);
   }
+  /// A string of at most kMaxStringLength bytes of clean text (fsrl/text.h): it ends up in the
+  /// model file, where every reader must see the same name.
   std::string string(const char* key) const {
     push_field(key, LUA_TSTRING, "a string");
-    std::string s = lua_tostring(L_, -1);
+    std::size_t len = 0;
+    const char* text = lua_tolstring(L_, -1, &len);
+    if (len > kMaxStringLength) {
+      lua_pop(L_, 1);
+      throw std::runtime_error(what_ + ": '" + key + "' is " + std::to_string(len) +
+                               " bytes long, more than the limit of " +
+                               std::to_string(kMaxStringLength));
+    }
+    std::string s(text, len);
     lua_pop(L_, 1);
+    if (const std::string problem = fsrl::text_problem(s); !problem.empty()) {
+      throw std::runtime_error(what_ + ": '" + key + "' is not clean text: " + problem + " ('" +
+                               fsrl::escape_text(s, 48) + "')");
+    }
     return s;
   }
   std::string string(const char* key, const std::string& fallback) const {
@@ -101,8 +120,14 @@ class DeclTable {
     lua_pop(L_, 1);
     return out;
   }
-  std::vector<double> read_numbers(int index, const std::string& key) const {
+  /// At most `limit` finite numbers (the limit is checked before anything is copied).
+  std::vector<double> read_numbers(int index, const std::string& key,
+                                   std::size_t limit = kMaxActions) const {
     std::vector<double> out;
+    if (lua_rawlen(L_, index) > limit) {
+      throw std::runtime_error(what_ + ": " + key + " lists " + std::to_string(lua_rawlen(L_, index)) +
+                               " values, more than the limit of " + std::to_string(limit));
+    }
     const auto n = static_cast<lua_Integer>(lua_rawlen(L_, index));
     for (lua_Integer i = 1; i <= n; ++i) {
       const int type = lua_rawgeti(L_, index, i);
@@ -145,6 +170,7 @@ int declaration(lua_State* L, Body&& body) {
   char error[1024] = {0};
   int results = 0;
   {
+    Sandbox::HostScope host(L);  // raw accesses whose allocations the cap does not refuse
     lua_Debug ar;
     int line = 0;
     if (lua_getstack(L, 1, &ar) && lua_getinfo(L, "l", &ar)) line = ar.currentline;
@@ -179,11 +205,50 @@ struct Scenario::Declarations {
     }
   }
   int push_marker(lua_State* L, Item item) {
+    if (items.size() >= kMaxDeclarations) {
+      throw std::runtime_error(item.kind + ": more than " + std::to_string(kMaxDeclarations) +
+                               " continuous, discrete and agent declarations");
+    }
     items.push_back(std::move(item));
     lua_createtable(L, 0, 1);
     lua_pushinteger(L, static_cast<lua_Integer>(items.size()));
     lua_setfield(L, -2, kMarker);
     return 1;
+  }
+  // Once state and agents are both declared: the model's size from the declarations, before
+  // anything is allocated from them (the learner needs about 8 bytes per weight).
+  void check_budget(const std::string& section) const {
+    if (!declared.count("state") || !declared.count("agents")) return;
+    std::size_t features = 1;
+    for (const auto& d : spec->state) features *= static_cast<std::size_t>(d.count);  // <= 2^24
+    std::size_t actions = 0;
+    std::string how;
+    if (!spec->centralized) {
+      for (const auto& a : spec->actions) actions += a.values.size();
+      how = "the agents' actions together";
+    } else if (!spec->joint_actions.empty()) {
+      actions = spec->joint_actions.size();
+      how = "joint rows";
+    } else {
+      actions = 1;
+      for (const auto& a : spec->actions) {
+        if (a.values.size() > kMaxJointActions / actions) {
+          throw std::runtime_error(section + ": a centralized agent over the product of the agents' "
+                                   "actions would have more than " +
+                                   std::to_string(kMaxJointActions) + " joint actions");
+        }
+        actions *= a.values.size();
+      }
+      how = "joint actions";
+    }
+    if (actions > kMaxWeights / features) {
+      throw std::runtime_error(section + ": the model would have " + std::to_string(features) +
+                               " features (state at line " + std::to_string(declared.at("state")) +
+                               ") x " + std::to_string(actions) + " actions (" + how + ", agents at line " +
+                               std::to_string(declared.at("agents")) + ") = " +
+                               std::to_string(features * actions) + " weights, more than the limit of " +
+                               std::to_string(kMaxWeights) + " (1 GiB of float32)");
+    }
   }
   // The items listed in the array part of the argument, of the given kinds.
   std::vector<const Item*> listed(lua_State* L, const std::string& section,
@@ -336,13 +401,16 @@ int decl_agent(lua_State* L) {
       const double lo = t.number("min"), hi = t.number("max");
       const auto n = t.integer("count", 1);
       if (n > 1 && !(hi > lo)) throw std::runtime_error("agent: max must exceed min");
+      if (static_cast<std::size_t>(n) > kMaxActions) {
+        throw std::runtime_error("agent: count = " + std::to_string(n) + " is more than the limit of " +
+                                 std::to_string(kMaxActions) + " actions");
+      }
       for (std::int64_t i = 0; i < n; ++i) {
         item.action.values.push_back(n == 1 ? lo : lo + (hi - lo) * static_cast<double>(i) /
                                                             static_cast<double>(n - 1));
       }
     }
     if (item.action.values.empty()) throw std::runtime_error("agent: no action values");
-    if (item.action.values.size() > 4096) throw std::runtime_error("agent: more than 4096 actions");
     return decl_of(L).push_marker(L, std::move(item));
   });
 }
@@ -360,6 +428,7 @@ int decl_state(lua_State* L) {
     } catch (const fsrl::Error& e) {
       throw std::runtime_error(std::string("state: ") + e.what());
     }
+    d.check_budget("state");
     return 0;
   });
 }
@@ -388,6 +457,12 @@ int decl_agents(lua_State* L) {
         lua_pop(L, 1);
         throw std::runtime_error("agents: joint must be a list of rows");
       }
+      if (lua_rawlen(L, -1) > kMaxJointActions) {
+        const auto rows = lua_rawlen(L, -1);
+        lua_pop(L, 1);
+        throw std::runtime_error("agents: joint lists " + std::to_string(rows) +
+                                 " rows, more than the limit of " + std::to_string(kMaxJointActions));
+      }
       const auto n = static_cast<lua_Integer>(lua_rawlen(L, -1));
       for (lua_Integer i = 1; i <= n; ++i) {
         lua_rawgeti(L, -1, i);
@@ -405,13 +480,16 @@ int decl_agents(lua_State* L) {
       lua_pop(L, 1);
       if (d.spec->joint_actions.empty()) throw std::runtime_error("agents: joint is empty");
     }
+    d.check_budget("agents");
     return 0;
   });
 }
 
 // rng:uniform(lo, hi), rng:integer(lo, hi) (inclusive), rng:normal(mean, sd).
+// The generator is bound only while reset runs: a handle kept for later refers to nothing.
 Rng& rng_of(lua_State* L) {
   auto** p = static_cast<Rng**>(luaL_checkudata(L, 1, "fsrl.rng"));
+  if (!*p) luaL_error(L, "rng: the generator is only usable while reset runs");
   return **p;
 }
 
@@ -421,11 +499,14 @@ int rng_uniform(lua_State* L) {
   return 1;
 }
 
+// In unsigned arithmetic, where the span of [mininteger, maxinteger] does not overflow.
 int rng_integer(lua_State* L) {
   const lua_Integer lo = luaL_checkinteger(L, 2), hi = luaL_checkinteger(L, 3);
   luaL_argcheck(L, hi >= lo, 3, "empty range");
-  lua_pushinteger(L, lo + static_cast<lua_Integer>(rng_of(L).below(
-                              static_cast<std::uint64_t>(hi - lo) + 1)));
+  Rng& rng = rng_of(L);
+  const std::uint64_t span = static_cast<std::uint64_t>(hi) - static_cast<std::uint64_t>(lo);
+  const std::uint64_t offset = span == UINT64_MAX ? rng.bits() : rng.below(span + 1);
+  lua_pushinteger(L, static_cast<lua_Integer>(static_cast<std::uint64_t>(lo) + offset));
   return 1;
 }
 
@@ -458,6 +539,7 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
   s->decl_ = std::make_unique<Declarations>();
   s->decl_->spec = &s->spec_;
   lua_State* L = s->sandbox_->state();
+  std::optional<Sandbox::HostScope> host(std::in_place, *s->sandbox_);
   s->sandbox_->push_env();
   const int env = lua_gettop(L);
   const std::pair<const char*, lua_CFunction> functions[] = {
@@ -472,8 +554,10 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
     lua_rawset(L, env);  // the environment refuses new names through __newindex
   }
   lua_pop(L, 1);
+  host.reset();  // the script's compilation and run are capped
 
   s->sandbox_->run_file(path);
+  host.emplace(*s->sandbox_);
 
   for (const char* section : {"scenario", "state", "agents"}) {
     if (!s->decl_->declared.count(section)) {
@@ -607,9 +691,12 @@ void Scenario::call_function(int ref, const char* name, int nargs) {
 
 void Scenario::reset(Rng& rng, Environment& env) {
   lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
+  sandbox_->new_episode();
   lua_rawgeti(L, LUA_REGISTRYINDEX, rng_);
-  *static_cast<Rng**>(lua_touserdata(L, -1)) = &rng;
+  Rng** bound = static_cast<Rng**>(lua_touserdata(L, -1));
+  *bound = &rng;
   lua_rawgeti(L, LUA_REGISTRYINDEX, world_);
   {
     TableWriter w(L, -1);
@@ -617,6 +704,7 @@ void Scenario::reset(Rng& rng, Environment& env) {
   }
   try {
     call_function(reset_, "reset", 2);
+    *bound = nullptr;
     TableReader start(L, -1, where(reset_, "reset") + " returned");
     try {
       env.reset(start);
@@ -626,6 +714,7 @@ void Scenario::reset(Rng& rng, Environment& env) {
     }
     start.finish();
   } catch (...) {
+    *bound = nullptr;
     lua_settop(L, top);
     throw;
   }
@@ -634,6 +723,7 @@ void Scenario::reset(Rng& rng, Environment& env) {
 
 void Scenario::observe(const Environment& env) {
   lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
   lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
   {
     TableWriter w(L, -1);
@@ -649,6 +739,7 @@ void Scenario::observe(const Environment& env) {
 
 void Scenario::features(std::span<double> state) {
   lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
   lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
   call_function(features_, "features", 1);
@@ -691,6 +782,7 @@ void Scenario::features(std::span<double> state) {
 
 double Scenario::reward() {
   lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
   lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
   lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
@@ -709,6 +801,7 @@ double Scenario::reward() {
 
 bool Scenario::terminal() {
   lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
   lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
   lua_rawgeti(L, LUA_REGISTRYINDEX, event_);

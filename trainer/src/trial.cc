@@ -57,9 +57,13 @@ std::vector<std::string> curve_columns(const Environment& env) {
   return columns;
 }
 
-TrialResult run_trial(const TrialOptions& o) {
+namespace {
+
+TrialResult run_trial_uninterrupted(const TrialOptions& o) {
   const auto t_start = Clock::now();
-  auto scenario = Scenario::load(o.scenario, o.limits);
+  SandboxLimits limits = o.limits;
+  if (!limits.stop) limits.stop = o.stop;
+  auto scenario = Scenario::load(o.scenario, limits);
   auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
   ScenarioSpec spec = scenario->spec();
@@ -232,6 +236,16 @@ TrialResult run_trial(const TrialOptions& o) {
   result.seconds_learning = t_learn;
   result.seconds_total = seconds_since(t_start);
   return result;
+}
+
+}  // namespace
+
+TrialResult run_trial(const TrialOptions& o) {
+  try {
+    return run_trial_uninterrupted(o);
+  } catch (const Interrupted&) {
+    return TrialResult{};  // stopped inside a script call: the last checkpoint stands
+  }
 }
 
 }  // namespace fsrl::trainer

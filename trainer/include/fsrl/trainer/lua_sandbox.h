@@ -10,12 +10,26 @@
 /// Limits per host call (call()): a budget of Lua VM instructions and a wall-clock limit, both
 /// enforced by a count hook that `pcall`, `xpcall` and `coroutine.resume` cannot swallow (once a
 /// limit is hit, every protected call re-raises it until the host's call returns); a memory cap
-/// for the whole state (a custom allocator). A C function of the string library (pattern
-/// matching) that runs past the wall-clock limit cannot be interrupted safely: a watchdog thread
-/// ends the process with exit code kWatchdogExitCode and a message naming the script (every
-/// file fsrl writes is written atomically, so the last checkpoint stays intact).
+/// for the whole state (a custom allocator). A watchdog thread per sandbox watches every call:
+/// past the wall-clock limit it makes the very next VM instruction stop the call (a count hook
+/// of 1), so a call overruns its limit by at most one instruction or one C function. C functions
+/// that loop on sizes the script controls are bounded up front (string.rep, the table library:
+/// lengths over memory_bytes / 16, more elements than the cap could hold, are refused). A call
+/// still running kWatchdogGraceSeconds past its limit (a C function that cannot be interrupted,
+/// such as backtracking pattern matching) ends the process with exit code kWatchdogExitCode and
+/// a message naming the script and the function (every file fsrl writes is written atomically,
+/// so the last checkpoint stays intact). When `stop` is set, a running call is interrupted
+/// within kStopSeconds (Interrupted), and the process exits with kInterruptExitCode if it is
+/// stuck in C 0.9 s after the stop.
 ///
-/// Thread safety: one Sandbox per thread. Not real-time.
+/// Host functions a script can reach check their arguments (stack space, integer ranges, sizes)
+/// and read script data with raw accesses only; the host's own accesses to script-visible tables
+/// are raw and never refused by the memory cap (HostScope), so no error can reach Lua's panic
+/// handler short of the process running out of memory. Output of `print` is escaped, cut at
+/// kPrintCallBytes per call and kPrintEpisodeBytes per episode (new_episode()).
+///
+/// Thread safety: one Sandbox per thread (its watchdog thread only sets the hook, which Lua
+/// allows asynchronously). Not real-time.
 
 #include <atomic>
 #include <cstdint>
@@ -34,14 +48,35 @@ class ScriptError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A call was interrupted because SandboxLimits::stop was set (Ctrl-C, SIGTERM).
+class Interrupted : public ScriptError {
+ public:
+  using ScriptError::ScriptError;
+};
+
 struct SandboxLimits {
   std::size_t memory_bytes = std::size_t{64} << 20;  ///< whole Lua state
   std::uint64_t instructions = 20'000'000;            ///< Lua VM instructions per host call
   double seconds = 2.0;                               ///< wall clock per host call
+  /// Set from another thread (a signal handler's flag): running and later calls are interrupted.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// Exit code of a process whose script was stuck in a C function past the wall-clock limit.
 inline constexpr int kWatchdogExitCode = 3;
+/// Exit code of a process whose script was stuck in a C function when a stop was requested.
+inline constexpr int kInterruptExitCode = 130;
+/// How long past its wall-clock limit a call may run before the watchdog ends the process.
+inline constexpr double kWatchdogGraceSeconds = 1.0;
+/// How long after a stop request a running call is interrupted.
+inline constexpr double kStopSeconds = 0.25;
+/// Script files (scenarios and modules) larger than this are refused before reading.
+inline constexpr std::size_t kMaxScriptBytes = std::size_t{4} << 20;
+/// `print` output: bytes shown per call, and per episode before further output is dropped.
+inline constexpr std::size_t kPrintCallBytes = 4096;
+inline constexpr std::size_t kPrintEpisodeBytes = 64 * 1024;
+/// Longest module name import() accepts.
+inline constexpr std::size_t kMaxModuleName = 64;
 
 class Sandbox {
  public:
@@ -54,8 +89,10 @@ class Sandbox {
   lua_State* state() const { return L_; }
   const SandboxLimits& limits() const { return limits_; }
 
-  /// Loads `path` (text only) into the sandbox and runs it under the limits.
-  /// @throws ScriptError (syntax error, runtime error, a limit) naming file and line.
+  /// Loads `path` (text only, at most kMaxScriptBytes, a regular file) into the sandbox and runs
+  /// it under the limits. Modules can be imported only while this runs, so every module the
+  /// scenario uses is in sources(). @throws ScriptError (syntax error, runtime error, a limit)
+  /// naming file and line.
   void run_file(const std::string& path);
 
   /// Calls the function below its `nargs` arguments on the stack under the limits, leaving
@@ -69,10 +106,30 @@ class Sandbox {
   /// Bytes the Lua state holds now.
   std::size_t memory_used() const;
 
+  struct State;  ///< limits bookkeeping, reachable from Lua callbacks
+
+  /// Starts a new episode's `print` budget.
+  void new_episode();
+
+  /// While alive, the host works on the state (filling the tables it hands over, reading what
+  /// a script returned): allocations are not refused by the memory cap, so they cannot raise a
+  /// Lua error outside a protected call. The host's work is small and bounded; the next script
+  /// allocation past the cap is refused as usual. Nests; call() suspends it.
+  class HostScope {
+   public:
+    explicit HostScope(const Sandbox& sandbox);
+    explicit HostScope(lua_State* L);  ///< for host C functions, from their state
+    ~HostScope();
+    HostScope(const HostScope&) = delete;
+    HostScope& operator=(const HostScope&) = delete;
+
+   private:
+    State& state_;
+  };
+
   /// Bytes of every file run or imported so far, in order (for the scenario's hash).
   const std::string& sources() const { return sources_; }
 
-  struct State;  ///< limits bookkeeping, reachable from Lua callbacks
 
  private:
   void load_file(const std::string& path, const char* mode);

@@ -3,7 +3,8 @@
 /// The host's view of Lua tables: a TableWriter fills a reused table (observations, events, the
 /// world description) without allocating after the first call; a TableReader checks a table a
 /// script returned (types, finite numbers, no unknown or missing key), naming the key and the
-/// script function's file and line in every error (ScriptError).
+/// script function's file and line in every error (ScriptError). Both use raw accesses only,
+/// so no metamethod a script sets on these tables runs; use them inside a Sandbox::HostScope.
 /// Thread safety: as the Sandbox they belong to.
 
 #include <set>
@@ -12,6 +13,11 @@
 #include "fsrl/trainer/lua_sandbox.h"
 
 namespace fsrl::trainer {
+
+/// A short description of the Lua value at `index` for a message, written to `out` (always
+/// terminated): a string quoted, escaped and cut at 48 bytes ('na\x1bme'), a number, true,
+/// false, nil, or the type ("a table value"). Runs no metamethod and never raises.
+void describe_value(lua_State* L, int index, char* out, std::size_t size);
 
 class TableWriter {
  public:

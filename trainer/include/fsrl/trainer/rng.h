@@ -17,6 +17,8 @@ class Rng {
   /// Uniform in [0, 1) from the top 53 bits.
   double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  /// 64 uniform bits.
+  std::uint64_t bits() { return engine_(); }
   /// Uniform integer in [0, n), unbiased (rejection). Requires n >= 1.
   std::uint64_t below(std::uint64_t n);
   /// Standard normal (Box-Muller on two uniforms; no cached second value, so the state is the

@@ -20,6 +20,13 @@
 
 namespace fsrl::trainer {
 
+/// Limits of a scenario's declarations, checked before anything is allocated from them (with
+/// the model format's kMaxFeatures and kMaxWeights, fsrl/model.h), so a declaration can neither
+/// exhaust the trainer's memory nor describe a model that no runtime would load.
+inline constexpr std::size_t kMaxActions = 4096;        ///< values of one agent
+inline constexpr std::size_t kMaxJointActions = 65536;  ///< actions of a centralized agent
+inline constexpr std::size_t kMaxDeclarations = 256;    ///< continuous, discrete and agent calls
+
 /// One action dimension: an output of the environment and the values an agent picks from, in
 /// the declared unit.
 struct ActionDim {

@@ -36,7 +36,9 @@ struct TrialOptions {
   std::int64_t checkpoint_every = 100;  ///< episodes between checkpoints
   bool resume = false;                ///< continue from `checkpoint` if it exists
   SandboxLimits limits;
-  /// Set from another thread (Ctrl-C): the trial checkpoints and returns incomplete.
+  /// Set from another thread (Ctrl-C): the trial checkpoints at the next episode boundary and
+  /// returns incomplete; a script call still running kStopSeconds later is interrupted, and the
+  /// trial returns incomplete with its last checkpoint as it was.
   const std::atomic<bool>* stop = nullptr;
   /// Called after every episode with its curve row (see TrialResult::columns).
   std::function<void(std::int64_t episode, const std::vector<double>& row)> on_episode;

@@ -1,0 +1,29 @@
+#pragma once
+/// @file
+/// Text that comes from outside (file contents, file names, a script's or a plugin's output):
+/// the one place that decides whether it is clean, and how it is shown when it is not.
+///
+/// Clean text is valid UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF)
+/// without control characters (U+0000 to U+001F and U+007F; tab neither), so it can go into a
+/// log line, a JSON string or an HDF5 string unchanged and reads the same in every reader.
+/// Thread safety: pure functions. Not real-time (escape_text allocates).
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace fsrl {
+
+/// True if `s` is valid UTF-8.
+bool is_valid_utf8(std::string_view s);
+
+/// Why `s` is not clean text ("byte 3 is not valid UTF-8", "byte 0 is a control character
+/// (0x0a)"), or an empty string if it is clean.
+std::string text_problem(std::string_view s);
+
+/// `s` as one printable line: bytes of invalid UTF-8, control characters and backslashes as
+/// \xNN and \\ (newline as \n, tab kept); valid multi-byte characters are kept. At most
+/// `max_bytes` bytes of `s` are shown, followed by "... (N more bytes)".
+std::string escape_text(std::string_view s, std::size_t max_bytes = 256);
+
+}  // namespace fsrl
