@@ -7,12 +7,14 @@
 #include <sys/stat.h>
 
 #include <atomic>
+#include <csignal>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <lua.hpp>
 #include <thread>
 
+#include "fsrl/trainer/checkpoint.h"
 #include "fsrl/trainer/lua_sandbox.h"
 #include "fsrl/trainer/lua_table.h"
 #include "fsrl/trainer/mountain_car_3d.h"
@@ -467,6 +469,41 @@ TEST_F(AttackDeathTest, StopEndsAProcessStuckInC) {
       },
       ::testing::ExitedWithCode(kInterruptExitCode), "string.find was running when a stop was requested");
 }
+
+// Ctrl-C and SIGTERM stop a training run within a second even while a script is stuck in C,
+// and the last checkpoint is intact.
+class StopSignalTest : public AttackTest, public ::testing::WithParamInterface<int> {};
+
+TEST_P(StopSignalTest, StopsATrainingStuckInCWithinASecond) {
+  const std::string path = write(scenario(R"(
+local episodes = 0
+function reset(rng, world) episodes = episodes + 1 return { x = -0.5, y = -0.5, vx = 0, vy = 0 } end
+function features(obs)
+  if episodes > 3 then string.find(('a'):rep(40), ('a*'):rep(40) .. 'b') end
+  return { obs.x, obs.y, obs.vx, obs.vy }
+end
+function reward(obs, event) return -1 end
+function terminal(obs, event) return obs.x > 0.5 or obs.steps > 20 end
+)"), "stuck.lua");
+  const std::string out = dir_.file("run");
+  test::ChildProcess child({FSRL_TRAIN_CLI, "train", path, "-o", out, "--episodes", "1000",
+                            "--checkpoint-every", "1", "-q", "--no-plot"},
+                           dir_.file("out.txt"), dir_.file("err.txt"));
+  const std::string ckpt = out + "/checkpoints/trial-01.ckpt.h5";
+  for (int i = 0; i < 500 && !std::filesystem::exists(ckpt); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // now stuck in string.find
+  const auto t0 = Clock::now();
+  child.kill(GetParam());
+  EXPECT_EQ(child.wait(), kInterruptExitCode) << test::read_file(dir_.file("err.txt"));
+  EXPECT_LT(seconds_since(t0), 1.0);
+  EXPECT_THAT(test::read_file(dir_.file("err.txt")),
+              HasSubstr("the C function string.find was running when a stop was requested"));
+  EXPECT_EQ(read_checkpoint(ckpt).next_episode, 3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Signals, StopSignalTest, ::testing::Values(SIGINT, SIGTERM));
 
 }  // namespace
 }  // namespace fsrl::trainer
