@@ -118,3 +118,13 @@ target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJEC
                            FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")
 add_dependencies(fsrl_trainer_tests fsrl_train_cli)
 gtest_discover_tests(fsrl_trainer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The Lua sandbox under generated attack scripts, each in a forked child (also under ASan and
+# UBSan in .ci/run). Longer on demand: fsrl_lua_fuzz --seconds 3600 --seed 2 --out DIR.
+set(FSRL_LUA_FUZZ_SECONDS 30 CACHE STRING "How long the Lua sandbox fuzz test runs")
+add_executable(fsrl_lua_fuzz trainer/lua_fuzz.cc)
+target_link_libraries(fsrl_lua_fuzz PRIVATE fsrl_trainer fsrl_warnings)
+add_test(NAME lua_sandbox_fuzz
+  COMMAND fsrl_lua_fuzz --seconds ${FSRL_LUA_FUZZ_SECONDS} --seed 1 --out ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(lua_sandbox_fuzz PROPERTIES LABELS "unit;sandbox"
+  TIMEOUT 600)
