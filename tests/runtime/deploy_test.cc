@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -105,9 +106,33 @@ TEST(DeployTest, APluginReplacedOnDiskIsLoadedAnew) {
   EXPECT_EQ(second->name(), "cosine");
   EXPECT_EQ(second->path(), path);
   EXPECT_EQ(first->name(), "epanechnikov");  // the first still runs its own code
-  // No private copies are left behind.
-  const auto copies = std::filesystem::temp_directory_path() / ("fsrl-plugins-" + std::to_string(getpid()));
+  // No private copies are left behind, in a folder only this user can enter, with a name
+  // nobody could plant beforehand.
+  const std::string copies = BasisPlugin::private_copy_folder();
   EXPECT_TRUE(std::filesystem::is_empty(copies));
+  struct stat st {};
+  ASSERT_EQ(lstat(copies.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISDIR(st.st_mode));
+  EXPECT_EQ(st.st_mode & 0777, 0700u);
+  EXPECT_EQ(copies.find("fsrl-plugins-" + std::to_string(getpid())), std::string::npos);
+}
+
+TEST(DeployTest, APluginIsCopiedFromARegularFileOnly) {
+  test::TempDir dir;
+  std::filesystem::create_symlink(test::build_plugin("cosine")->path(), dir.file("libfsrl_basis_cosine.so"));
+  try {
+    BasisPlugin::load_fresh(dir.file("libfsrl_basis_cosine.so"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a symbolic link (deploy the file itself)"));
+  }
+  ASSERT_EQ(mkfifo(dir.file("fifo.so").c_str(), 0600), 0);
+  try {
+    BasisPlugin::load_fresh(dir.file("fifo.so"));  // must not block
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("fifo.so': not a regular file"));
+  }
 }
 
 }  // namespace

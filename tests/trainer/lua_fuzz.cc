@@ -224,9 +224,9 @@ class Generator {
   int code = kRan;
   try {
     SandboxLimits limits;
-    limits.memory_bytes = std::size_t{16} << 20;
-    limits.instructions = 300'000;
-    limits.seconds = 0.2;
+    limits.memory_bytes = std::size_t{8} << 20;
+    limits.instructions = 100'000;
+    limits.seconds = 0.1;
     auto s = Scenario::load(path, limits);
     MountainCar3D env;
     s->bind(env);

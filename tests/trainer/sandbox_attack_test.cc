@@ -368,6 +368,9 @@ state { continuous { name = "rho", min = 0, max = 1, cores = 3 } }
 
 // The same grid through the CLI under a 2 GB address-space cap: a message, never bad_alloc.
 TEST_F(AttackTest, OversizedModelFailsUnderAnAddressSpaceCap) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves terabytes of shadow memory: no address-space cap";
+#endif
   const std::string path = write(R"(scenario { name = "big", environment = "inwalk_kick" }
 state {
   continuous { name = "rho", min = 0, max = 1, cores = 160 },
