@@ -41,8 +41,9 @@ add_executable(fsrl_runtime_tests
   runtime/model_file_test.cc
   runtime/policy_test.cc
   runtime/serve_test.cc
+  runtime/hostile_input_test.cc
   runtime/text_test.cc)
-target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util GTest::gtest_main)
+target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # The simulator.

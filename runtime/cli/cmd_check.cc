@@ -3,6 +3,7 @@
 
 #include "commands.h"
 #include "fsrl/error.h"
+#include "fsrl/text.h"
 
 namespace fsrl::cli {
 
@@ -23,14 +24,14 @@ void add_check(CLI::App& app, int& exit_code) {
     try {
       const auto policy = load_policy(*model, *plugin, *mismatch);
       if (!*quiet) {
-        std::printf("valid: %s (%zu features, %zu agents, kernel '%s' from %s)\n", model->c_str(),
-                    policy->features().num_features(), policy->num_agents(),
-                    policy->features().plugin().name().c_str(),
-                    policy->features().plugin().path().c_str());
+        std::printf("valid: %s (%zu features, %zu agents, kernel '%s' from %s)\n",
+                    escape_text(*model).c_str(), policy->features().num_features(),
+                    policy->num_agents(), policy->features().plugin().name().c_str(),
+                    escape_text(policy->features().plugin().path()).c_str());
       }
       exit_code = kExitOk;
     } catch (const Error& e) {
-      std::fprintf(stderr, "invalid: %s\n", e.what());
+      print_error("invalid", e.what());
       exit_code = kExitInvalid;
     }
   });

@@ -35,7 +35,7 @@ void add_decide(CLI::App& app, int& exit_code) {
     try {
       policy = load_policy(a->model, a->plugin, a->mismatch);
     } catch (const Error& e) {
-      std::fprintf(stderr, "invalid: %s\n", e.what());
+      print_error("invalid", e.what());
       exit_code = kExitInvalid;
       return;
     }
@@ -43,7 +43,7 @@ void add_decide(CLI::App& app, int& exit_code) {
     if (a->input != "-") {
       file.open(a->input);
       if (!file) {
-        std::fprintf(stderr, "error: cannot open input '%s'\n", a->input.c_str());
+        print_error("error", "cannot open input '" + a->input + "'");
         exit_code = kExitInvalid;
         return;
       }
@@ -53,8 +53,14 @@ void add_decide(CLI::App& app, int& exit_code) {
     std::vector<double> state;
     std::string line;
     std::size_t line_no = 0, bad = 0;
-    while (std::getline(in, line)) {
+    bool too_long = false;
+    while (read_line(in, line, too_long)) {
       ++line_no;
+      if (too_long) {
+        std::fprintf(stderr, "line %zu: longer than %zu bytes\n", line_no, kMaxLineBytes);
+        ++bad;
+        continue;
+      }
       if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
       std::string err = a->format == "csv" ? parse_csv(line, state)
                                            : parse_json(line, policy->model(), state);

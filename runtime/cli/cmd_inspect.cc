@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/text.h"
 
 namespace fsrl::cli {
 namespace {
@@ -53,7 +54,7 @@ nlohmann::json to_json(const Model& m) {
 }
 
 void print_text(const std::string& path, const nlohmann::json& j) {
-  std::printf("model %s (%s v%d)\n", path.c_str(), kModelSchemaName, kModelSchemaVersion);
+  std::printf("model %s (%s v%d)\n", escape_text(path).c_str(), kModelSchemaName, kModelSchemaVersion);
   std::printf("state space: %zu dimensions, %zu features\n", j["state"].size(),
               j["features"].get<std::size_t>());
   for (const auto& s : j["state"]) {
@@ -107,13 +108,13 @@ void add_inspect(CLI::App& app, int& exit_code) {
     try {
       const auto j = to_json(read_model_file(*model));
       if (*json) {
-        std::printf("%s\n", j.dump(2).c_str());
+        std::printf("%s\n", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
       } else {
         print_text(*model, j);
       }
       exit_code = kExitOk;
     } catch (const Error& e) {
-      std::fprintf(stderr, "invalid: %s\n", e.what());
+      print_error("invalid", e.what());
       exit_code = kExitInvalid;
     }
   });

@@ -179,7 +179,7 @@ void add_make_model(CLI::App& app, int& exit_code) {
                   static_cast<unsigned long long>(a->seed));
       exit_code = kExitOk;
     } catch (const Error& e) {
-      std::fprintf(stderr, "error: %s\n", e.what());
+      print_error("error", e.what());
       exit_code = kExitInvalid;
     }
   });

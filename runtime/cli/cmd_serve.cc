@@ -23,6 +23,7 @@
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy_slot.h"
+#include "fsrl/text.h"
 #include "state_io.h"
 
 namespace fsrl::cli {
@@ -46,6 +47,15 @@ struct Deployment {
   std::string last_refusal;
 };
 
+// Text from outside (paths, refusal messages, input) as one escaped line (fsrl/text.h), so that
+// a name or a message can neither forge log lines nor break the JSON of :status.
+std::string shown(const std::string& s) { return escape_text(s, 1024); }
+
+// A JSON string of clean text; the replace handler is the last resort that never throws.
+std::string json_text(const std::string& s) {
+  return nlohmann::json(shown(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 bool is_plugin_file(const std::string& name) {
   return name.rfind("libfsrl_basis_", 0) == 0 && name.size() > 17 &&
          name.compare(name.size() - 3, 3, ".so") == 0;
@@ -68,7 +78,7 @@ class Server {
     slot_ = std::make_unique<PolicySlot>(load_untrusted(args_.model, plugin, options_), 4);
     deployment_.model_path = args_.model;
     deployment_.plugin_path = plugin;
-    log_->info("serving {} (kernel '{}', version 1)", args_.model,
+    log_->info("serving {} (kernel '{}', version 1)", shown(args_.model),
                slot_->current()->features().plugin().name());
   }
 
@@ -84,8 +94,8 @@ class Server {
                           : inotify_add_watch(fd, args_.models_dir.c_str(), mask);
     const int plugins_wd = args_.plugins_dir.empty() ? -1
                            : inotify_add_watch(fd, args_.plugins_dir.c_str(), mask);
-    if (!args_.models_dir.empty() && models_wd < 0) log_->error("cannot watch {}", args_.models_dir);
-    if (!args_.plugins_dir.empty() && plugins_wd < 0) log_->error("cannot watch {}", args_.plugins_dir);
+    if (!args_.models_dir.empty() && models_wd < 0) log_->error("cannot watch {}", shown(args_.models_dir));
+    if (!args_.plugins_dir.empty() && plugins_wd < 0) log_->error("cannot watch {}", shown(args_.plugins_dir));
     alignas(inotify_event) char buf[16 * 1024];
     for (;;) {
       pollfd fds[2] = {{fd, POLLIN, 0}, {stop_fd, POLLIN, 0}};
@@ -98,10 +108,19 @@ class Server {
         if (ev->len == 0) continue;
         const std::string name = ev->name;
         if (name.empty() || name[0] == '.') continue;  // temporaries of atomic writes
-        if (ev->wd == models_wd && fs::path(name).extension() == ".h5") {
-          deploy_model((fs::path(args_.models_dir) / name).string());
-        } else if (ev->wd == plugins_wd && is_plugin_file(name)) {
-          deploy_plugin((fs::path(args_.plugins_dir) / name).string(), kernel_of_plugin_file(name));
+        // The last resort: nothing a file does may end the watcher, and with it the deploys.
+        try {
+          if (ev->wd == models_wd && fs::path(name).extension() == ".h5") {
+            deploy_model((fs::path(args_.models_dir) / name).string());
+          } else if (ev->wd == plugins_wd && is_plugin_file(name)) {
+            deploy_plugin((fs::path(args_.plugins_dir) / name).string(), kernel_of_plugin_file(name));
+          }
+        } catch (const std::exception& e) {
+          log_->error("while handling {}: {} (still serving version {})", shown(name), shown(e.what()),
+                      slot_->version());
+        } catch (...) {
+          log_->error("while handling {}: an unknown error (still serving version {})", shown(name),
+                      slot_->version());
         }
       }
     }
@@ -114,8 +133,14 @@ class Server {
     std::vector<double> state;
     std::string line;
     std::size_t line_no = 0;
-    while (std::getline(std::cin, line)) {
+    bool too_long = false;
+    while (read_line(std::cin, line, too_long)) {
       ++line_no;
+      if (too_long) {
+        std::printf("{\"error\":\"longer than %zu bytes\",\"line\":%zu}\n", kMaxLineBytes, line_no);
+        std::fflush(stdout);
+        continue;
+      }
       if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
       if (line.rfind(":status", 0) == 0) {
         print_status();
@@ -136,7 +161,7 @@ class Server {
         if (st != DecideStatus::kOk) err = to_string(st);
       }
       if (!err.empty()) {
-        std::printf("{\"error\":%s,\"line\":%zu}\n", nlohmann::json(err).dump().c_str(), line_no);
+        std::printf("{\"error\":%s,\"line\":%zu}\n", json_text(err).c_str(), line_no);
       }
       std::fflush(stdout);
     }
@@ -194,14 +219,14 @@ class Server {
     deployment_.model_path = model;
     deployment_.plugin_path = plugin;
     ++deployment_.accepted;
-    log_->info("deployed {} (kernel '{}', version {})", what, kernel, version);
+    log_->info("deployed {} (kernel '{}', version {})", shown(what), shown(kernel), version);
   }
 
   void refuse(const std::string& what, const std::string& why) {
     std::lock_guard<std::mutex> lock(deployment_.mutex);
     ++deployment_.refused;
-    deployment_.last_refusal = why;
-    log_->warn("refused {}: {} (refused so far: {}; still serving version {})", what, why,
+    deployment_.last_refusal = shown(why);
+    log_->warn("refused {}: {} (refused so far: {}; still serving version {})", shown(what), shown(why),
                deployment_.refused, slot_->version());
   }
 
@@ -209,15 +234,17 @@ class Server {
     nlohmann::json j;
     {
       std::lock_guard<std::mutex> lock(deployment_.mutex);
-      j["model"] = deployment_.model_path;
-      j["plugin"] = deployment_.plugin_path;
+      j["model"] = shown(deployment_.model_path);
+      j["plugin"] = shown(deployment_.plugin_path);
       j["accepted"] = deployment_.accepted;
       j["refused"] = deployment_.refused;
       j["last_refusal"] = deployment_.last_refusal;
     }
     j["version"] = slot_->version();
     j["kernel"] = slot_->current()->features().plugin().name();
-    std::printf("%s\n", nlohmann::json{{"status", j}}.dump().c_str());
+    std::printf("%s\n", nlohmann::json{{"status", j}}
+                           .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
+                           .c_str());
     std::fflush(stdout);
   }
 
@@ -258,7 +285,7 @@ void add_serve(CLI::App& app, int& exit_code) {
     try {
       server.start();
     } catch (const Error& e) {
-      log->error("cannot start: {}", e.what());
+      log->error("cannot start: {}", shown(e.what()));
       exit_code = kExitInvalid;
       return;
     }

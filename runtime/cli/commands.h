@@ -18,6 +18,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitInvalid = 1;  // the input (model, plugin, state) is invalid
 inline constexpr int kExitUsage = 2;    // wrong command line
 
+// Prints "<what>: <message>" on stderr, the message escaped to one line (fsrl/text.h): file
+// names and messages come from outside.
+void print_error(const char* what, const std::string& message);
+
 void add_inspect(CLI::App& app, int& exit_code);
 void add_check(CLI::App& app, int& exit_code);
 void add_decide(CLI::App& app, int& exit_code);

@@ -1,8 +1,15 @@
+#include <cstdio>
+
 #include "commands.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/text.h"
 
 namespace fsrl::cli {
+
+void print_error(const char* what, const std::string& message) {
+  std::fprintf(stderr, "%s: %s\n", what, escape_text(message, 4096).c_str());
+}
 
 std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model) {
   if (option.empty()) return BasisPlugin::find(model.basis.kernel);

@@ -1,10 +1,60 @@
 #include "state_io.h"
 
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "fsrl/text.h"
+
 namespace fsrl::cli {
+namespace {
+
+// The deepest nesting of arrays and objects in `text`, outside strings (before parsing, so
+// that no parser or printer recurses on hostile input).
+int json_depth(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+}  // namespace
+
+bool read_line(std::istream& in, std::string& line, bool& too_long) {
+  line.clear();
+  too_long = false;
+  std::streambuf* buf = in.rdbuf();
+  bool any = false;
+  for (;;) {
+    const int c = buf->sbumpc();
+    if (c == std::char_traits<char>::eof()) {
+      in.setstate(std::ios::eofbit);
+      return any;
+    }
+    any = true;
+    if (c == '\n') return true;
+    if (line.size() < kMaxLineBytes) {
+      line.push_back(static_cast<char>(c));
+    } else {
+      too_long = true;
+    }
+  }
+}
 
 std::string parse_csv(const std::string& line, std::vector<double>& out) {
   out.clear();
@@ -16,8 +66,12 @@ std::string parse_csv(const std::string& line, std::vector<double>& out) {
     if (b == std::string::npos) return "empty value " + std::to_string(out.size() + 1);
     const std::string t = cell.substr(b, e - b + 1);
     char* end = nullptr;
+    errno = 0;
     const double v = std::strtod(t.c_str(), &end);
-    if (end == t.c_str() || *end != '\0') return "'" + t + "' is not a number";
+    if (end == t.c_str() || *end != '\0') return "'" + escape_text(t, 48) + "' is not a number";
+    if (errno == ERANGE && std::isinf(v)) {
+      return "'" + escape_text(t, 48) + "' is out of the range of a double";
+    }
     out.push_back(v);
   }
   return {};
@@ -25,15 +79,21 @@ std::string parse_csv(const std::string& line, std::vector<double>& out) {
 
 std::string parse_json(const std::string& line, const Model& m, std::vector<double>& out) {
   out.clear();
+  if (!is_valid_utf8(line)) return "not JSON: " + text_problem(line);
+  if (json_depth(line) > kMaxJsonDepth) {
+    return "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+  }
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
-    return std::string("not JSON: ") + e.what();
+  } catch (const nlohmann::json::out_of_range&) {
+    return "a number is out of the range of a double";
+  } catch (const nlohmann::json::exception& e) {
+    return std::string("not JSON: ") + escape_text(e.what());
   }
   if (j.is_array()) {
     for (const auto& v : j) {
-      if (!v.is_number()) return "array element " + v.dump() + " is not a number";
+      if (!v.is_number()) return std::string("array element of type ") + v.type_name() + " is not a number";
       out.push_back(v.get<double>());
     }
     return {};
@@ -47,7 +107,7 @@ std::string parse_json(const std::string& line, const Model& m, std::vector<doub
   for (const auto& [k, v] : j.items()) {
     bool known = false;
     for (const StateDim& d : m.state) known = known || d.name == k;
-    if (!known) return "unknown state value '" + k + "'";
+    if (!known) return "unknown state value '" + escape_text(k, 48) + "'";
   }
   return {};
 }

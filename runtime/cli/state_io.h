@@ -2,6 +2,7 @@
 // Reading states from text lines and printing decisions, shared by `decide` and `serve`.
 
 #include <cstdint>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -9,9 +10,20 @@
 
 namespace fsrl::cli {
 
-// Parses "1, 2.5, 3" into values; returns an error text or "".
+// Limits of an input line (docs/runtime.md, "Command line"): longer lines and deeper JSON are
+// refused with a message, and the next line is answered.
+inline constexpr std::size_t kMaxLineBytes = 64 * 1024;
+inline constexpr int kMaxJsonDepth = 2;
+
+// Reads the next line (without its newline) into `line`; false at the end of the input. A line
+// longer than kMaxLineBytes is read to its end but not kept: `too_long` says so.
+bool read_line(std::istream& in, std::string& line, bool& too_long);
+
+// Parses "1, 2.5, 3" into values; returns an error text or "". Values beyond the range of a
+// double are refused; every error text is clean (input shown escaped, fsrl/text.h).
 std::string parse_csv(const std::string& line, std::vector<double>& out);
-// Accepts [v0, v1, ...] or {"name": value, ...} (every state dimension by name, nothing else).
+// Accepts [v0, v1, ...] or {"name": value, ...} (every state dimension by name, nothing else):
+// valid UTF-8, nested at most kMaxJsonDepth deep, numbers within the range of a double.
 std::string parse_json(const std::string& line, const Model& m, std::vector<double>& out);
 // One output line: action values of every agent (then Q-values with `with_q`), as CSV or JSON.
 // `version` > 0 adds the policy version to JSON output.

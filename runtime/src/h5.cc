@@ -312,6 +312,18 @@ Scalar attribute_kind(hid_t obj, const std::string& name, const std::string& pat
   }
 }
 
+// A fixed-length string: its bytes up to the first NUL, which may only be followed by NUL
+// padding (an embedded NUL would cut the string here but not in other readers, e.g. h5py).
+std::string padded_string(const char* bytes, std::size_t size, const std::string& where) {
+  const std::size_t len = strnlen(bytes, size);
+  for (std::size_t i = len; i < size; ++i) {
+    if (bytes[i] != '\0') {
+      throw Error(where + ": string has an embedded NUL at byte " + std::to_string(len));
+    }
+  }
+  return std::string(bytes, len);
+}
+
 std::string read_string_attr(hid_t obj, const std::string& name, const std::string& path) {
   const std::string where = path + "." + name;
   Id attr = open_attr(obj, name, path);
@@ -326,7 +338,7 @@ std::string read_string_attr(hid_t obj, const std::string& name, const std::stri
   }
   std::vector<char> buf(size + 1, '\0');
   check_status(H5Aread(attr.get(), type.get(), buf.data()), where, "cannot read attribute");
-  return std::string(buf.data(), strnlen(buf.data(), size));
+  return padded_string(buf.data(), size, where);
 }
 
 std::int64_t read_int_attr(hid_t obj, const std::string& name, const std::string& path) {
@@ -387,8 +399,7 @@ std::vector<std::string> read_strings(hid_t group, const std::string& name,
   }
   std::vector<std::string> out;
   for (std::size_t i = 0; i < count; ++i) {
-    const char* s = buf.data() + i * size;
-    out.emplace_back(s, strnlen(s, size));
+    out.push_back(padded_string(buf.data() + i * size, size, where + "[" + std::to_string(i) + "]"));
   }
   return out;
 }

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "fsrl/error.h"
+#include "fsrl/text.h"
 #include "format.h"
 
 namespace fsrl {
@@ -21,14 +22,18 @@ bool is_identifier(const std::string& s) {
 
 void check_identifier(const std::string& field, const std::string& s) {
   if (!is_identifier(s)) {
-    throw Error(field + ": '" + s + "' is not a name (1 to 256 of [A-Za-z0-9_.-])");
+    throw Error(field + ": '" + escape_text(s, 64) + "' is not a name (1 to 256 of [A-Za-z0-9_.-])");
   }
 }
 
+// Clean text (fsrl/text.h: valid UTF-8, no control characters) of at most `max_len` bytes.
 void check_text(const std::string& field, const std::string& s, std::size_t max_len) {
   if (s.size() > max_len) {
     throw Error(field + ": string of " + std::to_string(s.size()) + " bytes exceeds " +
                 std::to_string(max_len));
+  }
+  if (const std::string problem = text_problem(s); !problem.empty()) {
+    throw Error(field + ": not clean text: " + problem + " ('" + escape_text(s, 64) + "')");
   }
 }
 

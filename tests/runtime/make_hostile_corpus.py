@@ -168,6 +168,19 @@ def main():
          r"the model expects 1000000")
     case("huge_weight", set_weight(0, 0, 0, 3e38),
          r"/agents/0/weights\[0\]: value 3\.00000\d*e\+38 exceeds the limit of 1e\+15")
+    # --- untrusted text: every reader must see the same strings, and no log line or JSON breaks
+    case("unit_not_utf8", lambda f, _: replace(f["state"], "unit", fixed([b"mm\xff", b"deg", b"deg", b""])),
+         r"/state/unit\[0\]: not clean text: byte 2 is not valid UTF-8")
+    case("unit_newline", lambda f, _: replace(f["state"], "unit", fixed([b"mm\n[info] deployed", b"deg", b"deg", b""])),
+         r"/state/unit\[0\]: not clean text: byte 2 is a control character \(0x0a\)")
+    case("kernel_embedded_nul",
+         lambda f, _: f["basis"].attrs.__setitem__("kernel", np.bytes_(b"epanechnikov\x00cosine")),
+         r"/basis\.kernel: string has an embedded NUL at byte 12")
+    case("name_embedded_nul", lambda f, _: replace(f["state"], "name", fixed([b"rho\x00x", b"gamma", b"phi", b"phaseType"])),
+         r"/state/name\[0\]: string has an embedded NUL at byte 3")
+    case("provenance_escape_codes",
+         lambda f, _: f["provenance"].attrs.__setitem__("note", np.bytes_(b"\x1b[2J\x1b[31mowned")),
+         r"/provenance\.note: not clean text: byte 0 is a control character \(0x1b\)")
     case("provenance_seed_string", lambda f, _: f["provenance"].attrs.__setitem__("seed", np.bytes_("x")),
          r"/provenance\.seed: must be an integer")
     case("provenance_array", lambda f, _: f["provenance"].attrs.__setitem__("note", [1, 2]),
