@@ -261,6 +261,32 @@ TEST_F(AttackTest, HostWorkAtTheMemoryCapNeverPanics) {
   FAIL() << "the script's allocations past the cap were not refused";
 }
 
+// Lua 5.3 frees the new metatable of an all-weak table while it is in use (a use after free
+// found by fsrl_lua_fuzz, reproduced with the plain lua5.3 interpreter): a weak table's
+// metatable cannot be replaced.
+TEST_F(AttackTest, WeakTableMetatablesAreNeverReplaced) {
+  EXPECT_THAT(run("local t = setmetatable({}, {__mode = 'kv'}) setmetatable(t, {__mode = 'kv'})"),
+              HasSubstr("setmetatable: the metatable of a weak table (__mode) cannot be replaced"));
+  EXPECT_THAT(run("local mt = {} local t = setmetatable({}, mt) mt.__mode = 'kv' setmetatable(t, nil)"),
+              HasSubstr("cannot be replaced"));
+  // The fuzzer's scenario: it crashed the trainer within two episodes; now a clean error.
+  SandboxLimits l = small_limits();
+  l.instructions = UINT64_MAX;
+  EXPECT_THAT(episode(scenario(R"(
+local world_kept
+function reset(rng, world) world_kept = world return { x = -0.5, y = -0.5, vx = 0, vy = 0 } end
+function features(obs)
+  setmetatable(world_kept, {__mode = 'kv'})
+  return { obs.x, obs.y, obs.vx, obs.vy }
+end
+function reward(obs, event) return -1 end
+function terminal(obs, event) local s = 'x' for k = 1, 20 do s = s .. s end return false end
+)"), 20, l),
+              HasSubstr("cannot be replaced"));
+  // Weak tables themselves still work.
+  EXPECT_EQ(run("local cache = setmetatable({}, {__mode = 'k'}) cache[{}] = 1 local mt = getmetatable(cache)"), "");
+}
+
 // 5. C loops on script-controlled sizes: refused up front, in well under a second.
 TEST_F(AttackTest, CLoopsOnScriptSizesAreBoundedUpFront) {
   SandboxLimits l = small_limits();

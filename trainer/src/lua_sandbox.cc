@@ -474,7 +474,22 @@ bool is_env(lua_State* L, int index) {
 
 // Lua runs finalizers with hooks off, so no limit could stop one: no __gc in scenarios. (A
 // table is marked for finalization only if its metatable has __gc when it is set.)
+//
+// Lua 5.3 frees the new metatable of a table whose old one made it all-weak (__mode "kv"):
+// such a table stays gray without being traversed again, so the write barrier of setmetatable
+// never marks the new metatable (found by fsrl_lua_fuzz; reproduced with the plain lua5.3
+// interpreter under valgrind). So the metatable of a weak table is never replaced.
 int safe_setmetatable(lua_State* L) {
+  if (lua_istable(L, 1) && lua_getmetatable(L, 1)) {
+    lua_pushliteral(L, "__mode");
+    const bool weak = lua_rawget(L, -2) != LUA_TNIL;
+    lua_pop(L, 2);
+    if (weak) {
+      return luaL_error(L,
+                        "setmetatable: the metatable of a weak table (__mode) cannot be replaced "
+                        "(Lua 5.3 would free the new one while in use)");
+    }
+  }
   if (lua_istable(L, 2)) {
     lua_pushliteral(L, "__gc");
     const bool gc = lua_rawget(L, 2) != LUA_TNIL;
