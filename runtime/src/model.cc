@@ -10,18 +10,8 @@
 namespace fsrl {
 namespace {
 
-bool is_identifier(const std::string& s) {
-  if (s.empty() || s.size() > kMaxStringLength) return false;
-  for (char c : s) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '.' || c == '-';
-    if (!ok) return false;
-  }
-  return true;
-}
-
 void check_identifier(const std::string& field, const std::string& s) {
-  if (!is_identifier(s)) {
+  if (!is_model_name(s)) {
     throw Error(field + ": '" + escape_text(s, 64) + "' is not a name (1 to 256 of [A-Za-z0-9_.-])");
   }
 }
@@ -61,6 +51,16 @@ const std::map<std::string, std::size_t>& known_provenance_types() {
 }
 
 }  // namespace
+
+bool is_model_name(const std::string& s) {
+  if (s.empty() || s.size() > kMaxStringLength) return false;
+  for (char c : s) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
 
 void validate_state_space(const std::vector<StateDim>& state) {
   if (state.empty() || state.size() > kMaxStateDims) {

@@ -184,6 +184,9 @@ TEST_F(AttackTest, HugeImportNamesAndDeclarationStringsAreRefusedCheaply) {
               HasSubstr("'name' is not clean text: byte 1 is a control character (0x00)"));
   EXPECT_THAT(episode("agent { name = 'vx', unit = 'mm\\255', min = 0, max = 1, count = 2 }"),
               HasSubstr("'unit' is not clean text: byte 2 is not valid UTF-8"));
+  // Names must be names of the model format: refused here, not after training.
+  EXPECT_THAT(episode("agent { name = 'v x', min = 0, max = 1, count = 2 }"),
+              HasSubstr("agent: name 'v x' is not a name of the model format"));
   EXPECT_THAT(episode("continuous { name = 'x', [('k'):rep(100000)] = 1 }"),
               HasSubstr("unknown key 'kkkk"));
 }

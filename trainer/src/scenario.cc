@@ -98,6 +98,15 @@ class DeclTable {
     }
     return s;
   }
+  /// A name that goes into the model file as a state dimension or agent: the format's rule.
+  std::string name() const {
+    std::string s = string("name");
+    if (!is_model_name(s)) {
+      throw std::runtime_error(what_ + ": name '" + fsrl::escape_text(s, 48) +
+                               "' is not a name of the model format (1 to 256 of [A-Za-z0-9_.-])");
+    }
+    return s;
+  }
   std::string string(const char* key, const std::string& fallback) const {
     return has(key) ? string(key) : fallback;
   }
@@ -362,7 +371,7 @@ int decl_continuous(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "continuous", {"name", "unit", "min", "max", "cores"});
     Scenario::Declarations::Item item{"continuous", line, {}, {}};
-    item.dim.name = t.string("name");
+    item.dim.name = t.name();
     item.dim.unit = t.string("unit", "");
     item.dim.kind = StateDim::Kind::kContinuous;
     item.dim.min = t.number("min");
@@ -377,7 +386,7 @@ int decl_discrete(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "discrete", {"name", "values"});
     Scenario::Declarations::Item item{"discrete", line, {}, {}};
-    item.dim.name = t.string("name");
+    item.dim.name = t.name();
     item.dim.kind = StateDim::Kind::kDiscrete;
     item.dim.count = static_cast<std::int32_t>(t.integer("values", 1));
     item.dim.min = 0;
@@ -390,7 +399,7 @@ int decl_agent(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "agent", {"name", "unit", "min", "max", "count", "values"});
     Scenario::Declarations::Item item{"agent", line, {}, {}};
-    item.action.name = t.string("name");
+    item.action.name = t.name();
     item.action.unit = t.string("unit", "");
     if (t.has("values")) {
       if (t.has("min") || t.has("max") || t.has("count")) {

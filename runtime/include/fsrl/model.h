@@ -70,6 +70,10 @@ struct GoldenExamples {
   }
 };
 
+/// The format's rule for names (state dimensions, agents, outputs, the kernel, provenance keys):
+/// 1 to kMaxStringLength characters of [A-Za-z0-9_.-].
+bool is_model_name(const std::string& s);
+
 /// Checks the state-space rules of the format alone. @throws Error naming the field.
 void validate_state_space(const std::vector<StateDim>& state);
 
