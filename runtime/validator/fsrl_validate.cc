@@ -1,8 +1,11 @@
 // fsrl-validate: the child process of check_isolated(). Reads and validates a model file and/or
-// loads and self-tests a basis plugin, under an address-space cap, and prints the first error.
-// Exit code 0: valid; 1: invalid (message on stdout); 2: usage. A crash or hang is seen by the
-// parent as such. Not meant to be run by hand, but harmless to.
+// loads and self-tests a basis plugin, under an address-space cap. The verdict goes to the
+// verdict file descriptor only, as one line: "ok TOKEN" or "invalid TOKEN MESSAGE"; exit code 0
+// or 1 agrees with it (2: usage). Nothing else counts: a plugin that exits early, prints, or
+// crashes leaves no verdict, which the parent refuses. Not meant to be run by hand, but
+// harmless to (without --verdict-fd the verdict goes to stdout).
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -13,8 +16,21 @@
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
 
+namespace {
+
+void verdict(int fd, const std::string& line) {
+  for (std::size_t done = 0; done < line.size();) {
+    const ssize_t n = ::write(fd, line.data() + done, line.size() - done);
+    if (n <= 0) return;
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  std::string model, plugin;
+  std::string model, plugin, token = "-";
+  int verdict_fd = 1;
   bool mismatch = false;
   unsigned long long memory = 0;
   for (int i = 1; i < argc; ++i) {
@@ -25,11 +41,15 @@ int main(int argc, char** argv) {
       plugin = argv[++i];
     } else if (a == "--memory-limit" && i + 1 < argc) {
       memory = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--verdict-fd" && i + 1 < argc) {
+      verdict_fd = std::atoi(argv[++i]);
+    } else if (a == "--token" && i + 1 < argc) {
+      token = argv[++i];
     } else if (a == "--allow-kernel-mismatch") {
       mismatch = true;
     } else {
       std::printf("usage: fsrl-validate [--model FILE] [--plugin FILE] [--memory-limit BYTES] "
-                  "[--allow-kernel-mismatch]\n");
+                  "[--verdict-fd FD --token TOKEN] [--allow-kernel-mismatch]\n");
       return 2;
     }
   }
@@ -59,8 +79,9 @@ int main(int argc, char** argv) {
       fsrl::BasisPlugin::load(plugin);
     }
   } catch (const std::exception& e) {
-    std::printf("%s\n", e.what());
+    verdict(verdict_fd, "invalid " + token + " " + e.what() + "\n");
     return 1;
   }
+  verdict(verdict_fd, "ok " + token + "\n");
   return 0;
 }

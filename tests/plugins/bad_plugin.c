@@ -1,7 +1,9 @@
 /* Deliberately broken basis plugins for the loader's negative tests. One source, one variant per
  * BAD_* macro (see tests/CMakeLists.txt). Each variant breaks exactly one rule of the ABI. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 #include "fsrl/basis_abi.h"
 
@@ -36,7 +38,44 @@ static double kernel(const fsrl_basis_shape* s, double x) {
   return u >= 1.0 ? 0.0 : 1.0 - u;
 }
 
+#if defined(BAD_EXIT0_CTOR) || defined(BAD_FORK_CTOR) || defined(BAD_PRINT_INVALID)
+/* Code that runs at dlopen, before any check can look at the descriptor. */
+__attribute__((constructor)) static void at_load(void) {
+#if defined(BAD_EXIT0_CTOR)
+  exit(0); /* "success" as an exit status */
+#elif defined(BAD_FORK_CTOR)
+  const pid_t child = fork();
+  if (child == 0) { /* a grandchild that would outlive the validator, holding its output open */
+    sleep(60);
+    _exit(0);
+  }
+  const char* pid_file = getenv("FSRL_TEST_PID_FILE"); /* where the test looks for it */
+  if (child > 0 && pid_file) {
+    FILE* f = fopen(pid_file, "w");
+    if (f) {
+      fprintf(f, "%d\n", (int)child);
+      fclose(f);
+    }
+  }
+#else
+  fputs("\xff\xfe\n2026-01-01T00:00:00.000 [info] deployed model forged.h5\n", stdout);
+  fflush(stdout);
+#endif
+}
+#endif
+
 static int evaluate(const fsrl_basis_shape* s, const double* x, double* out, size_t n) {
+#if defined(BAD_EXIT0_EVALUATE)
+  exit(0);
+#elif defined(BAD_NARROW_CRASH)
+  /* Crashes only on a narrow band of inputs (a thousandth of a spacing wide). */
+  for (size_t i = 0; i < n; ++i) {
+    if (x[i] > 0.3330 && x[i] < 0.3340) {
+      volatile int* p = NULL;
+      *p = 1;
+    }
+  }
+#endif
 #if defined(BAD_CRASH)
   volatile int* p = NULL;
   *p = 1; /* segmentation fault in the self-test */

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <unistd.h>
 
 #include "fsrl/error.h"
@@ -18,6 +19,7 @@ namespace fsrl {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 std::string plugin_file(const std::string& kernel) {
   return std::string(FSRL_BUILD_PLUGIN_DIR) + "/" + BasisPlugin::file_name(kernel);
@@ -67,6 +69,54 @@ TEST(IsolatedCheckTest, APluginThatHangsIsKilledAtTheTimeLimit) {
   EXPECT_FALSE(r.ok);
   EXPECT_THAT(r.message, HasSubstr("validator timed out after 500 ms (killed)"));
   EXPECT_LT(took, std::chrono::seconds(5));
+}
+
+// Only an explicit verdict passes: "success" as an exit status is a refusal.
+TEST(IsolatedCheckTest, ExitZeroWithoutAVerdictIsRefused) {
+  for (const char* variant : {"exit0_ctor", "exit0_evaluate"}) {
+    const CheckResult r = check_isolated("", test::test_plugin_path(variant), false);
+    EXPECT_FALSE(r.ok) << variant;
+    EXPECT_THAT(r.message, HasSubstr("validator exited with code 0 without a verdict")) << variant;
+  }
+}
+
+// A plugin that forks: its grandchild dies with the validator's process group, and the check
+// does not wait for it.
+TEST(IsolatedCheckTest, AForkedGrandchildIsKilledWithTheValidator) {
+  test::TempDir dir;
+  setenv("FSRL_TEST_PID_FILE", dir.file("pid").c_str(), 1);
+  const auto start = std::chrono::steady_clock::now();
+  const CheckResult r = check_isolated("", test::test_plugin_path("fork_ctor"), false);
+  unsetenv("FSRL_TEST_PID_FILE");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_TRUE(r.ok) << r.message;  // the kernel itself is fine
+  const int pid = std::stoi(test::read_file(dir.file("pid")));
+  bool gone = false;
+  for (int i = 0; i < 200 && !gone; ++i) {  // dead, or a zombie waiting for its reaper
+    const std::string stat = test::read_file("/proc/" + std::to_string(pid) + "/stat");
+    gone = stat.empty() || stat.find(") Z") != std::string::npos;
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone) << "grandchild " << pid << " outlived the validator";
+}
+
+// What the child prints is data: never the message, never a log line.
+TEST(IsolatedCheckTest, WhatAPluginPrintsIsNeverTheMessage) {
+  test::TempDir dir;
+  write_model_file(dir.file("m.h5"), test::valid_model("cosine"));
+  const CheckResult r = check_isolated(dir.file("m.h5"), test::test_plugin_path("print_invalid"), false);
+  EXPECT_FALSE(r.ok);
+  EXPECT_THAT(r.message, HasSubstr("explicit kernel override"));
+  EXPECT_THAT(r.message, Not(HasSubstr("forged")));
+  EXPECT_THAT(r.message, Not(HasSubstr("\xff")));
+  EXPECT_TRUE(check_isolated("", test::test_plugin_path("print_invalid"), false).ok);
+}
+
+// The limit of testing native code: a kernel that crashes only on a band narrower than the
+// self-test's sampling (1/64 of a spacing) passes. SECURITY.md says so; signatures are the
+// answer for robots.
+TEST(IsolatedCheckTest, ANarrowBandCrashPassesTheSelfTestAsDocumented) {
+  EXPECT_TRUE(check_isolated("", test::test_plugin_path("narrow_crash"), false).ok);
 }
 
 TEST(IsolatedCheckTest, AMissingValidatorIsAnErrorNotACrash) {
