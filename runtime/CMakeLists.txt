@@ -12,6 +12,7 @@ add_library(fsrl_runtime SHARED
   src/model_file.cc
   src/policy.cc
   src/policy_slot.cc
+  src/staged_file.cc
   src/text.cc)
 add_library(fsrl::runtime ALIAS fsrl_runtime)
 target_include_directories(fsrl_runtime PUBLIC

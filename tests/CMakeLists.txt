@@ -37,6 +37,7 @@ add_executable(fsrl_runtime_tests
   runtime/basis_plugin_test.cc
   runtime/c_api_test.cc
   runtime/cli_test.cc
+  runtime/deploy_race_test.cc
   runtime/deploy_test.cc
   runtime/feature_map_test.cc
   runtime/model_file_test.cc

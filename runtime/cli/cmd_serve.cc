@@ -21,7 +21,6 @@
 #include "commands.h"
 #include "fsrl/deploy.h"
 #include "fsrl/error.h"
-#include "fsrl/model_file.h"
 #include "fsrl/policy_slot.h"
 #include "fsrl/text.h"
 #include "state_io.h"
@@ -40,6 +39,7 @@ struct ServeArgs {
 // What is deployed, and what was refused. Guarded by `mutex` (watcher and :status readers).
 struct Deployment {
   std::mutex mutex;
+  UntrustedModel model;  // the deployed model and its staged copy, for plugins dropped later
   std::string model_path;
   std::string plugin_path;  // empty: the installed plugin of the model's kernel
   long accepted = 0;
@@ -74,8 +74,10 @@ class Server {
 
   // Loads the initial model (with a dropped plugin of its kernel, if the plugins folder has one).
   void start() {
-    const std::string plugin = plugin_for(read_kernel_isolated(args_.model));
-    slot_ = std::make_unique<PolicySlot>(load_untrusted(args_.model, plugin, options_), 4);
+    UntrustedModel model = stage_model(args_.model, options_);
+    const std::string plugin = plugin_for(model.model.basis.kernel);
+    slot_ = std::make_unique<PolicySlot>(bind_untrusted(model, plugin, options_), 4);
+    deployment_.model = std::move(model);
     deployment_.model_path = args_.model;
     deployment_.plugin_path = plugin;
     log_->info("serving {} (kernel '{}', version 1)", shown(args_.model),
@@ -176,46 +178,48 @@ class Server {
     return fs::exists(p, ec) ? p.string() : std::string();
   }
 
+  // A model is staged once: checked and loaded from the same private copy.
   void deploy_model(const std::string& path) {
     try {
-      const std::string plugin = plugin_for(read_kernel_isolated(path));
-      publish(load_untrusted(path, plugin, options_), path, plugin, "model " + path);
+      UntrustedModel model = stage_model(path, options_);
+      const std::string plugin = plugin_for(model.model.basis.kernel);
+      auto policy = bind_untrusted(model, plugin, options_);
+      publish(std::move(policy), std::move(model), path, plugin, "model " + path);
     } catch (const Error& e) {
       refuse("model " + path, e.what());
     }
   }
 
+  // A plugin is bound to the model the server holds (its staged copy), never to what its path
+  // holds now.
   void deploy_plugin(const std::string& path, const std::string& kernel) {
-    std::string model;
+    UntrustedModel model;
+    std::string model_path;
     {
       std::lock_guard<std::mutex> lock(deployment_.mutex);
-      model = deployment_.model_path;
+      model = deployment_.model;
+      model_path = deployment_.model_path;
     }
-    const std::string kernel_now = slot_->current()->model().basis.kernel;
+    const std::string kernel_now = model.model.basis.kernel;
     if (kernel != kernel_now && !args_.mismatch) {
       refuse("plugin " + path, "kernel '" + kernel + "' is not the deployed model's kernel '" +
                                    kernel_now + "' (start with --allow-kernel-mismatch to swap it)");
       return;
     }
     try {
-      publish(load_untrusted(model, path, options_), model, path, "plugin " + path);
+      auto policy = bind_untrusted(model, path, options_);
+      publish(std::move(policy), std::move(model), model_path, path, "plugin " + path);
     } catch (const Error& e) {
       refuse("plugin " + path, e.what());
     }
   }
 
-  // The kernel a model file names, read in the validator first (the file is untrusted).
-  std::string read_kernel_isolated(const std::string& path) {
-    const CheckResult r = check_isolated(path, "", false, options_.limits);
-    if (!r.ok) throw Error(r.message);
-    return read_model_file(path).basis.kernel;
-  }
-
-  void publish(std::shared_ptr<const Policy> policy, const std::string& model,
+  void publish(std::shared_ptr<const Policy> policy, UntrustedModel staged, const std::string& model,
                const std::string& plugin, const std::string& what) {
     const std::string kernel = policy->features().plugin().name();
     const std::uint64_t version = slot_->publish(std::move(policy));
     std::lock_guard<std::mutex> lock(deployment_.mutex);
+    deployment_.model = std::move(staged);
     deployment_.model_path = model;
     deployment_.plugin_path = plugin;
     ++deployment_.accepted;

@@ -1,8 +1,6 @@
 #include "fsrl/basis_plugin.h"
 
 #include <dlfcn.h>
-#include <fcntl.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -13,6 +11,7 @@
 #include <filesystem>
 
 #include "fsrl/error.h"
+#include "fsrl/staged_file.h"
 #include "fsrl/text.h"
 #include "format.h"
 #include "library_folder.h"
@@ -48,91 +47,12 @@ std::shared_ptr<const BasisPlugin> BasisPlugin::load(const std::string& path) {
   return load_as(path, path);
 }
 
-namespace {
-
-constexpr std::uint64_t kMaxPluginBytes = std::uint64_t{64} << 20;
-
-}  // namespace
-
-// This process's private folder for plugin copies: made once by mkdtemp (mode 0700, a name
-// nobody can predict or pre-create), removed at exit. Empty between loads.
-const std::string& BasisPlugin::private_copy_folder() {
-  static const std::string folder = [] {
-    const char* tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/fsrl-plugins-XXXXXX";
-    if (::mkdtemp(pattern.data()) == nullptr) {
-      throw Error("cannot make a private folder for plugin copies (" + pattern + "): " +
-                  std::strerror(errno));
-    }
-    static std::string made = pattern;
-    std::atexit([] { ::rmdir(made.c_str()); });
-    return pattern;
-  }();
-  return folder;
-}
-
-namespace {
-
-// Copies the regular file at `from` (opened once, symbolic links not followed, at most
-// kMaxPluginBytes) to a new file `to` (created exclusively, never through a link).
-void copy_plugin(const std::string& from, const std::string& to, const std::string& where) {
-  const int in = ::open(from.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
-  if (in < 0) {
-    throw Error(where + (errno == ELOOP ? ": is a symbolic link (deploy the file itself)"
-                                        : ": cannot open: " + std::string(std::strerror(errno))));
-  }
-  struct stat st {};
-  std::string error;
-  if (::fstat(in, &st) != 0) {
-    error = std::strerror(errno);
-  } else if (!S_ISREG(st.st_mode)) {
-    error = "not a regular file";
-  } else if (static_cast<std::uint64_t>(st.st_size) > kMaxPluginBytes) {
-    error = std::to_string(st.st_size) + " bytes, more than the limit of 64 MiB";
-  }
-  const int out = error.empty() ? ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600)
-                                : -1;
-  if (error.empty() && out < 0) error = std::string("cannot make a private copy: ") + std::strerror(errno);
-  char buf[1 << 16];
-  std::uint64_t total = 0;
-  while (error.empty()) {
-    const ssize_t n = ::read(in, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) error = std::string("cannot read: ") + std::strerror(errno);
-    if (n <= 0) break;
-    total += static_cast<std::uint64_t>(n);
-    if (total > kMaxPluginBytes) error = "grew past the limit of 64 MiB while being copied";
-    for (ssize_t done = 0; error.empty() && done < n;) {
-      const ssize_t w = ::write(out, buf + done, static_cast<std::size_t>(n - done));
-      if (w < 0 && errno == EINTR) continue;
-      if (w < 0) error = std::string("cannot write the private copy: ") + std::strerror(errno);
-      done += w > 0 ? w : 0;
-    }
-  }
-  ::close(in);
-  if (out >= 0 && ::close(out) != 0 && error.empty()) error = "cannot write the private copy";
-  if (!error.empty()) {
-    if (out >= 0) ::unlink(to.c_str());
-    throw Error(where + ": " + error);
-  }
-}
-
-}  // namespace
-
 std::shared_ptr<const BasisPlugin> BasisPlugin::load_fresh(const std::string& path) {
-  const std::string where = "basis plugin '" + escape_text(path) + "'";
-  static std::atomic<unsigned long> counter{0};
-  const std::string copy = private_copy_folder() + "/" + std::to_string(counter++) + "-" +
-                           std::filesystem::path(path).filename().string();
-  copy_plugin(path, copy, where);
-  try {
-    auto plugin = load_as(copy, path);
-    ::unlink(copy.c_str());  // the mapping stays valid; nothing else may open the copy
-    return plugin;
-  } catch (...) {
-    ::unlink(copy.c_str());
-    throw;
-  }
+  return load_staged(*StagedFile::copy(path, kMaxFileBytes));
+}
+
+std::shared_ptr<const BasisPlugin> BasisPlugin::load_staged(const StagedFile& file) {
+  return load_as(file.copy_path(), file.path());  // the mapping outlives the copy
 }
 
 std::shared_ptr<const BasisPlugin> BasisPlugin::load_as(const std::string& file,

@@ -2,32 +2,44 @@
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/text.h"
 
 namespace fsrl {
+
+UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options) {
+  UntrustedModel m;
+  m.file = StagedFile::copy(model_path, kMaxModelFileBytes);
+  const CheckResult r = check_isolated(m.file->copy_path(), "", false, options.limits);
+  if (!r.ok) throw Error(escape_text(model_path) + ": " + r.message);
+  m.model = read_model_file(m.file->copy_path());
+  return m;
+}
+
+std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
+                                             const std::string& plugin_path,
+                                             const DeployOptions& options) {
+  const std::string plugin_file =
+      plugin_path.empty() ? BasisPlugin::locate(model.model.basis.kernel) : plugin_path;
+  const auto plugin = StagedFile::copy(plugin_file, BasisPlugin::kMaxFileBytes);
+  const CheckResult both = check_isolated(model.file->copy_path(), plugin->copy_path(),
+                                          options.allow_kernel_mismatch, options.limits);
+  if (!both.ok) {
+    throw Error(escape_text(model.file->path()) + " with basis plugin '" + escape_text(plugin_file) +
+                "': " + both.message);
+  }
+  Policy::Options policy_options;
+  policy_options.allow_kernel_mismatch = options.allow_kernel_mismatch;
+  try {
+    return Policy::create(model.model, BasisPlugin::load_staged(*plugin), policy_options);
+  } catch (const Error& e) {
+    throw Error(escape_text(model.file->path()) + ": " + e.what());
+  }
+}
 
 std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
                                              const std::string& plugin_path,
                                              const DeployOptions& options) {
-  // The kernel of an installed plugin is only known from the model: check the model alone
-  // first, then read its kernel name.
-  std::string plugin = plugin_path;
-  if (plugin.empty()) {
-    const CheckResult model_only = check_isolated(model_path, "", false, options.limits);
-    if (!model_only.ok) throw Error(model_only.message);
-    plugin = BasisPlugin::locate(read_model_file(model_path).basis.kernel);
-  }
-  const CheckResult both =
-      check_isolated(model_path, plugin, options.allow_kernel_mismatch, options.limits);
-  if (!both.ok) throw Error(both.message);
-  Model model = read_model_file(model_path);
-  auto basis = BasisPlugin::load_fresh(plugin);
-  Policy::Options policy_options;
-  policy_options.allow_kernel_mismatch = options.allow_kernel_mismatch;
-  try {
-    return Policy::create(std::move(model), std::move(basis), policy_options);
-  } catch (const Error& e) {
-    throw Error(model_path + ": " + e.what());
-  }
+  return bind_untrusted(stage_model(model_path, options), plugin_path, options);
 }
 
 }  // namespace fsrl

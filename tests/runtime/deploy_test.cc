@@ -158,13 +158,13 @@ TEST(DeployTest, APluginReplacedOnDiskIsLoadedAnew) {
   EXPECT_EQ(first->name(), "epanechnikov");  // the first still runs its own code
   // No private copies are left behind, in a folder only this user can enter, with a name
   // nobody could plant beforehand.
-  const std::string copies = BasisPlugin::private_copy_folder();
+  const std::string copies = StagedFile::private_folder();
   EXPECT_TRUE(std::filesystem::is_empty(copies));
   struct stat st {};
   ASSERT_EQ(lstat(copies.c_str(), &st), 0);
   EXPECT_TRUE(S_ISDIR(st.st_mode));
   EXPECT_EQ(st.st_mode & 0777, 0700u);
-  EXPECT_EQ(copies.find("fsrl-plugins-" + std::to_string(getpid())), std::string::npos);
+  EXPECT_EQ(copies.find(std::to_string(getpid())), std::string::npos);
 }
 
 TEST(DeployTest, APluginIsCopiedFromARegularFileOnly) {

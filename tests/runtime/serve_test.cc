@@ -26,14 +26,6 @@ std::size_t count_lines(const std::string& s) {
   return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
 }
 
-std::string expected_actions(const Model& m, const std::vector<double>& state) {
-  const auto policy = Policy::create(m, test::build_plugin(m.basis.kernel));
-  Workspace ws(*policy);
-  EXPECT_EQ(decide(*policy, state, ws), DecideStatus::kOk);
-  return "\"action_index\":{\"vtheta\":" + std::to_string(ws.actions()[2]) +
-         ",\"vx\":" + std::to_string(ws.actions()[0]) + ",\"vy\":" + std::to_string(ws.actions()[1]) + "}";
-}
-
 TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   test::TempDir dir;
   const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
@@ -64,7 +56,7 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
 
   serve.write_line(line);
   auto c = test::wait_for_file(out, lines_at_least(1));
-  EXPECT_THAT(c, HasSubstr(expected_actions(a, s)));
+  EXPECT_THAT(c, HasSubstr(test::expected_action_index(a, s)));
   EXPECT_THAT(c, HasSubstr("\"version\":1"));
 
   // A new model: validated out of process, then swapped in.
@@ -73,7 +65,7 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   const auto before = count_lines(test::read_file(out));
   serve.write_line(line);
   c = test::wait_for_file(out, lines_at_least(before + 1));
-  EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr(expected_actions(b, s)));
+  EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr(test::expected_action_index(b, s)));
 
   // A corrupt model and a plugin that crashes in its self-test: refused, serving goes on.
   const auto size = fs::file_size(dir.file("a.h5"));

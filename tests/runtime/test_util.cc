@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include "fsrl/policy.h"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -134,6 +136,18 @@ std::string wait_for_file(const std::string& path,
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return content;
+}
+
+}  // namespace fsrl::test
+
+namespace fsrl::test {
+
+std::string expected_action_index(const Model& m, const std::vector<double>& state) {
+  const auto policy = Policy::create(m, build_plugin(m.basis.kernel));
+  Workspace ws(*policy);
+  if (decide(*policy, state, ws) != DecideStatus::kOk) return "(the state is refused)";
+  return "\"action_index\":{\"vtheta\":" + std::to_string(ws.actions()[2]) +
+         ",\"vx\":" + std::to_string(ws.actions()[0]) + ",\"vy\":" + std::to_string(ws.actions()[1]) + "}";
 }
 
 }  // namespace fsrl::test

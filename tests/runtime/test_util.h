@@ -34,6 +34,10 @@ std::string test_plugin_path(const std::string& variant);
 // The paper's D-RL layout with random weights and golden examples for `kernel`.
 Model valid_model(const std::string& kernel = "epanechnikov", std::uint64_t seed = 7);
 
+// The "action_index" member of serve's JSON answer for `state` under `m` with its kernel's
+// built plugin (the paper's three agents vx, vy, vtheta).
+std::string expected_action_index(const Model& m, const std::vector<double>& state);
+
 // Opens an HDF5 file read-write, runs `edit` on it, closes it.
 void edit_h5(const std::string& path, const std::function<void(hid_t file)>& edit);
 

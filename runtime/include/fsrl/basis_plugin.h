@@ -5,11 +5,13 @@
 /// Thread safety: a loaded BasisPlugin is immutable; evaluate() may be called from any number of
 /// threads. load() and find() may be called from any thread.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "fsrl/basis_abi.h"
+#include "fsrl/staged_file.h"
 
 namespace fsrl {
 
@@ -22,16 +24,16 @@ class BasisPlugin {
   /// @throws Error naming the path and the failed check; the host is left as it was.
   static std::shared_ptr<const BasisPlugin> load(const std::string& path);
 
-  /// Loads the *current content* of `path`: opens it once (a regular file, not a symbolic link,
-  /// at most 64 MiB), copies it to a new file in this process's private folder (mkdtemp, mode
-  /// 0700, removed at exit; the copy is created exclusively and never through a link), loads
-  /// that and removes it. dlopen() caches libraries by path, so a plugin replaced on disk would
-  /// otherwise keep running its old code; with this every call gets what the file holds now.
-  /// path() still reports `path`. @throws Error as load() does.
+  /// Loads the *current content* of `path`: stages it (fsrl/staged_file.h: opened once, a
+  /// regular file, not a symbolic link, at most 64 MiB, copied into this process's private
+  /// folder), loads the copy and removes it. dlopen() caches libraries by path, so a plugin
+  /// replaced on disk would otherwise keep running its old code; with this every call gets what
+  /// the file holds now. path() still reports `path`. @throws Error as load() does.
   static std::shared_ptr<const BasisPlugin> load_fresh(const std::string& path);
-  /// The private folder load_fresh() copies into (made on first use). @throws Error if it
-  /// cannot be made.
-  static const std::string& private_copy_folder();
+  /// Loads a staged copy (the bytes a validator child checked). path() reports the original.
+  static std::shared_ptr<const BasisPlugin> load_staged(const StagedFile& file);
+  /// Largest plugin file load_fresh() accepts.
+  static constexpr std::uint64_t kMaxFileBytes = std::uint64_t{64} << 20;
 
   /// Finds `libfsrl_basis_<kernel>.so` on search_path() and loads the first match.
   /// @throws Error listing the folders searched if none has it.

@@ -1,20 +1,24 @@
 #pragma once
 /// @file
-/// Loading models and plugins that arrive from elsewhere into a process that serves decisions.
+/// Loading models and plugins that arrive from elsewhere into a process that serves decisions,
+/// by content, not by path.
 ///
-/// load_untrusted() first checks the files in a child process (isolated_check.h): a file that
-/// crashes or hangs libhdf5, or a plugin that crashes or hangs in its self-test, is rejected
-/// there. Only then are they loaded here: the plugin from a private copy (its current content,
-/// whatever an earlier load of the same path mapped), the model bound to it with the golden
-/// examples recomputed. The result is ready to publish in a PolicySlot.
+/// Each file is staged once (fsrl/staged_file.h: opened without following links, a regular
+/// file within a size limit, copied into this process's private folder); the validator child
+/// (isolated_check.h) checks that copy, where a file that crashes or hangs libhdf5, or a plugin
+/// that crashes, hangs or exits in its self-test, is refused; only then is the same copy read
+/// here. Nothing is read again by its original path, so a file swapped in after the check is
+/// never what runs. The result is ready to publish in a PolicySlot.
 ///
 /// Thread safety: callable from any thread. Not real-time safe: call it off the decision path.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
 #include "fsrl/isolated_check.h"
 #include "fsrl/policy.h"
+#include "fsrl/staged_file.h"
 
 namespace fsrl {
 
@@ -24,9 +28,29 @@ struct DeployOptions {
   IsolationLimits limits;
 };
 
-/// @param plugin_path a plugin file, or empty to use the installed plugin of the model's kernel
-///        (found on the plugin path; installed plugins are trusted, but checked all the same).
+/// Largest model file accepted for deployment.
+inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{2} << 30;
+
+/// A model checked in the validator child and read here from the same staged copy, which it
+/// keeps (a plugin dropped later is checked against these bytes, not the model's path).
+struct UntrustedModel {
+  std::shared_ptr<const StagedFile> file;
+  Model model;
+};
+
+/// Stages `model_path`, checks it alone in the child, reads the copy.
 /// @throws Error with the reason (the validator's message, a crash, a timeout).
+UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options = {});
+
+/// Binds a staged model to a plugin: `plugin_path` is staged and checked in the child with the
+/// model's copy (golden examples recomputed there), then loaded from its copy; empty: the
+/// installed plugin of the model's kernel (found on the plugin path; installed plugins are
+/// trusted, but checked all the same). @throws Error with the reason.
+std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
+                                             const std::string& plugin_path,
+                                             const DeployOptions& options = {});
+
+/// stage_model() then bind_untrusted().
 std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
                                              const std::string& plugin_path,
                                              const DeployOptions& options = {});
