@@ -15,14 +15,16 @@ void add_check(CLI::App& app, int& exit_code) {
   auto plugin = std::make_shared<std::string>();
   auto mismatch = std::make_shared<bool>(false);
   auto quiet = std::make_shared<bool>(false);
+  auto isolation = std::make_shared<Isolation>();
   cmd->add_option("model", *model, "model file (.h5)")->required();
   cmd->add_option("--plugin", *plugin, "plugin file or kernel name (default: the model's kernel)");
   cmd->add_flag("--allow-kernel-mismatch", *mismatch,
                 "accept a plugin whose kernel differs from the model's (golden check skipped)");
   cmd->add_flag("-q,--quiet", *quiet, "print nothing on success");
+  add_isolation_options(cmd, *isolation);
   cmd->callback([=, &exit_code] {
     try {
-      const auto policy = load_policy(*model, *plugin, *mismatch);
+      const auto policy = load_policy(*model, *plugin, *mismatch, *isolation);
       if (!*quiet) {
         std::printf("valid: %s (%zu features, %zu agents, kernel '%s' from %s)\n",
                     escape_text(*model).c_str(), policy->features().num_features(),

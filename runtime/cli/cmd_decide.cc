@@ -19,6 +19,7 @@ void add_decide(CLI::App& app, int& exit_code) {
   struct Args {
     std::string model, input = "-", format = "csv", plugin;
     bool q = false, mismatch = false;
+    Isolation isolation;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("model", a->model, "model file (.h5)")->required();
@@ -30,10 +31,11 @@ void add_decide(CLI::App& app, int& exit_code) {
   cmd->add_option("--plugin", a->plugin, "plugin file or kernel name (default: the model's)");
   cmd->add_flag("--allow-kernel-mismatch", a->mismatch,
                 "accept a plugin whose kernel differs from the model's");
+  add_isolation_options(cmd, a->isolation);
   cmd->callback([a, &exit_code] {
     std::shared_ptr<const Policy> policy;
     try {
-      policy = load_policy(a->model, a->plugin, a->mismatch);
+      policy = load_policy(a->model, a->plugin, a->mismatch, a->isolation);
     } catch (const Error& e) {
       print_error("invalid", e.what());
       exit_code = kExitInvalid;

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "fsrl/deploy.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/text.h"
@@ -102,11 +103,15 @@ void add_inspect(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("inspect", "Show what a model file holds.");
   auto model = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
+  auto isolation = std::make_shared<Isolation>();
   cmd->add_option("model", *model, "model file (.h5)")->required();
   cmd->add_flag("--json", *json, "print JSON instead of text");
+  add_isolation_options(cmd, *isolation);
   cmd->callback([=, &exit_code] {
     try {
-      const auto j = to_json(read_model_file(*model));
+      DeployOptions options;
+      options.limits.timeout = std::chrono::milliseconds(isolation->timeout_ms);
+      const auto j = to_json(isolation->in_process ? read_model_file(*model) : stage_model(*model, options).model);
       if (*json) {
         std::printf("%s\n", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
       } else {

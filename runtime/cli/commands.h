@@ -31,9 +31,20 @@ void add_serve(CLI::App& app, int& exit_code);
 // --plugin: a plugin file (contains '/') or a kernel name; empty: the model's kernel.
 std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model);
 // Loads the model and binds it to the --plugin choice (a different kernel needs
-// --allow-kernel-mismatch). @throws Error
+// --allow-kernel-mismatch): by default checked in the validator child first and loaded from
+// the staged copy it checked (fsrl/deploy.h), so a file that crashes libhdf5 or a plugin that
+// crashes or hangs is a message, not a signal; `in_process` (--in-process, for debugging) reads
+// the files here directly. @throws Error
+struct Isolation {
+  bool in_process = false;  // --in-process
+  int timeout_ms = 10000;   // --check-timeout-ms
+};
 std::shared_ptr<const Policy> load_policy(const std::string& model_path,
                                           const std::string& plugin_option,
-                                          bool allow_kernel_mismatch);
+                                          bool allow_kernel_mismatch, const Isolation& isolation);
+// Adds --in-process and --check-timeout-ms to `cmd`.
+void add_isolation_options(CLI::App* cmd, Isolation& isolation);
+
+
 
 }  // namespace fsrl::cli

@@ -1,11 +1,21 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "fsrl/deploy.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/text.h"
 
 namespace fsrl::cli {
+
+void add_isolation_options(CLI::App* cmd, Isolation& isolation) {
+  cmd->add_flag("--in-process", isolation.in_process,
+                "read the files in this process, without the validator child (for debugging: a "
+                "crafted file can then crash or hang this command)");
+  cmd->add_option("--check-timeout-ms", isolation.timeout_ms, "time limit of the validator child")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 3600000));
+}
 
 void print_error(const char* what, const std::string& message) {
   std::fprintf(stderr, "%s: %s\n", what, escape_text(message, 4096).c_str());
@@ -19,7 +29,16 @@ std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, con
 
 std::shared_ptr<const Policy> load_policy(const std::string& model_path,
                                           const std::string& plugin_option,
-                                          bool allow_kernel_mismatch) {
+                                          bool allow_kernel_mismatch, const Isolation& isolation) {
+  if (!isolation.in_process) {
+    DeployOptions options;
+    options.allow_kernel_mismatch = allow_kernel_mismatch;
+    options.limits.timeout = std::chrono::milliseconds(isolation.timeout_ms);
+    const std::string plugin = plugin_option.empty() || plugin_option.find('/') != std::string::npos
+                                   ? plugin_option
+                                   : BasisPlugin::locate(plugin_option);
+    return load_untrusted(model_path, plugin, options);
+  }
   Model model = read_model_file(model_path);
   auto plugin = resolve_plugin(plugin_option, model);
   Policy::Options options;

@@ -2,8 +2,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 
+#include <fstream>
+
+#include "fsrl/model_file.h"
 #include "test_util.h"
 
 namespace fsrl {
@@ -87,6 +91,39 @@ TEST(CliTest, CheckFailsWithExitCodeOneAndAReason) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("invalid: "));
   EXPECT_THAT(r.output, HasSubstr("no HDF5 signature"));
+}
+
+// check, inspect and decide read what people just received: isolated by default, so a plugin
+// that crashes or hangs is a message and exit code 1, never a signal or a hang; --in-process
+// opts out (and then the crash is this process's).
+TEST(CliTest, CheckInspectAndDecideAreIsolatedByDefault) {
+  test::TempDir dir;
+  write_model_file(dir.file("m.h5"), test::valid_model("cosine"));
+  const std::string cli = FSRL_CLI;
+  const std::string crash = " --plugin " + test::test_plugin_path("crash") + " --allow-kernel-mismatch";
+  auto r = test::run_command(cli + " check " + dir.file("m.h5") + crash + " 2>&1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("validator crashed with signal 11"));
+  r = test::run_command("echo 400,10,-20,1 | " + cli + " decide " + dir.file("m.h5") + crash + " 2>&1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("validator crashed with signal 11"));
+  const auto start = std::chrono::steady_clock::now();
+  r = test::run_command(cli + " check " + dir.file("m.h5") + " --plugin " + test::test_plugin_path("hang") +
+                        " --allow-kernel-mismatch --check-timeout-ms 500 2>&1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("validator timed out after 500 ms (killed)"));
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  r = test::run_command(cli + " inspect --json " + dir.file("m.h5") + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("\"kernel\": \"cosine\""));
+  std::ofstream(dir.file("bad.h5")) << "not a model";
+  r = test::run_command(cli + " inspect " + dir.file("bad.h5") + " 2>&1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("no HDF5 signature"));
+  // The opt-out runs the plugin here: its crash is this command's (a signal, or the shell's
+  // 128 + 11 for it).
+  r = test::run_command(cli + " check --in-process " + dir.file("m.h5") + crash + " 2>/dev/null");
+  EXPECT_TRUE(r.exit_code == 128 + 11 || r.exit_code == -1) << r.exit_code;
 }
 
 TEST(CliTest, ExamplesDecide) {

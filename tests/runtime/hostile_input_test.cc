@@ -125,7 +125,7 @@ TEST(HostileInputTest, ServeKeepsDecidingAndItsStatusStaysJson) {
   for (const auto& l : lines_of(test::read_file(log))) {
     EXPECT_EQ(l.rfind("2026-01-01T00:00:00.000", 0), std::string::npos) << "a forged log line: " << l;
   }
-  EXPECT_THAT(test::read_file(log), HasSubstr("\\xff0.h5"));
+  EXPECT_THAT(test::read_file(log), HasSubstr("evil.h5 \\xff"));  // the name, escaped
 }
 
 }  // namespace
