@@ -245,6 +245,46 @@ def main():
         data[pos] ^= 1 << rng.randrange(8)
         raw_case(f"bitflip_{i:02d}", bytes(data), ".+", structured=False, may_pass=True)
 
+    # --- the classes of the HDF Group's public CVE corpus (github HDFGroup/cve_hdf5), made here:
+    # corrupt v1 B-tree nodes (TREE: node type, level, entries used, sibling addresses), bad
+    # local heap offsets (HEAP: data segment size, free-list offset, data address), corrupt
+    # symbol-table nodes (SNOD), bad superblock addresses, and object headers cut short. Each
+    # must end in a refusal by the isolated check, never a signal of this process.
+    def at_signatures(sig):
+        out, i = [], blob.find(sig)
+        while i >= 0:
+            out.append(i)
+            i = blob.find(sig, i + 1)
+        return out
+
+    def patched(pos, value):
+        data = bytearray(blob)
+        data[pos:pos + len(value)] = value
+        return bytes(data)
+
+    ones, zeros = b"\xff" * 8, b"\x00" * 8
+    huge = (2**62).to_bytes(8, "little")
+    for n, pos in enumerate(at_signatures(b"TREE")[:4]):
+        raw_case(f"btree_{n}_type", patched(pos + 4, b"\x07"), ".+", structured=False, may_pass=True)
+        raw_case(f"btree_{n}_level", patched(pos + 5, b"\xff"), ".+", structured=False, may_pass=True)
+        raw_case(f"btree_{n}_entries", patched(pos + 6, b"\xff\xff"), ".+", structured=False, may_pass=True)
+        raw_case(f"btree_{n}_left_sibling", patched(pos + 8, huge), ".+", structured=False, may_pass=True)
+        raw_case(f"btree_{n}_right_sibling", patched(pos + 16, ones), ".+", structured=False, may_pass=True)
+        raw_case(f"btree_{n}_child", patched(pos + 32, huge), ".+", structured=False, may_pass=True)
+    for n, pos in enumerate(at_signatures(b"HEAP")[:4]):
+        raw_case(f"heap_{n}_size", patched(pos + 8, huge), ".+", structured=False, may_pass=True)
+        raw_case(f"heap_{n}_free_list", patched(pos + 16, ones), ".+", structured=False, may_pass=True)
+        raw_case(f"heap_{n}_address", patched(pos + 24, huge), ".+", structured=False, may_pass=True)
+        raw_case(f"heap_{n}_zero", patched(pos + 8, zeros + zeros + zeros), ".+", structured=False, may_pass=True)
+    for n, pos in enumerate(at_signatures(b"SNOD")[:3]):
+        raw_case(f"symbol_node_{n}_count", patched(pos + 6, b"\xff\xff"), ".+", structured=False, may_pass=True)
+        raw_case(f"symbol_node_{n}_name", patched(pos + 8, huge), ".+", structured=False, may_pass=True)
+        raw_case(f"symbol_node_{n}_header", patched(pos + 16, huge), ".+", structured=False, may_pass=True)
+    for n, pos in enumerate([24, 32, 40, 48, 64, 72]):  # superblock v0: addresses and root entry
+        raw_case(f"superblock_address_{n}", patched(pos, huge), ".+", structured=False, may_pass=True)
+    for n, pos in enumerate((at_signatures(b"TREE")[:2] + at_signatures(b"HEAP")[:2] + at_signatures(b"SNOD")[:2])):
+        raw_case(f"cut_in_structure_{n}", blob[:pos + 12], ".+", structured=False)
+
     with open(os.path.join(args.out, "manifest.json"), "w") as out:
         json.dump(manifest, out, indent=1)
     print(f"hostile corpus: {len(manifest)} files in {args.out}")
