@@ -52,12 +52,17 @@ def features(model, state):
     kernel, _ = KERNELS[model["kernel"]]
     phi = np.ones(1)
     for d, s in zip(model["dims"], state):
+        if not np.isfinite(s):
+            raise ValueError("a NaN or infinite state is invalid")
         if d["kind"] == "discrete":
+            if s != int(s) or not 0 <= s < d["count"]:
+                raise ValueError(f"discrete value {s} not in 0..{d['count'] - 1}")
             one = np.zeros(d["count"])
             one[int(s)] = 1.0
         else:
-            delta = (d["hi"] - d["lo"]) / (d["count"] - 1)
-            x = (np.clip(s, d["lo"], d["hi"]) - (d["lo"] + delta * np.arange(d["count"]))) / delta
+            # The position in units of the spacing, exactly as docs/model-format.md gives it.
+            u = (np.clip(s, d["lo"], d["hi"]) - d["lo"]) * (1.0 / ((d["hi"] - d["lo"]) / (d["count"] - 1)))
+            x = u - np.arange(d["count"])
             one = kernel(x, model["sigma"], model["width"])
             if model["normalised"]:
                 one = one / one.sum()
