@@ -1,5 +1,7 @@
 #include "fsrl/policy.h"
 
+#include <cfloat>
+
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -7,6 +9,7 @@
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "format.h"
+#include "fsrl/text.h"
 
 namespace fsrl {
 
@@ -59,26 +62,34 @@ std::shared_ptr<const Policy> Policy::load(const std::string& model_path) {
   }
 }
 
+// Each golden Q-value binds on its own: its tolerance scales with the magnitudes that enter it
+// (the sum of |w * phi| over its active features), so no weight elsewhere in the file widens it.
 void Policy::verify_golden(double tolerance) const {
-  float scale = 1.0f;
-  for (const Agent& a : model_.agents) {
-    for (float w : a.weights) scale = std::max(scale, std::abs(w));
-  }
-  const double tol = tolerance * static_cast<double>(scale);
   const GoldenExamples& g = model_.golden;
   const std::size_t dims = model_.state.size();
   Workspace ws(*this);
+  std::vector<double> magnitude(total_actions_);
   for (std::size_t r = 0; r < g.count(dims); ++r) {
     const std::string at = "/golden example " + std::to_string(r);
     const DecideStatus st = decide(*this, {g.states.data() + r * dims, dims}, ws);
     if (st != DecideStatus::kOk) throw Error("policy: " + at + ": " + to_string(st));
+    std::fill(magnitude.begin(), magnitude.end(), 0.0);
+    const SparseFeatures& f = ws.features();
+    for (std::size_t i = 0; i < f.count; ++i) {
+      const float* row = fused_weights() + static_cast<std::size_t>(f.index[i]) * row_stride();
+      for (std::size_t a = 0; a < total_actions_; ++a) {
+        magnitude[a] += std::abs(static_cast<double>(row[a]) * static_cast<double>(f.value[i]));
+      }
+    }
     for (std::size_t a = 0; a < total_actions_; ++a) {
       const double want = g.q_values[r * total_actions_ + a];
       const double got = ws.q_values()[a];
+      const double tol = tolerance * std::max(magnitude[a], static_cast<double>(FLT_MIN));
       if (!(std::abs(got - want) <= tol)) {
-        throw Error("policy: " + at + ": plugin '" + features_.plugin().path() + "' gives Q[" +
-                    std::to_string(a) + "] = " + format_number(got) + ", the model expects " +
-                    format_number(want) + " (tolerance " + format_number(tol) + ")");
+        throw Error("policy: " + at + ": plugin '" + escape_text(features_.plugin().path()) +
+                    "' gives Q[" + std::to_string(a) + "] = " + format_number(got) +
+                    ", the model expects " + format_number(want) + " (tolerance " +
+                    format_number(tol) + ")");
       }
     }
     for (std::size_t k = 0; k < num_agents(); ++k) {

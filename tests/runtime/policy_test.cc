@@ -36,6 +36,34 @@ TEST(PolicyTest, TamperedGoldenQValuesAreRefused) {
                                                   HasSubstr("the model expects"))));
 }
 
+// Each golden Q-value is bound by the magnitudes that enter it: one huge weight in a feature no
+// golden state touches widens nothing (it used to scale every tolerance, so Q-values off by
+// 1000 and a plugin lying by a few percent passed).
+TEST(PolicyTest, AnUnusedHugeWeightDoesNotWidenTheGoldenCheck) {
+  Model m = test::valid_model("cosine");
+  const auto honest = Policy::create(m, test::build_plugin("cosine"));
+  // A feature row that no golden state activates.
+  std::vector<bool> used(honest->features().num_features(), false);
+  Workspace ws(*honest);
+  const std::size_t dims = m.state.size();
+  for (std::size_t r = 0; r < m.golden.count(dims); ++r) {
+    ASSERT_EQ(decide(*honest, {m.golden.states.data() + r * dims, dims}, ws), DecideStatus::kOk);
+    for (std::size_t i = 0; i < ws.features().count; ++i) used[ws.features().index[i]] = true;
+  }
+  std::size_t unused = 0;
+  while (used[unused]) ++unused;
+  m.agents[0].weights[unused * m.agents[0].num_actions()] = 1e15f;
+  EXPECT_NO_THROW(Policy::create(m, test::build_plugin("cosine")));  // the weight enters nothing
+  Model off = m;
+  off.golden.q_values[0] += 1000;
+  EXPECT_THAT([&] { Policy::create(off, test::build_plugin("cosine")); },
+              testing::ThrowsMessage<Error>(HasSubstr("gives Q[0]")));
+  Model lying = m;  // a few percent, as a plugin that scales its kernel would give
+  for (double& q : lying.golden.q_values) q *= 1.03;
+  EXPECT_THAT([&] { Policy::create(lying, test::build_plugin("cosine")); },
+              testing::ThrowsMessage<Error>(HasSubstr("the model expects")));
+}
+
 TEST(PolicyTest, APluginThatComputesDifferentlyIsCaughtByTheGoldenExamples) {
   // The "good" test plugin is a triangular kernel under another name: relabel the model's kernel
   // so the names match, and the golden values (made with epanechnikov) expose the difference.

@@ -32,7 +32,8 @@ class Policy {
     bool allow_kernel_mismatch = false;
     /// Recompute the model's golden examples and refuse the policy if they differ.
     bool verify_golden = true;
-    /// Golden Q-values must match within tolerance * max(1, largest |weight|).
+    /// Each golden Q-value must match within tolerance * (the sum of |w * phi| over the active
+    /// features that enter it): a bound of its own, which no other weight widens.
     double golden_tolerance = 1e-5;
   };
 
