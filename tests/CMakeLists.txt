@@ -44,6 +44,7 @@ add_executable(fsrl_runtime_tests
   runtime/policy_test.cc
   runtime/serve_test.cc
   runtime/hostile_input_test.cc
+  runtime/state_line_fuzz_test.cc
   runtime/text_test.cc)
 target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
