@@ -34,6 +34,7 @@ struct ServeArgs {
   std::string model, models_dir, plugins_dir, format = "jsonl";
   bool q = false, mismatch = false;
   int timeout_ms = 10000;
+  std::size_t max_decision_cost = Policy::Options{}.max_decision_cost;
 };
 
 // What is deployed, and what was refused. Guarded by `mutex` (watcher and :status readers).
@@ -70,6 +71,7 @@ class Server {
   Server(const ServeArgs& args, std::shared_ptr<spdlog::logger> log) : args_(args), log_(std::move(log)) {
     options_.allow_kernel_mismatch = args.mismatch;
     options_.limits.timeout = std::chrono::milliseconds(args.timeout_ms);
+    options_.limits.max_decision_cost = args.max_decision_cost;
   }
 
   // Loads the initial model (with a dropped plugin of its kernel, if the plugins folder has one).
@@ -281,6 +283,9 @@ void add_serve(CLI::App& app, int& exit_code) {
   cmd->add_flag("--allow-kernel-mismatch", a->mismatch,
                 "accept models and plugins whose kernels differ");
   cmd->add_option("--check-timeout-ms", a->timeout_ms, "time limit of each out-of-process check")
+      ->capture_default_str();
+  cmd->add_option("--max-decision-cost", a->max_decision_cost,
+                  "refuse models whose decision costs more multiply-adds (active features x actions)")
       ->capture_default_str();
   cmd->callback([a, &exit_code] {
     auto log = spdlog::stderr_color_mt("serve");

@@ -29,6 +29,7 @@ std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
   }
   Policy::Options policy_options;
   policy_options.allow_kernel_mismatch = options.allow_kernel_mismatch;
+  policy_options.max_decision_cost = options.limits.max_decision_cost;
   try {
     return Policy::create(model.model, BasisPlugin::load_staged(*plugin), policy_options);
   } catch (const Error& e) {

@@ -185,6 +185,36 @@ void expect_type(hid_t set, const std::string& where, std::initializer_list<hid_
   throw Error(where + ": stored type is not " + expected);
 }
 
+// Before anything is allocated for a dataset's `n` values: its storage must exist (a dataset
+// without storage reads as its fill value: a few bytes of file for gigabytes of memory), hold
+// every value, and, when contiguous, lie within the file.
+void expect_storage(hid_t set, const std::string& where, std::size_t n) {
+  if (n == 0) return;
+  H5D_space_status_t status{};
+  check_status(H5Dget_space_status(set, &status), where, "cannot read storage status");
+  if (status != H5D_SPACE_STATUS_ALLOCATED) {
+    throw Error(where + ": has no stored values (it would read as its fill value)");
+  }
+  Id type = check(H5Dget_type(set), where, "cannot read datatype");
+  const std::size_t need = n * H5Tget_size(type.get());
+  const hsize_t stored = H5Dget_storage_size(set);
+  if (stored < need) {
+    throw Error(where + ": stores " + std::to_string(stored) + " bytes, its shape needs " +
+                std::to_string(need));
+  }
+  const haddr_t offset = H5Dget_offset(set);  // HADDR_UNDEF for compact storage
+  if (offset != HADDR_UNDEF) {
+    Id file = check(H5Iget_file_id(set), where, "cannot find its file");
+    hsize_t size = 0;
+    check_status(H5Fget_filesize(file.get(), &size), where, "cannot read the file size");
+    if (offset > size || need > size - offset) {
+      throw Error(where + ": its " + std::to_string(need) + " bytes at offset " +
+                  std::to_string(offset) + " lie past the end of the file (" + std::to_string(size) +
+                  " bytes)");
+    }
+  }
+}
+
 template <typename T>
 std::vector<T> read_numeric(hid_t group, const std::string& name, const std::string& path,
                             const std::vector<hsize_t>& dims, hid_t mem_type,
@@ -195,6 +225,7 @@ std::vector<T> read_numeric(hid_t group, const std::string& name, const std::str
   expect_dims(set.get(), where, dims);
   std::size_t n = 1;
   for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
+  expect_storage(set.get(), where, n);
   std::vector<T> out(n);
   if (n > 0) {
     check_status(H5Dread(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), where,
@@ -392,6 +423,7 @@ std::vector<std::string> read_strings(hid_t group, const std::string& name,
                 std::to_string(kMaxStringLength + 1));
   }
   expect_dims(set.get(), where, {count});
+  expect_storage(set.get(), where, static_cast<std::size_t>(count));
   std::vector<char> buf(static_cast<std::size_t>(count) * size + 1, '\0');
   if (count > 0) {
     check_status(H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), where,

@@ -58,7 +58,8 @@ CheckResult check_isolated(const std::string& model_path, const std::string& plu
   char token[2 * sizeof raw + 1];
   for (std::size_t i = 0; i < sizeof raw; ++i) std::snprintf(token + 2 * i, 3, "%02x", raw[i]);
   std::vector<std::string> args = {program, "--memory-limit", std::to_string(limits.memory_bytes),
-                                   "--verdict-fd", std::to_string(kVerdictFd), "--token", token};
+                                   "--verdict-fd", std::to_string(kVerdictFd), "--token", token,
+                                   "--max-decision-cost", std::to_string(limits.max_decision_cost)};
   if (!model_path.empty()) args.insert(args.end(), {"--model", model_path});
   if (!plugin_path.empty()) args.insert(args.end(), {"--plugin", plugin_path});
   if (allow_kernel_mismatch) args.push_back("--allow-kernel-mismatch");

@@ -85,6 +85,13 @@ void validate_state_space(const std::vector<StateDim>& state) {
         throw Error("/state/max" + at + ": " + format_number(d.max) + " is not above min " +
                     format_number(d.min));
       }
+      // Derived values must be finite too: min -1e308, max 1e308 has max - min = inf.
+      const double spacing = d.spacing();
+      if (!std::isfinite(d.max - d.min) || !(spacing > 0) || !std::isfinite(1.0 / spacing)) {
+        throw Error("/state/max" + at + ": the range " + format_number(d.min) + " .. " +
+                    format_number(d.max) + " over " + std::to_string(d.count) +
+                    " cores has no finite, positive spacing");
+      }
     } else {
       if (d.count < 1) {
         throw Error("/state/count" + at + ": discrete dimension '" + d.name + "' has " +

@@ -15,11 +15,19 @@ namespace fsrl {
 
 void Policy::AlignedFree::operator()(float* p) const { std::free(p); }
 
-Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin)
+Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost)
     : model_(std::move(model)),
       features_(model_.state, model_.basis, std::move(plugin)),
       total_actions_(model_.total_actions()),
       row_stride_((total_actions_ + kRowAlign - 1) / kRowAlign * kRowAlign) {
+  const std::size_t cost = features_.max_active() * total_actions_;  // both bounded: no overflow
+  if (cost > max_decision_cost) {
+    throw Error("policy: a decision would cost " + std::to_string(cost) + " multiply-adds (" +
+                std::to_string(features_.max_active()) + " active features with kernel '" +
+                features_.plugin().name() + "' x " + std::to_string(total_actions_) +
+                " actions), more than the budget of " + std::to_string(max_decision_cost) +
+                " (Policy::Options::max_decision_cost; serve --max-decision-cost)");
+  }
   const std::size_t rows = features_.num_features();
   void* mem = std::aligned_alloc(64, rows * row_stride_ * sizeof(float));
   if (mem == nullptr) throw Error("policy: cannot allocate the fused weight matrix");
@@ -47,7 +55,8 @@ std::shared_ptr<const Policy> Policy::create(Model model, std::shared_ptr<const 
                 "' but plugin '" + plugin->path() + "' provides '" + plugin->name() +
                 "' (an explicit kernel override is needed to use it)");
   }
-  std::shared_ptr<const Policy> policy(new Policy(std::move(model), std::move(plugin)));
+  std::shared_ptr<const Policy> policy(
+      new Policy(std::move(model), std::move(plugin), options.max_decision_cost));
   if (options.verify_golden && !mismatch) policy->verify_golden(options.golden_tolerance);
   return policy;
 }

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   int verdict_fd = 1;
   bool mismatch = false;
   unsigned long long memory = 0;
+  std::size_t max_cost = fsrl::Policy::Options{}.max_decision_cost;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--model" && i + 1 < argc) {
@@ -41,6 +42,8 @@ int main(int argc, char** argv) {
       plugin = argv[++i];
     } else if (a == "--memory-limit" && i + 1 < argc) {
       memory = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--max-decision-cost" && i + 1 < argc) {
+      max_cost = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--verdict-fd" && i + 1 < argc) {
       verdict_fd = std::atoi(argv[++i]);
     } else if (a == "--token" && i + 1 < argc) {
@@ -49,7 +52,7 @@ int main(int argc, char** argv) {
       mismatch = true;
     } else {
       std::printf("usage: fsrl-validate [--model FILE] [--plugin FILE] [--memory-limit BYTES] "
-                  "[--verdict-fd FD --token TOKEN] [--allow-kernel-mismatch]\n");
+                  "[--verdict-fd FD --token TOKEN] [--max-decision-cost N] [--allow-kernel-mismatch]\n");
       return 2;
     }
   }
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
       fsrl::Model m = fsrl::read_model_file(model);
       fsrl::Policy::Options options;
       options.allow_kernel_mismatch = mismatch;
+      options.max_decision_cost = max_cost;
       try {
         fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::load(plugin), options);
       } catch (const fsrl::Error& e) {

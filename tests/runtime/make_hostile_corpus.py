@@ -168,6 +168,13 @@ def main():
          r"the model expects 1000000")
     case("huge_weight", set_weight(0, 0, 0, 3e38),
          r"/agents/0/weights\[0\]: value 3\.00000\d*e\+38 exceeds the limit of 1e\+15")
+    # --- resource bombs: sizes the file does not hold, derived values that overflow
+    def no_storage(f, _):
+        del f["agents/0"]["weights"]
+        f["agents/0"].create_dataset("weights", shape=(4290, 16), dtype="<f4")  # never written
+    case("weights_no_storage", no_storage, r"/agents/0/weights: has no stored values")
+    case("range_overflow", lambda f, _: (f["state/min"].__setitem__(0, -1e308), f["state/max"].__setitem__(0, 1e308)),
+         r"/state/max\[0\]: the range -1e\+308 \.\. 1e\+308 over 15 cores has no finite, positive spacing")
     # --- untrusted text: every reader must see the same strings, and no log line or JSON breaks
     case("unit_not_utf8", lambda f, _: replace(f["state"], "unit", fixed([b"mm\xff", b"deg", b"deg", b""])),
          r"/state/unit\[0\]: not clean text: byte 2 is not valid UTF-8")

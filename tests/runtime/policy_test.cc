@@ -64,6 +64,20 @@ TEST(PolicyTest, AnUnusedHugeWeightDoesNotWidenTheGoldenCheck) {
               testing::ThrowsMessage<Error>(HasSubstr("the model expects")));
 }
 
+// A model whose decisions cost more than the budget (active features x actions) is refused
+// before its weights are copied: the full-support Gaussian activates all 2,145 features of a
+// phase (the discrete phaseType picks one half of the 4,290).
+TEST(PolicyTest, ADecisionOverTheCostBudgetIsRefused) {
+  Policy::Options small;
+  small.max_decision_cost = 100000;
+  EXPECT_THAT([&] { Policy::create(test::valid_model("gaussian"), test::build_plugin("gaussian"), small); },
+              testing::ThrowsMessage<Error>(HasSubstr(
+                  "a decision would cost 102960 multiply-adds (2145 active features with kernel "
+                  "'gaussian' x 48 actions), more than the budget of 100000")));
+  EXPECT_NO_THROW(Policy::create(test::valid_model("epanechnikov"), test::build_plugin("epanechnikov"), small));
+  EXPECT_NO_THROW(Policy::create(test::valid_model("gaussian"), test::build_plugin("gaussian")));
+}
+
 TEST(PolicyTest, APluginThatComputesDifferentlyIsCaughtByTheGoldenExamples) {
   // The "good" test plugin is a triangular kernel under another name: relabel the model's kernel
   // so the names match, and the golden values (made with epanechnikov) expose the difference.

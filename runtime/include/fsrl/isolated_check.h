@@ -17,6 +17,8 @@ namespace fsrl {
 struct IsolationLimits {
   std::chrono::milliseconds timeout{10000};         ///< wall clock for the whole check
   std::size_t memory_bytes = std::size_t{4} << 30;  ///< address-space cap of the child
+  /// The decision cost budget the child binds with (Policy::Options::max_decision_cost).
+  std::size_t max_decision_cost = std::size_t{1} << 25;
 };
 
 struct CheckResult {

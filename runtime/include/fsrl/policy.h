@@ -35,6 +35,12 @@ class Policy {
     /// Each golden Q-value must match within tolerance * (the sum of |w * phi| over the active
     /// features that enter it): a bound of its own, which no other weight widens.
     double golden_tolerance = 1e-5;
+    /// The cost budget of one decision: active features (the window the plugin's support
+    /// gives) x actions, in multiply-adds. The paper's D-RL layout with a finite kernel costs
+    /// 27 x 48 = 1,296, its C-RL layout (4,080 joint actions) with the full Gaussian
+    /// 2,145 x 4,080 = 8.75 million; a model over the budget is
+    /// refused before its weights are copied (raise it for deliberate dense baselines).
+    std::size_t max_decision_cost = std::size_t{1} << 25;
   };
 
   /// Validates `model`, binds it to `plugin` and, by default, proves with the golden examples
@@ -67,7 +73,7 @@ class Policy {
   const float* fused_weights() const { return fused_.get(); }
 
  private:
-  Policy(Model model, std::shared_ptr<const BasisPlugin> plugin);
+  Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost);
   void verify_golden(double tolerance) const;
 
   struct AlignedFree {
