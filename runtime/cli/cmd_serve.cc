@@ -17,6 +17,8 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "commands.h"
 #include "fsrl/deploy.h"
@@ -101,22 +103,38 @@ class Server {
     if (!args_.models_dir.empty() && models_wd < 0) log_->error("cannot watch {}", shown(args_.models_dir));
     if (!args_.plugins_dir.empty() && plugins_wd < 0) log_->error("cannot watch {}", shown(args_.plugins_dir));
     alignas(inotify_event) char buf[16 * 1024];
+    auto stopping = [&] {
+      pollfd p{stop_fd, POLLIN, 0};
+      return ::poll(&p, 1, 0) > 0;
+    };
     for (;;) {
       pollfd fds[2] = {{fd, POLLIN, 0}, {stop_fd, POLLIN, 0}};
       if (::poll(fds, 2, -1) < 0) continue;
       if (fds[1].revents != 0) break;
-      const ssize_t n = ::read(fd, buf, sizeof buf);
-      for (ssize_t off = 0; off < n;) {
-        const auto* ev = reinterpret_cast<const inotify_event*>(buf + off);
-        off += static_cast<ssize_t>(sizeof(inotify_event) + ev->len);
-        if (ev->len == 0) continue;
-        const std::string name = ev->name;
-        if (name.empty() || name[0] == '.') continue;  // temporaries of atomic writes
+      // Everything queued, coalesced: a name that changed many times while a check ran is
+      // handled once, for what it holds now (it is staged then), in the order of its last event.
+      std::vector<std::pair<int, std::string>> pending;
+      for (;;) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n <= 0) break;  // EAGAIN: drained
+        for (ssize_t off = 0; off < n;) {
+          const auto* ev = reinterpret_cast<const inotify_event*>(buf + off);
+          off += static_cast<ssize_t>(sizeof(inotify_event) + ev->len);
+          if (ev->mask & IN_Q_OVERFLOW) log_->warn("the folders changed faster than inotify could queue; some drops may be missed");
+          if (ev->len == 0) continue;
+          const std::string name = ev->name;
+          if (name.empty() || name[0] == '.') continue;  // temporaries of atomic writes
+          std::erase(pending, std::pair<int, std::string>(ev->wd, name));
+          pending.emplace_back(ev->wd, name);
+        }
+      }
+      for (const auto& [wd, name] : pending) {
+        if (stopping()) break;
         // The last resort: nothing a file does may end the watcher, and with it the deploys.
         try {
-          if (ev->wd == models_wd && fs::path(name).extension() == ".h5") {
+          if (wd == models_wd && fs::path(name).extension() == ".h5") {
             deploy_model((fs::path(args_.models_dir) / name).string());
-          } else if (ev->wd == plugins_wd && is_plugin_file(name)) {
+          } else if (wd == plugins_wd && is_plugin_file(name)) {
             deploy_plugin((fs::path(args_.plugins_dir) / name).string(), kernel_of_plugin_file(name));
           }
         } catch (const std::exception& e) {

@@ -88,6 +88,18 @@ TEST(DeployRaceTest, OnlyValidatedBytesAreEverServed) {
     if (rounds % 20 == 0) serve.write_line("[400,10,-20,1]");
     ++rounds;
   }
+  // After the storm, deploying still works: the good plugin, then model b, put in place.
+  auto put = [&](const std::string& from, const fs::path& folder, const std::string& name) {
+    fs::copy_file(from, folder / ".final");
+    fs::rename(folder / ".final", folder / name);
+  };
+  put(plugin_sources[0], plugins, "libfsrl_basis_cosine.so");
+  put(dir.file("b.h5"), models, "final.h5");
+  const std::string logged = test::wait_for_file(log, [](const std::string& c) {
+    return c.find("deployed model") != std::string::npos && c.find("final.h5 (kernel") != std::string::npos;
+  }, 60000);
+  EXPECT_THAT(logged, HasSubstr("final.h5 (kernel 'cosine'"));
+  serve.write_line("[400,10,-20,1]");
   serve.write_line(":status");
   serve.close_stdin();
   EXPECT_EQ(serve.wait(), 0) << test::read_file(log);
@@ -108,10 +120,12 @@ TEST(DeployRaceTest, OnlyValidatedBytesAreEverServed) {
         << "a decision no validated pair gives: " << l;
   }
   EXPECT_EQ(status_lines, 1);
-  EXPECT_EQ(decisions, (rounds + 19) / 20);
-  const std::string logged = test::read_file(log);
-  EXPECT_THAT(logged, HasSubstr("deployed model"));
-  EXPECT_THAT(logged, HasSubstr("refused"));
+  EXPECT_EQ(decisions, (rounds + 19) / 20 + 1);
+  const std::string output = test::read_file(out);
+  const auto last = output.rfind("{\"action_index\"");
+  ASSERT_NE(last, std::string::npos);
+  EXPECT_THAT(output.substr(last), HasSubstr(answer_b));  // the final model decides
+  EXPECT_THAT(test::read_file(log), HasSubstr("refused"));
   EXPECT_GT(rounds, 1000);
 }
 
