@@ -12,7 +12,8 @@
 /// limit is hit, every protected call re-raises it until the host's call returns); a memory cap
 /// for the whole state (a custom allocator). A watchdog thread per sandbox watches every call:
 /// past the wall-clock limit it makes the very next VM instruction stop the call (a count hook
-/// of 1), so a call overruns its limit by at most one instruction or one C function. C functions
+/// of 1), so a call overruns its limit by at most the watchdog's 10 ms period plus one
+/// instruction or one C function. C functions
 /// that loop on sizes the script controls are bounded up front (string.rep, the table library:
 /// lengths over memory_bytes / 16, more elements than the cap could hold, are refused). A call
 /// still running kWatchdogGraceSeconds past its limit (a C function that cannot be interrupted,
