@@ -158,8 +158,12 @@ TEST_F(SandboxTest, RunawayCoroutinesAreStopped) {
   EXPECT_THAT(run("local co = coroutine.create(function() while true do end end)\n"
                   "local ok = coroutine.resume(co) assert(false, 'resumed past the limit')"),
               HasSubstr("instruction budget"));
-  // Many coroutines each running a little: the budget is the script's, not each thread's.
-  EXPECT_THAT(run("while true do coroutine.resume(coroutine.create(function() for i = 1, 100 do end end)) end"),
+  // Many coroutines each running a little: the budget is the script's, not each thread's (a
+  // generous wall clock, so that the budget is what stops it even in a slow sanitizer build).
+  SandboxLimits slow_clock = small_limits();
+  slow_clock.seconds = 120;
+  EXPECT_THAT(run("while true do coroutine.resume(coroutine.create(function() for i = 1, 100 do end end)) end",
+                  slow_clock),
               HasSubstr("instruction budget"));
 }
 
