@@ -103,7 +103,7 @@ struct Sandbox::State {
 
   // Every kWatchEveryNs: a call past its deadline gets a count hook of 1 (the next instruction
   // stops it); one still running kWatchdogGraceSeconds later ends the process. A stop request
-  // interrupts the running call after kStopSeconds and ends the process after 0.9 s.
+  // interrupts the running call after kStopSeconds and ends the process after kStopExitSeconds.
   // The hook of 1 on the main thread and on the coroutine running now (kept alive by its
   // resumer's stack while `running` names it; mutex held).
   void interrupt_now() {
@@ -134,7 +134,7 @@ struct Sandbox::State {
       }
       if (now > deadline) interrupt_now();
       const bool same_call = in_call.load() && call_seq.load() == seq;
-      if (stopping && same_call && now - std::max(stop_since, seen_since) > to_ns(0.9)) {
+      if (stopping && same_call && now - std::max(stop_since, seen_since) > to_ns(kStopExitSeconds)) {
         exit_stuck(kInterruptExitCode, " was running when a stop was requested");
       }
       if (same_call && now > deadline + to_ns(kWatchdogGraceSeconds)) {

@@ -21,7 +21,7 @@
 /// a message naming the script and the function (every file fsrl writes is written atomically,
 /// so the last checkpoint stays intact). When `stop` is set, a running call is interrupted
 /// within kStopSeconds (Interrupted), and the process exits with kInterruptExitCode if it is
-/// stuck in C 0.9 s after the stop.
+/// stuck in C kStopExitSeconds after the stop.
 ///
 /// Host functions a script can reach check their arguments (stack space, integer ranges, sizes)
 /// and read script data with raw accesses only; the host's own accesses to script-visible tables
@@ -69,8 +69,9 @@ inline constexpr int kWatchdogExitCode = 3;
 inline constexpr int kInterruptExitCode = 130;
 /// How long past its wall-clock limit a call may run before the watchdog ends the process.
 inline constexpr double kWatchdogGraceSeconds = 1.0;
-/// How long after a stop request a running call is interrupted.
+/// How long after a stop request a running call is interrupted, and a process stuck in C ends.
 inline constexpr double kStopSeconds = 0.25;
+inline constexpr double kStopExitSeconds = 0.7;
 /// Script files (scenarios and modules) larger than this are refused before reading.
 inline constexpr std::size_t kMaxScriptBytes = std::size_t{4} << 20;
 /// `print` output: bytes shown per call, and per episode before further output is dropped.
