@@ -5,12 +5,24 @@
 #include "fsrl/text.h"
 
 namespace fsrl {
+namespace {
+
+// The validator names the staged copies it checked; a message names the files as dropped.
+std::string as_dropped(std::string message, const StagedFile& file) {
+  const std::string copy = escape_text(file.copy_path()), original = escape_text(file.path());
+  for (std::size_t at = message.find(copy); at != std::string::npos; at = message.find(copy, at + original.size())) {
+    message.replace(at, copy.size(), original);
+  }
+  return message;
+}
+
+}  // namespace
 
 UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options) {
   UntrustedModel m;
   m.file = StagedFile::copy(model_path, kMaxModelFileBytes);
   const CheckResult r = check_isolated(m.file->copy_path(), "", false, options.limits);
-  if (!r.ok) throw Error(escape_text(model_path) + ": " + r.message);
+  if (!r.ok) throw Error(as_dropped(r.message, *m.file));
   m.model = read_model_file(m.file->copy_path());
   return m;
 }
@@ -23,10 +35,7 @@ std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
   const auto plugin = StagedFile::copy(plugin_file, BasisPlugin::kMaxFileBytes);
   const CheckResult both = check_isolated(model.file->copy_path(), plugin->copy_path(),
                                           options.allow_kernel_mismatch, options.limits);
-  if (!both.ok) {
-    throw Error(escape_text(model.file->path()) + " with basis plugin '" + escape_text(plugin_file) +
-                "': " + both.message);
-  }
+  if (!both.ok) throw Error(as_dropped(as_dropped(both.message, *model.file), *plugin));
   Policy::Options policy_options;
   policy_options.allow_kernel_mismatch = options.allow_kernel_mismatch;
   policy_options.max_decision_cost = options.limits.max_decision_cost;
