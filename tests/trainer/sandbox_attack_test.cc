@@ -364,9 +364,8 @@ TEST_F(AttackTest, StopInterruptsARunningCall) {
   EXPECT_LT(seconds_since(t0), 0.2 + kStopSeconds + 0.5);
 }
 
-// 7. Sizes from declarations are checked before anything is allocated from them.
-TEST_F(AttackTest, ModelSizeIsCheckedFromTheDeclarations) {
-  EXPECT_THAT(episode(R"(scenario { name = "big", environment = "inwalk_kick" }
+// A valid 160 x 160 x 160 x 2 grid for the kick's three agents: 393 million weights.
+const char* const kBigGrid = R"(scenario { name = "big", environment = "inwalk_kick" }
 state {
   continuous { name = "rho", min = 0, max = 1, cores = 160 },
   continuous { name = "gamma", min = 0, max = 1, cores = 160 },
@@ -374,11 +373,15 @@ state {
   discrete { name = "phaseType", values = 2 },
 }
 agents {
-  agent { name = "vx", min = 0, max = 1, count = 16 },
-  agent { name = "vy", min = 0, max = 1, count = 15 },
-  agent { name = "vtheta", min = 0, max = 1, count = 17 },
+  agent { name = "vx", unit = "mm/s", min = 0, max = 1, count = 16 },
+  agent { name = "vy", unit = "mm/s", min = 0, max = 1, count = 15 },
+  agent { name = "vtheta", unit = "deg/s", min = 0, max = 1, count = 17 },
 }
-)"),
+)";
+
+// 7. Sizes from declarations are checked before anything is allocated from them.
+TEST_F(AttackTest, ModelSizeIsCheckedFromTheDeclarations) {
+  EXPECT_THAT(episode(kBigGrid),
               HasSubstr("scenario.lua:8: agents: the model would have 8192000 features (state at line 2) x 48 "
                         "actions (the agents' actions together, agents at line 8) = 393216000 weights, more "
                         "than the limit of 268435456"));
@@ -400,19 +403,7 @@ TEST_F(AttackTest, OversizedModelFailsUnderAnAddressSpaceCap) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "AddressSanitizer reserves terabytes of shadow memory: no address-space cap";
 #endif
-  const std::string path = write(R"(scenario { name = "big", environment = "inwalk_kick" }
-state {
-  continuous { name = "rho", min = 0, max = 1, cores = 160 },
-  continuous { name = "gamma", min = 0, max = 1, cores = 160 },
-  continuous { name = "phi", min = 0, max = 1, cores = 160 },
-  discrete { name = "phaseType", values = 2 },
-}
-agents {
-  agent { name = "vx", unit = "mm/s", min = 0, max = 1, count = 16 },
-  agent { name = "vy", unit = "mm/s", min = 0, max = 1, count = 15 },
-  agent { name = "vtheta", unit = "deg/s", min = 0, max = 1, count = 17 },
-}
-)", "big.lua");
+  const std::string path = write(kBigGrid, "big.lua");
   const auto r = test::run_command("ulimit -v 2000000; " + std::string(FSRL_TRAIN_CLI) + " train " + path +
                                    " -o " + dir_.file("o") + " -q --no-plot 2>&1");
   EXPECT_EQ(r.exit_code, 3) << r.output;

@@ -387,8 +387,8 @@ lua_Integer loop_limit(const Sandbox::State& s) {
   return static_cast<lua_Integer>(s.memory_limit / 16);
 }
 
-// Elements from `first` to `last` minus one (so the whole integer range fits), or -1 as
-// "none"; unsigned, without overflow.
+// The elements from `first` to `last`: none, or their number minus one (so that the whole
+// integer range fits), in unsigned arithmetic without overflow.
 struct Span {
   bool empty = true;
   lua_Unsigned minus_one = 0;
@@ -933,11 +933,7 @@ void Sandbox::call(const char* what, int nargs, int nresults) {
   s.start_call();
   lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
   const int status = note_memory(L, lua_pcall(L, nargs, nresults, func));
-  s.end_call();
-  {
-    std::lock_guard<std::mutex> lock(s.mutex);
-    s.running = nullptr;
-  }
+  s.end_call();  // `running` is back to nullptr: every resume restores it, lua_resume never raises
   s.host = host;
   lua_sethook(L, limits_hook, LUA_MASKCOUNT, kHookEvery);
   s.c_depth.store(0);
