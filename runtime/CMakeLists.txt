@@ -1,10 +1,15 @@
-# The deployable runtime: links only HDF5 and libdl (Eigen is header-only and private).
+# The deployable runtime: links only HDF5, libsodium (signatures) and libdl (Eigen is header-only
+# and private).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+find_package(Threads REQUIRED)
 add_library(fsrl_runtime SHARED
   src/basis_plugin.cc
   src/c_api.cc
   src/feature_map.cc
   src/h5.cc
   src/deploy.cc
+  src/deployer.cc
   src/isolated_check.cc
   src/library_folder.cc
   src/model.cc
@@ -12,6 +17,7 @@ add_library(fsrl_runtime SHARED
   src/model_file.cc
   src/policy.cc
   src/policy_slot.cc
+  src/signature.cc
   src/staged_file.cc
   src/text.cc)
 add_library(fsrl::runtime ALIAS fsrl_runtime)
@@ -19,7 +25,8 @@ target_include_directories(fsrl_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(fsrl_runtime SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS} fsrl_warnings)
+target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::SODIUM ${CMAKE_DL_LIBS}
+                      Threads::Threads fsrl_warnings)
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)

@@ -43,6 +43,8 @@ add_executable(fsrl_runtime_tests
   runtime/model_file_test.cc
   runtime/policy_test.cc
   runtime/serve_test.cc
+  runtime/deployer_test.cc
+  runtime/signature_test.cc
   runtime/hostile_input_test.cc
   runtime/state_line_fuzz_test.cc
   runtime/text_test.cc)

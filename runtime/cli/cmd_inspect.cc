@@ -109,8 +109,7 @@ void add_inspect(CLI::App& app, int& exit_code) {
   add_isolation_options(cmd, *isolation);
   cmd->callback([=, &exit_code] {
     try {
-      DeployOptions options;
-      options.limits.timeout = std::chrono::milliseconds(isolation->timeout_ms);
+      const DeployOptions options = deploy_options(*isolation, false);
       const auto j = to_json(isolation->in_process ? read_model_file(*model) : stage_model(*model, options).model);
       if (*json) {
         std::printf("%s\n", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "fsrl/basis_plugin.h"
+#include "fsrl/deploy.h"
 #include "fsrl/model.h"
 #include "fsrl/policy.h"
 
@@ -27,6 +28,7 @@ void add_check(CLI::App& app, int& exit_code);
 void add_decide(CLI::App& app, int& exit_code);
 void add_make_model(CLI::App& app, int& exit_code);
 void add_serve(CLI::App& app, int& exit_code);
+void add_signing(CLI::App& app, int& exit_code);  // keygen, sign, verify
 
 // --plugin: a plugin file (contains '/') or a kernel name; empty: the model's kernel.
 std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model);
@@ -36,15 +38,17 @@ std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, con
 // crashes or hangs is a message, not a signal; `in_process` (--in-process, for debugging) reads
 // the files here directly. @throws Error
 struct Isolation {
-  bool in_process = false;  // --in-process
-  int timeout_ms = 10000;   // --check-timeout-ms
+  bool in_process = false;   // --in-process
+  int timeout_ms = 10000;    // --check-timeout-ms
+  std::string trusted_keys;  // --trusted-keys: a folder of public keys; empty: no signatures
 };
+// The options of the isolated path. @throws Error if the trusted keys cannot be read, or are
+// combined with --in-process (signatures are checked on the staged copies of that path).
+DeployOptions deploy_options(const Isolation& isolation, bool allow_kernel_mismatch);
 std::shared_ptr<const Policy> load_policy(const std::string& model_path,
                                           const std::string& plugin_option,
                                           bool allow_kernel_mismatch, const Isolation& isolation);
-// Adds --in-process and --check-timeout-ms to `cmd`.
+// Adds --in-process, --check-timeout-ms and --trusted-keys to `cmd`.
 void add_isolation_options(CLI::App* cmd, Isolation& isolation);
-
-
 
 }  // namespace fsrl::cli

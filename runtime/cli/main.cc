@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   fsrl::cli::add_decide(app, exit_code);
   fsrl::cli::add_make_model(app, exit_code);
   fsrl::cli::add_serve(app, exit_code);
+  fsrl::cli::add_signing(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,9 +6,11 @@
 #include <cstring>
 #include <filesystem>
 
+#include "fsrl/deployer.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
+#include "fsrl/signature.h"
 
 struct fsrl_policy {
   std::shared_ptr<const fsrl::Policy> policy;
@@ -16,6 +18,15 @@ struct fsrl_policy {
 
 struct fsrl_workspace {
   fsrl::Workspace workspace;
+};
+
+struct fsrl_deployer {
+  std::unique_ptr<fsrl::Deployer> deployer;
+};
+
+struct fsrl_reader {
+  fsrl::PolicySlot::Reader reader;
+  fsrl_deployer* owner;
 };
 
 namespace {
@@ -49,6 +60,24 @@ fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* 
     set_error(error, error_size, e.what());
   } catch (...) {
     set_error(error, error_size, "fsrl_policy_load: unknown error");
+  }
+  return nullptr;
+}
+
+fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted_keys_dir,
+                                     char* error, size_t error_size) {
+  set_error(error, error_size, "");
+  if (model_path == nullptr || trusted_keys_dir == nullptr) {
+    set_error(error, error_size, "fsrl_policy_load_signed: model_path or trusted_keys_dir is NULL");
+    return nullptr;
+  }
+  try {
+    const auto keys = fsrl::TrustedKeys::load_folder(trusted_keys_dir);
+    return new fsrl_policy{fsrl::Policy::load(model_path, *keys)};
+  } catch (const std::exception& e) {
+    set_error(error, error_size, e.what());
+  } catch (...) {
+    set_error(error, error_size, "fsrl_policy_load_signed: unknown error");
   }
   return nullptr;
 }
@@ -111,8 +140,130 @@ const float* fsrl_workspace_q_values(const fsrl_workspace* w, const fsrl_policy*
   return q.data();
 }
 
+void fsrl_deployer_options_init(fsrl_deployer_options* o) {
+  if (o == nullptr) return;
+  const fsrl::DeployerOptions defaults;
+  *o = fsrl_deployer_options{};
+  o->struct_size = sizeof(fsrl_deployer_options);
+  o->check_timeout_ms = static_cast<int>(defaults.deploy.limits.timeout.count());
+  o->max_decision_cost = defaults.deploy.limits.max_decision_cost;
+  o->max_readers = defaults.max_readers;
+}
+
+fsrl_deployer* fsrl_deployer_create(const char* model_path, const fsrl_deployer_options* o,
+                                    char* error, size_t error_size) {
+  set_error(error, error_size, "");
+  if (model_path == nullptr || o == nullptr) {
+    set_error(error, error_size, "fsrl_deployer_create: model_path or options is NULL");
+    return nullptr;
+  }
+  if (o->struct_size != sizeof(fsrl_deployer_options)) {
+    set_error(error, error_size,
+              "fsrl_deployer_create: options.struct_size is not sizeof(fsrl_deployer_options) "
+              "(call fsrl_deployer_options_init, and build against this runtime's fsrl.h)");
+    return nullptr;
+  }
+  if (o->check_timeout_ms <= 0 || o->max_readers == 0) {
+    set_error(error, error_size, "fsrl_deployer_create: check_timeout_ms and max_readers must be positive");
+    return nullptr;
+  }
+  try {
+    fsrl::DeployerOptions options;
+    options.models_dir = o->models_dir ? o->models_dir : "";
+    options.plugins_dir = o->plugins_dir ? o->plugins_dir : "";
+    options.deploy.allow_kernel_mismatch = o->allow_kernel_mismatch != 0;
+    options.deploy.limits.timeout = std::chrono::milliseconds(o->check_timeout_ms);
+    options.deploy.limits.max_decision_cost = o->max_decision_cost;
+    options.max_readers = o->max_readers;
+    if (o->trusted_keys_dir) options.deploy.trusted_keys = fsrl::TrustedKeys::load_folder(o->trusted_keys_dir);
+    if (o->log) {
+      options.log = [log = o->log, user = o->log_user](fsrl::LogLevel level, const std::string& line) {
+        log(user, static_cast<int>(level), line.c_str());
+      };
+    }
+    return new fsrl_deployer{std::make_unique<fsrl::Deployer>(model_path, std::move(options))};
+  } catch (const std::exception& e) {
+    set_error(error, error_size, e.what());
+  } catch (...) {
+    set_error(error, error_size, "fsrl_deployer_create: unknown error");
+  }
+  return nullptr;
+}
+
+void fsrl_deployer_free(fsrl_deployer* deployer) { delete deployer; }
+
+fsrl_reader* fsrl_deployer_reader(fsrl_deployer* d, char* error, size_t error_size) {
+  set_error(error, error_size, "");
+  if (d == nullptr) {
+    set_error(error, error_size, "fsrl_deployer_reader: deployer is NULL");
+    return nullptr;
+  }
+  try {
+    return new fsrl_reader{d->deployer->slot().reader(), d};
+  } catch (const std::exception& e) {
+    set_error(error, error_size, e.what());
+  } catch (...) {
+    set_error(error, error_size, "fsrl_deployer_reader: unknown error");
+  }
+  return nullptr;
+}
+
+void fsrl_reader_free(fsrl_reader* reader) { delete reader; }
+
+int fsrl_deployer_decide(fsrl_deployer* d, fsrl_reader* r, const double* state, size_t state_size,
+                         int32_t* actions, size_t num_agents, uint64_t* version) {
+  if (!d || !r || r->owner != d || !state || !actions) return FSRL_INVALID_ARGUMENT;
+  int result = FSRL_OK;
+  const fsrl::DecideStatus st = d->deployer->slot().decide(
+      r->reader, {state, state_size},
+      [&](const fsrl::Policy& p, const fsrl::Workspace& ws, std::uint64_t v) {
+        if (p.num_agents() != num_agents) {
+          result = FSRL_WRONG_AGENT_COUNT;
+          return;
+        }
+        for (size_t k = 0; k < num_agents; ++k) actions[k] = ws.actions()[k];
+        if (version) *version = v;
+      });
+  return st != fsrl::DecideStatus::kOk ? static_cast<int>(st) : result;
+}
+
+int fsrl_deployer_deploy(fsrl_deployer* d, const char* path, char* error, size_t error_size) {
+  set_error(error, error_size, "");
+  if (d == nullptr || path == nullptr) {
+    set_error(error, error_size, "fsrl_deployer_deploy: deployer or path is NULL");
+    return FSRL_INVALID_ARGUMENT;
+  }
+  try {
+    const std::string p = path;
+    const bool plugin = fsrl::is_plugin_file_name(std::filesystem::path(p).filename().string());
+    std::string why;
+    const bool ok = plugin ? d->deployer->deploy_plugin(p, &why) : d->deployer->deploy_model(p, &why);
+    if (!ok) set_error(error, error_size, why.c_str());
+    return ok ? 1 : 0;
+  } catch (const std::exception& e) {
+    set_error(error, error_size, e.what());
+  } catch (...) {
+    set_error(error, error_size, "fsrl_deployer_deploy: unknown error");
+  }
+  return 0;
+}
+
+void fsrl_deployer_status(const fsrl_deployer* d, fsrl_deployment_status* status, char* last_refusal,
+                          size_t last_refusal_size) {
+  set_error(last_refusal, last_refusal_size, "");
+  if (d == nullptr) return;
+  try {
+    const fsrl::DeploymentStatus s = d->deployer->status();
+    if (status) *status = fsrl_deployment_status{s.version, s.accepted, s.refused};
+    set_error(last_refusal, last_refusal_size, s.last_refusal.c_str());
+  } catch (...) {
+    set_error(last_refusal, last_refusal_size, "fsrl_deployer_status: out of memory");
+  }
+}
+
 const char* fsrl_status_string(int status) {
   if (status == FSRL_INVALID_ARGUMENT) return "invalid argument (NULL pointer or wrong count)";
+  if (status == FSRL_WRONG_AGENT_COUNT) return "the served model has another number of agents";
   if (status < 0 || status > static_cast<int>(fsrl::DecideStatus::kPluginFailed)) {
     return "unknown status";
   }

@@ -21,6 +21,7 @@ std::string as_dropped(std::string message, const StagedFile& file) {
 UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options) {
   UntrustedModel m;
   m.file = StagedFile::copy(model_path, kMaxModelFileBytes);
+  if (options.trusted_keys) options.trusted_keys->verify_beside(*m.file);
   const CheckResult r = check_isolated(m.file->copy_path(), "", false, options.limits);
   if (!r.ok) throw Error(as_dropped(r.message, *m.file));
   m.model = read_model_file(m.file->copy_path());
@@ -33,6 +34,7 @@ std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
   const std::string plugin_file =
       plugin_path.empty() ? BasisPlugin::locate(model.model.basis.kernel) : plugin_path;
   const auto plugin = StagedFile::copy(plugin_file, BasisPlugin::kMaxFileBytes);
+  if (options.trusted_keys) options.trusted_keys->verify_beside(*plugin);
   const CheckResult both = check_isolated(model.file->copy_path(), plugin->copy_path(),
                                           options.allow_kernel_mismatch, options.limits);
   if (!both.ok) throw Error(as_dropped(as_dropped(both.message, *model.file), *plugin));

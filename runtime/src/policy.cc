@@ -8,6 +8,8 @@
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/signature.h"
+#include "fsrl/staged_file.h"
 #include "format.h"
 #include "fsrl/text.h"
 
@@ -68,6 +70,20 @@ std::shared_ptr<const Policy> Policy::load(const std::string& model_path) {
     return create(std::move(model), std::move(plugin));
   } catch (const Error& e) {
     throw Error(model_path + ": " + e.what());
+  }
+}
+
+std::shared_ptr<const Policy> Policy::load(const std::string& model_path, const TrustedKeys& trusted) {
+  const auto model_file = StagedFile::copy(model_path, kMaxModelFileBytes);
+  trusted.verify_beside(*model_file);
+  Model model = read_model_file(model_file->copy_path());
+  const auto plugin_file = StagedFile::copy(BasisPlugin::locate(model.basis.kernel), BasisPlugin::kMaxFileBytes);
+  trusted.verify_beside(*plugin_file);
+  auto plugin = BasisPlugin::load_staged(*plugin_file);
+  try {
+    return create(std::move(model), std::move(plugin));
+  } catch (const Error& e) {
+    throw Error(escape_text(model_path) + ": " + e.what());
   }
 }
 

@@ -91,4 +91,9 @@ std::string escape_text(std::string_view s, std::size_t max_bytes) {
   return out;
 }
 
+std::string shown_text(std::string_view s, std::size_t max_bytes) {
+  if (s.size() <= max_bytes && text_problem(s).empty()) return std::string(s);
+  return escape_text(s, max_bytes);
+}
+
 }  // namespace fsrl

@@ -43,5 +43,12 @@ TEST(TextTest, EscapeMakesOnePrintableLine) {
   EXPECT_EQ(escape_text("\xc3\xa9", 1), "\\xc3... (1 more bytes)");  // no half character
 }
 
+TEST(TextTest, ShownTextEscapesOnlyWhatIsNotCleanAlready) {
+  EXPECT_EQ(shown_text("'a\\nb.h5': refused"), "'a\\nb.h5': refused");  // escaped once, kept
+  EXPECT_EQ(shown_text("a\nb"), "a\\nb");
+  EXPECT_EQ(shown_text("bad\xff"), "bad\\xff");
+  EXPECT_EQ(shown_text(std::string(20, 'x'), 8), "xxxxxxxx... (12 more bytes)");
+}
+
 }  // namespace
 }  // namespace fsrl

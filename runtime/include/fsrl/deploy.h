@@ -17,7 +17,9 @@
 #include <string>
 
 #include "fsrl/isolated_check.h"
+#include "fsrl/model_file.h"
 #include "fsrl/policy.h"
+#include "fsrl/signature.h"
 #include "fsrl/staged_file.h"
 
 namespace fsrl {
@@ -26,10 +28,11 @@ struct DeployOptions {
   /// Accept a plugin whose kernel differs from the one the model was trained with.
   bool allow_kernel_mismatch = false;
   IsolationLimits limits;
+  /// If set, every model and plugin needs a valid signature beside it (`FILE.sig`) from one of
+  /// these keys, checked on the staged copy before anything parses or loads it (signature.h).
+  /// Installed plugins too.
+  std::shared_ptr<const TrustedKeys> trusted_keys;
 };
-
-/// Largest model file accepted for deployment.
-inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{2} << 30;
 
 /// A model checked in the validator child and read here from the same staged copy, which it
 /// keeps (a plugin dropped later is checked against these bytes, not the model's path).
@@ -38,11 +41,13 @@ struct UntrustedModel {
   Model model;
 };
 
-/// Stages `model_path`, checks it alone in the child, reads the copy.
+/// Stages `model_path`, verifies its signature (with trusted keys), checks it alone in the
+/// child, reads the copy.
 /// @throws Error with the reason (the validator's message, a crash, a timeout).
 UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options = {});
 
-/// Binds a staged model to a plugin: `plugin_path` is staged and checked in the child with the
+/// Binds a staged model to a plugin: `plugin_path` is staged, its signature verified (with
+/// trusted keys), and checked in the child with the
 /// model's copy (golden examples recomputed there), then loaded from its copy; empty: the
 /// installed plugin of the model's kernel (found on the plugin path; installed plugins are
 /// trusted, but checked all the same). @throws Error with the reason.

@@ -6,11 +6,15 @@
 /// internally. Neither is real-time safe (they allocate and do I/O): never call them on a
 /// decision path.
 
+#include <cstdint>
 #include <string>
 
 #include "fsrl/model.h"
 
 namespace fsrl {
+
+/// Largest model file accepted for deployment (deploy.h) and signed loading.
+inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{2} << 30;
 
 /// Reads and fully validates a model file. Every object, attribute, type, shape and value is
 /// checked; unknown objects, links other than hard links, external storage, virtual datasets,

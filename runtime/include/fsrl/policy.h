@@ -23,6 +23,7 @@
 namespace fsrl {
 
 class Workspace;
+class TrustedKeys;
 
 class Policy {
  public:
@@ -56,6 +57,12 @@ class Policy {
   /// Reads `model_path` and finds the plugin of the model's kernel on the plugin path.
   /// @throws Error
   static std::shared_ptr<const Policy> load(const std::string& model_path);
+  /// As load(), but the model and the plugin each need a valid signature beside them
+  /// (`FILE.sig`) from one of `trusted` (fsrl/signature.h). Each file is staged once and its
+  /// private copy verified before it is parsed or loaded, so the bytes that run are the bytes
+  /// that were signed. In this process: for untrusted files use deploy.h, which also isolates.
+  /// @throws Error naming the file and what is wrong with its signature.
+  static std::shared_ptr<const Policy> load(const std::string& model_path, const TrustedKeys& trusted);
 
   const Model& model() const { return model_; }
   const FeatureMap& features() const { return features_; }

@@ -26,4 +26,9 @@ std::string text_problem(std::string_view s);
 /// `max_bytes` bytes of `s` are shown, followed by "... (N more bytes)".
 std::string escape_text(std::string_view s, std::size_t max_bytes = 256);
 
+/// `s` unchanged if it is clean text of at most `max_bytes` bytes, else escape_text(s, max_bytes):
+/// for messages that may already be clean (built from escaped parts), so that they are not
+/// escaped twice, while anything else is.
+std::string shown_text(std::string_view s, std::size_t max_bytes = 1024);
+
 }  // namespace fsrl

@@ -1,0 +1,339 @@
+// The deployer as a library component (fsrl/deployer.h, and fsrl_deployer_* in fsrl.h): what
+// `serve` guarantees, for robot code that embeds the runtime. Drops are deployed while a thread
+// decides; bad drops are refused, counted and logged as one clean line; with trusted keys only
+// signed files deploy, and a signature arriving after its file deploys it.
+#include "fsrl/deployer.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "fsrl/error.h"
+#include "fsrl/fsrl.h"
+#include "fsrl/model_file.h"
+#include "fsrl/signature.h"
+#include "test_util.h"
+
+namespace fsrl {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+namespace fs = std::filesystem;
+
+std::string built_plugin(const std::string& kernel) {
+  return std::string(FSRL_BUILD_PLUGIN_DIR) + "/" + BasisPlugin::file_name(kernel);
+}
+
+// Moves a file into a folder atomically, as a deployment should.
+void drop(const std::string& from, const fs::path& folder, const std::string& name) {
+  fs::copy_file(from, folder / ("." + name + ".part"), fs::copy_options::overwrite_existing);
+  fs::rename(folder / ("." + name + ".part"), folder / name);
+}
+
+// Polls until `pred(status)` holds (at most 30 s).
+template <typename Pred>
+DeploymentStatus wait_status(const Deployer& d, Pred&& pred) {
+  DeploymentStatus s = d.status();
+  for (int i = 0; i < 600 && !pred(s); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    s = d.status();
+  }
+  return s;
+}
+
+// Collects log lines (called from the watcher thread).
+struct Log {
+  std::mutex mutex;
+  std::vector<std::string> lines;
+  std::function<void(LogLevel, const std::string&)> sink() {
+    return [this](LogLevel, const std::string& line) {
+      std::lock_guard<std::mutex> lock(mutex);
+      lines.push_back(line);
+    };
+  }
+  std::string all() {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::string s;
+    for (const auto& l : lines) s += l + "\n";
+    return s;
+  }
+};
+
+TEST(DeployerTest, DeploysDropsWhileAThreadDecidesAndRefusesBadOnes) {
+  test::TempDir dir;
+  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
+  fs::create_directories(models);
+  fs::create_directories(plugins);
+  const Model a = test::valid_model("cosine", 1), b = test::valid_model("cosine", 2);
+  write_model_file(dir.file("a.h5"), a);
+  write_model_file(dir.file("b.h5"), b);
+  std::ofstream(dir.file("bad.h5")) << "not an HDF5 file";
+  Log log;
+  DeployerOptions options;
+  options.models_dir = models.string();
+  options.plugins_dir = plugins.string();
+  options.log = log.sink();
+  Deployer deployer(dir.file("a.h5"), options);
+  EXPECT_EQ(deployer.status().version, 1u);
+  EXPECT_THAT(log.all(), HasSubstr("serving "));
+
+  // A deciding thread for the whole test: every decision succeeds, versions never go back.
+  std::atomic<bool> stop{false};
+  std::atomic<long> decisions{0}, failures{0}, went_back{0};
+  std::thread decider([&] {
+    auto reader = deployer.slot().reader();
+    const std::vector<double> state = {400, 10, -20, 1};
+    std::uint64_t last = 0;
+    while (!stop) {
+      const DecideStatus st = deployer.slot().decide(reader, state, [&](const Policy&, const Workspace&, std::uint64_t v) {
+        if (v < last) ++went_back;
+        last = v;
+      });
+      ++(st == DecideStatus::kOk ? decisions : failures);
+    }
+  });
+
+  drop(dir.file("bad.h5"), models, "bad.h5");
+  auto s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 1; });
+  EXPECT_EQ(s.refused, 1);
+  EXPECT_EQ(s.version, 1u);
+  EXPECT_THAT(s.last_refusal, HasSubstr("not a model file"));
+  EXPECT_THAT(s.last_refusal, HasSubstr("bad.h5"));
+  EXPECT_THAT(s.last_refusal, Not(HasSubstr(StagedFile::private_folder())));  // named as dropped
+
+  drop(dir.file("b.h5"), models, "b.h5");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 2; });
+  EXPECT_EQ(s.version, 2u);
+  EXPECT_EQ(s.model, (models / "b.h5").string());
+  EXPECT_EQ(s.accepted, 1);
+  {
+    auto reader = deployer.slot().reader();
+    std::vector<std::int32_t> got;
+    deployer.slot().decide(reader, std::vector<double>{400, 10, -20, 1},
+                           [&](const Policy&, const Workspace& ws, std::uint64_t) {
+                             got.assign(ws.actions().begin(), ws.actions().end());
+                           });
+    const auto pb = Policy::create(b, test::build_plugin("cosine"));
+    Workspace ws(*pb);
+    ASSERT_EQ(decide(*pb, std::vector<double>{400, 10, -20, 1}, ws), DecideStatus::kOk);
+    EXPECT_EQ(got, std::vector<std::int32_t>(ws.actions().begin(), ws.actions().end()));
+  }
+
+  // A crashing plugin under the model's kernel name: refused; the plugin of another kernel:
+  // refused without a mismatch allowed; then the real cosine plugin: version 3.
+  drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 2; });
+  EXPECT_THAT(s.last_refusal, HasSubstr("validator crashed with signal 11"));
+  drop(built_plugin("triangular"), plugins, "libfsrl_basis_triangular.so");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 3; });
+  EXPECT_THAT(s.last_refusal, HasSubstr("is not the deployed model's kernel 'cosine'"));
+  drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 3; });
+  EXPECT_EQ(s.version, 3u);
+  EXPECT_EQ(s.plugin, (plugins / "libfsrl_basis_cosine.so").string());
+  EXPECT_EQ(s.model, (models / "b.h5").string());  // the plugin rebound the model held
+
+  stop = true;
+  decider.join();
+  EXPECT_GT(decisions.load(), 0);
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(went_back.load(), 0);
+  const std::string lines = log.all();
+  EXPECT_THAT(lines, HasSubstr("refused model " + (models / "bad.h5").string()));
+  EXPECT_THAT(lines, HasSubstr("deployed plugin " + (plugins / "libfsrl_basis_cosine.so").string() +
+                               " (kernel 'cosine', version 3)"));
+}
+
+TEST(DeployerTest, DirectDeploysReportWhyAndHostileNamesStayOneLine) {
+  test::TempDir dir;
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  const std::string evil = dir.file("evil\n2026-01-01 [info] deployed\xff.h5");
+  std::ofstream(evil) << "junk";
+  Log log;
+  DeployerOptions options;
+  options.log = log.sink();
+  Deployer deployer(dir.file("a.h5"), options);
+  std::string why;
+  EXPECT_FALSE(deployer.deploy_model(evil, &why));
+  EXPECT_THAT(why, HasSubstr("evil\\n2026-01-01 [info] deployed\\xff.h5"));
+  EXPECT_FALSE(deployer.deploy_plugin(dir.file("a.h5"), &why));
+  EXPECT_THAT(why, HasSubstr("not a plugin file name"));
+  EXPECT_FALSE(deployer.deploy_model(dir.file("missing.h5"), &why));
+  EXPECT_THAT(why, HasSubstr("cannot open"));
+  const auto s = deployer.status();
+  EXPECT_EQ(s.refused, 3);
+  EXPECT_EQ(s.version, 1u);
+  for (const std::string& line : log.lines) EXPECT_EQ(line.find('\n'), std::string::npos) << line;
+  EXPECT_TRUE(deployer.deploy_model(dir.file("a.h5"), &why));
+  EXPECT_EQ(deployer.status().version, 2u);
+}
+
+TEST(DeployerTest, ALogCallbackThatThrowsChangesNothing) {
+  test::TempDir dir;
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  DeployerOptions options;
+  options.log = [](LogLevel, const std::string&) { throw std::runtime_error("logger broke"); };
+  Deployer deployer(dir.file("a.h5"), options);
+  EXPECT_FALSE(deployer.deploy_model(dir.file("missing.h5")));
+  EXPECT_TRUE(deployer.deploy_model(dir.file("a.h5")));
+  EXPECT_EQ(deployer.status().version, 2u);
+}
+
+TEST(DeployerTest, StartingFailsWithTheReason) {
+  test::TempDir dir;
+  EXPECT_THROW(
+      {
+        try {
+          Deployer d(dir.file("missing.h5"), {});
+        } catch (const Error& e) {
+          EXPECT_THAT(e.what(), HasSubstr("missing.h5"));
+          throw;
+        }
+      },
+      Error);
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  DeployerOptions options;
+  options.models_dir = dir.file("no-such-folder");
+  try {
+    Deployer d(dir.file("a.h5"), options);
+    ADD_FAILURE() << "an unwatchable folder was accepted";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("cannot watch"));
+    EXPECT_THAT(e.what(), HasSubstr("no-such-folder"));
+  }
+}
+
+// With trusted keys: an unsigned drop is refused, its signature arriving later deploys it.
+TEST(DeployerTest, WithTrustedKeysASignatureDeploysItsFile) {
+  test::TempDir dir;
+  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
+  fs::create_directories(models);
+  fs::create_directories(plugins);
+  fs::create_directories(dir.file("trusted"));
+  generate_key_pair(dir.file("lab"));
+  fs::copy_file(dir.file("lab.pub"), dir.file("trusted/lab.pub"));
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  write_model_file(dir.file("b.h5"), test::valid_model("cosine", 2));
+  drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
+  sign_file(dir.file("lab.key"), dir.file("a.h5"));
+  sign_file(dir.file("lab.key"), dir.file("b.h5"));
+  DeployerOptions options;
+  options.models_dir = models.string();
+  options.plugins_dir = plugins.string();
+  options.deploy.trusted_keys = TrustedKeys::load_folder(dir.file("trusted"));
+  try {
+    Deployer d(dir.file("a.h5"), options);
+    ADD_FAILURE() << "started with an unsigned plugin";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("libfsrl_basis_cosine.so': trusted keys are set"));
+  }
+  sign_file(dir.file("lab.key"), (plugins / "libfsrl_basis_cosine.so").string());
+  Deployer deployer(dir.file("a.h5"), options);
+  drop(dir.file("b.h5"), models, "b.h5");
+  auto s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 1; });
+  EXPECT_THAT(s.last_refusal, HasSubstr("b.h5.sig"));
+  EXPECT_EQ(s.version, 1u);
+  drop(dir.file("b.h5.sig"), models, "b.h5.sig");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 2; });
+  EXPECT_EQ(s.version, 2u);
+  EXPECT_EQ(s.model, (models / "b.h5").string());
+  // A signature for other bytes: the next drop under that name is refused.
+  drop(dir.file("a.h5"), models, "b.h5");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 2; });
+  EXPECT_THAT(s.last_refusal, HasSubstr("does not match its bytes"));
+  EXPECT_EQ(deployer.status().version, 2u);
+}
+
+TEST(DeployerCApiTest, ServesDeploysAndReportsThroughC) {
+  test::TempDir dir;
+  fs::create_directories(dir.file("models"));
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  write_model_file(dir.file("b.h5"), test::valid_model("cosine", 2));
+  fsrl_deployer_options o;
+  fsrl_deployer_options_init(&o);
+  EXPECT_EQ(o.max_readers, 4u);
+  EXPECT_EQ(o.check_timeout_ms, 10000);
+  char err[1024];
+  o.struct_size = sizeof o - 8;
+  EXPECT_EQ(fsrl_deployer_create(dir.file("a.h5").c_str(), &o, err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("struct_size"));
+  fsrl_deployer_options_init(&o);
+  EXPECT_EQ(fsrl_deployer_create(dir.file("missing.h5").c_str(), &o, err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("missing.h5"));
+  EXPECT_EQ(fsrl_deployer_create(nullptr, &o, err, sizeof err), nullptr);
+
+  static std::atomic<int> lines{0};
+  const std::string models = dir.file("models");
+  o.models_dir = models.c_str();
+  o.max_readers = 1;
+  o.log = [](void* user, int level, const char* line) {
+    EXPECT_EQ(user, &lines);
+    EXPECT_GE(level, FSRL_LOG_INFO);
+    EXPECT_NE(line, nullptr);
+    ++lines;
+  };
+  o.log_user = &lines;
+  fsrl_deployer* d = fsrl_deployer_create(dir.file("a.h5").c_str(), &o, err, sizeof err);
+  ASSERT_NE(d, nullptr) << err;
+  fsrl_reader* r = fsrl_deployer_reader(d, err, sizeof err);
+  ASSERT_NE(r, nullptr) << err;
+  EXPECT_EQ(fsrl_deployer_reader(d, err, sizeof err), nullptr);  // max_readers = 1
+  EXPECT_THAT(err, HasSubstr("reader"));
+
+  const double state[] = {400, 10, -20, 1};
+  int32_t actions[3];
+  std::uint64_t version = 0;
+  ASSERT_EQ(fsrl_deployer_decide(d, r, state, 4, actions, 3, &version), FSRL_OK);
+  EXPECT_EQ(version, 1u);
+  EXPECT_EQ(fsrl_deployer_decide(d, r, state, 4, actions, 2, &version), FSRL_WRONG_AGENT_COUNT);
+  EXPECT_EQ(fsrl_deployer_decide(d, r, state, 3, actions, 3, &version), FSRL_WRONG_STATE_SIZE);
+  const double nan_state[] = {std::nan(""), 10, -20, 1};
+  EXPECT_EQ(fsrl_deployer_decide(d, r, nan_state, 4, actions, 3, &version), FSRL_NON_FINITE_STATE);
+  EXPECT_EQ(fsrl_deployer_decide(d, nullptr, state, 4, actions, 3, &version), FSRL_INVALID_ARGUMENT);
+
+  EXPECT_EQ(fsrl_deployer_deploy(d, dir.file("missing.h5").c_str(), err, sizeof err), 0);
+  EXPECT_THAT(err, HasSubstr("missing.h5"));
+  EXPECT_EQ(fsrl_deployer_deploy(d, dir.file("b.h5").c_str(), err, sizeof err), 1) << err;
+  ASSERT_EQ(fsrl_deployer_decide(d, r, state, 4, actions, 3, &version), FSRL_OK);
+  EXPECT_EQ(version, 2u);
+  // A drop into the watched folder, seen through the C status.
+  fs::copy_file(dir.file("a.h5"), dir.file("models/.a.part"));
+  fs::rename(dir.file("models/.a.part"), dir.file("models/a.h5"));
+  fsrl_deployment_status st{};
+  for (int i = 0; i < 600 && st.version < 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    fsrl_deployer_status(d, &st, err, sizeof err);
+  }
+  EXPECT_EQ(st.version, 3u);
+  EXPECT_EQ(st.accepted, 2);
+  EXPECT_EQ(st.refused, 1);
+  EXPECT_THAT(err, HasSubstr("missing.h5"));
+  EXPECT_GE(lines.load(), 4);  // serving, refused, deployed, deployed
+  fsrl_reader_free(r);
+  fsrl_deployer_free(d);
+}
+
+TEST(DeployerCApiTest, SignedLoad) {
+  test::TempDir dir;
+  char err[1024];
+  fs::create_directories(dir.file("trusted"));
+  generate_key_pair(dir.file("lab"));
+  fs::copy_file(dir.file("lab.pub"), dir.file("trusted/lab.pub"));
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  EXPECT_EQ(fsrl_policy_load_signed(dir.file("a.h5").c_str(), dir.file("trusted").c_str(), err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("a.h5.sig"));
+  EXPECT_EQ(fsrl_policy_load_signed(dir.file("a.h5").c_str(), nullptr, err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("NULL"));
+  sign_file(dir.file("lab.key"), dir.file("a.h5"));
+  EXPECT_EQ(fsrl_policy_load_signed(dir.file("a.h5").c_str(), dir.file("trusted").c_str(), err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("libfsrl_basis_cosine.so': trusted keys are set"));
+}
+
+}  // namespace
+}  // namespace fsrl
