@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <mutex>
 #include <vector>
 
@@ -146,6 +147,43 @@ TEST(DecideAllocTest, CApiDecideAllocatesNothing) {
   EXPECT_EQ(locks, 0);
   fsrl_workspace_free(w);
   fsrl_policy_free(p);
+}
+
+// The deployer's decision path, through C, while its watcher thread waits on the folders and
+// after a deploy published a second version.
+TEST(DecideAllocTest, DeployerDecideAllocatesNothing) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir.file("models"));
+  write_model_file(dir.file("m.h5"), test::valid_model("cosine", 1));
+  write_model_file(dir.file("n.h5"), test::valid_model("cosine", 2));
+  fsrl_deployer_options o;
+  fsrl_deployer_options_init(&o);
+  const std::string models = dir.file("models");
+  o.models_dir = models.c_str();
+  char err[512];
+  fsrl_deployer* d = fsrl_deployer_create(dir.file("m.h5").c_str(), &o, err, sizeof err);
+  ASSERT_NE(d, nullptr) << err;
+  fsrl_reader* r = fsrl_deployer_reader(d, err, sizeof err);
+  ASSERT_NE(r, nullptr) << err;
+  ASSERT_EQ(fsrl_deployer_deploy(d, dir.file("n.h5").c_str(), err, sizeof err), 1) << err;
+  const double s[] = {100, 5, 5, 0}, bad[] = {NAN, 5, 5, 0};
+  int32_t actions[3];
+  std::uint64_t version = 0;
+  long allocations, locks;
+  int ok = 0;
+  {
+    Guard g;
+    for (int i = 0; i < 100; ++i) ok += fsrl_deployer_decide(d, r, s, 4, actions, 3, &version) == FSRL_OK;
+    ok += fsrl_deployer_decide(d, r, bad, 4, actions, 3, &version) == FSRL_NON_FINITE_STATE;
+    allocations = g_allocations;
+    locks = g_locks;
+  }
+  EXPECT_EQ(ok, 101);
+  EXPECT_EQ(version, 2u);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(locks, 0);
+  fsrl_reader_free(r);
+  fsrl_deployer_free(d);
 }
 
 }  // namespace
