@@ -43,7 +43,6 @@ add_executable(fsrl_runtime_tests
   runtime/model_file_test.cc
   runtime/policy_test.cc
   runtime/serve_test.cc
-  runtime/deployer_test.cc
   runtime/signature_test.cc
   runtime/hostile_input_test.cc
   runtime/state_line_fuzz_test.cc
@@ -64,8 +63,9 @@ target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTes
                       fsrl_warnings)
 gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
 
-# Concurrency: hot-swap under load. Also built under ThreadSanitizer (FSRL_SANITIZE=thread).
-add_executable(fsrl_concurrency_tests runtime/policy_slot_test.cc)
+# Concurrency: hot-swap under load, the deployer's watcher beside deciding threads. Also built
+# under ThreadSanitizer (FSRL_SANITIZE=thread).
+add_executable(fsrl_concurrency_tests runtime/deployer_test.cc runtime/policy_slot_test.cc)
 target_link_libraries(fsrl_concurrency_tests PRIVATE fsrl_test_util GTest::gtest_main)
 gtest_discover_tests(fsrl_concurrency_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency)
 
