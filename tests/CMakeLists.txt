@@ -117,7 +117,20 @@ add_test(NAME install_and_find_package
 set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 
 # The trainer: the Lua sandbox, scenarios, learning, runs.
-add_executable(fsrl_trainer_tests trainer/learner_test.cc trainer/sandbox_attack_test.cc trainer/sandbox_test.cc trainer/scenario_test.cc
+# The trainer's Lua-free core and the built-in environments: built without Lua's headers or
+# library, so a dependency on Lua fails to compile or link here.
+add_executable(fsrl_learning_tests trainer/environment_test.cc trainer/episode_test.cc
+               trainer/kick_metrics_test.cc trainer/mountain_car_3d_test.cc trainer/record_test.cc
+               trainer/sarsa_test.cc)
+target_link_libraries(fsrl_learning_tests PRIVATE fsrl_learning
+                      "$<LINK_LIBRARY:WHOLE_ARCHIVE,fsrl_environments>" fsrl_test_util GTest::gtest_main)
+gtest_discover_tests(fsrl_learning_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+add_test(NAME learning_core_needs_no_lua
+  COMMAND ${CMAKE_COMMAND} -DARCHIVES=$<TARGET_FILE:fsrl_learning>;$<TARGET_FILE:fsrl_environments>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/trainer/check_no_lua.cmake)
+set_tests_properties(learning_core_needs_no_lua PROPERTIES LABELS unit)
+
+add_executable(fsrl_trainer_tests trainer/sandbox_attack_test.cc trainer/sandbox_test.cc trainer/scenario_test.cc
                trainer/trial_test.cc)
 target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_trainer fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"

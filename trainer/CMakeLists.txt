@@ -1,28 +1,48 @@
-# The trainer: Lua scenarios, the built-in environments, Sarsa(lambda), runs and evaluation.
+# The trainer, in four libraries with one-way dependencies (docs/trainer.md, "Layers"):
+#   fsrl_learning      the core, no Lua, no simulator: problems, Sarsa(lambda), the environment
+#                      and task interfaces, the one episode loop and its choosers;
+#   fsrl_environments  the built-in environments (the kick world of sim/, the 3-D Mountain Car),
+#                      registered by name at static initialisation;
+#   fsrl_scenario      Lua 5.3 scenarios: the sandbox and the Lua implementation of a task;
+#   fsrl_trainer       runs: trials, checkpoints, curves, evaluation.
 # Decides through the runtime's own feature and Q-value code (fsrl::runtime).
+add_library(fsrl_learning STATIC
+  src/choosers.cc
+  src/environment.cc
+  src/episode.cc
+  src/record.cc
+  src/rng.cc
+  src/sarsa.cc)
+target_include_directories(fsrl_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(fsrl_learning PUBLIC fsrl::runtime PRIVATE fsrl_warnings)
+
+add_library(fsrl_environments STATIC
+  src/kick_environment.cc
+  src/kick_metrics.cc
+  src/mountain_car_3d.cc)
+target_link_libraries(fsrl_environments PUBLIC fsrl_learning fsrl_sim PRIVATE fsrl_warnings)
+
+add_library(fsrl_scenario STATIC
+  src/lua_sandbox.cc
+  src/lua_table.cc
+  src/scenario.cc)
+target_include_directories(fsrl_scenario SYSTEM PUBLIC ${LUA_INCLUDE_DIR})
+target_link_libraries(fsrl_scenario PUBLIC fsrl_learning ${LUA_LIBRARIES} Threads::Threads
+                      PRIVATE fsrl_warnings)
+
 add_library(fsrl_trainer STATIC
   src/checkpoint.cc
   src/curves.cc
-  src/environment.cc
   src/evaluate.cc
-  src/kick_environment.cc
-  src/kick_metrics.cc
-  src/lua_sandbox.cc
-  src/lua_table.cc
-  src/mountain_car_3d.cc
-  src/rng.cc
-  src/sarsa.cc
-  src/scenario.cc
   src/training_run.cc
   src/trial.cc)
-target_include_directories(fsrl_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The runtime's internal HDF5 helpers (runtime/src/h5.h, exported by libfsrl_runtime) write the
 # checkpoints and curves with the same strictness and atomicity as model files.
 target_include_directories(fsrl_trainer PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_include_directories(fsrl_trainer SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(fsrl_trainer PRIVATE FSRL_VERSION="${PROJECT_VERSION}")
-target_include_directories(fsrl_trainer SYSTEM PUBLIC ${LUA_INCLUDE_DIR})
-target_link_libraries(fsrl_trainer PUBLIC fsrl::runtime fsrl_sim ${LUA_LIBRARIES} Threads::Threads
+# Whole archive: nothing references an environment's registration but the registry itself.
+target_link_libraries(fsrl_trainer PUBLIC fsrl_scenario "$<LINK_LIBRARY:WHOLE_ARCHIVE,fsrl_environments>"
                       PRIVATE ${HDF5_C_LIBRARIES} fsrl_warnings)
 
 # fsrl-train: train, evaluate, experiment.

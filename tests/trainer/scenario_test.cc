@@ -9,8 +9,11 @@
 #include <fstream>
 #include <regex>
 
+#include "fsrl/trainer/choosers.h"
+#include "fsrl/trainer/episode.h"
 #include "fsrl/trainer/kick_environment.h"
 #include "fsrl/trainer/mountain_car_3d.h"
+#include "mountain_car_task.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -296,6 +299,39 @@ TEST_F(ScenarioTest, SharedModuleIsImportedThroughTheHost) {
   std::ifstream m(kScripts + "/inwalk_kick_common.lua");
   std::string text((std::istreambuf_iterator<char>(m)), std::istreambuf_iterator<char>());
   EXPECT_NE(s->sandbox().sources().find(text), std::string::npos);
+}
+
+// A scenario is one Task among others: scripts/mountain_car_3d.lua and its C++ twin
+// (mountain_car_task.h) declare the same problem and train to the same weights, bit for bit,
+// through the one episode loop.
+TEST(ScenarioTaskTest, TheLuaScenarioAndItsCxxTwinTrainAlike) {
+  auto scenario = Scenario::load(kScripts + "/mountain_car_3d.lua");
+  auto lua_env = make_environment("mountain_car_3d", 0), cxx_env = make_environment("mountain_car_3d", 0);
+  scenario->bind(*lua_env);
+  LearningProblem lua_problem = scenario->spec();
+  lua_problem.basis.kernel = "epanechnikov";  // finite support: a quick test
+  const LearningProblem cxx_problem = tasks::mountain_car_problem("epanechnikov");
+  ASSERT_EQ(lua_problem.state.size(), cxx_problem.state.size());
+  for (std::size_t i = 0; i < cxx_problem.state.size(); ++i) {
+    EXPECT_EQ(lua_problem.state[i].name, cxx_problem.state[i].name);
+    EXPECT_EQ(lua_problem.state[i].count, cxx_problem.state[i].count);
+  }
+  const auto plugin = fsrl::test::build_plugin("epanechnikov");
+  Learner lua_learner(lua_problem, plugin), cxx_learner(cxx_problem, plugin);
+  tasks::MountainCarTask cxx_task;
+  Rng lua_start(1), lua_explore(2), cxx_start(1), cxx_explore(2);
+  SarsaChooser lua_chooser(lua_learner, lua_explore), cxx_chooser(cxx_learner, cxx_explore);
+  for (int ep = 0; ep < 3; ++ep) {
+    lua_chooser.set_epsilon(0.5);
+    cxx_chooser.set_epsilon(0.5);
+    const auto a = run_episode(*scenario, *lua_env, lua_chooser, lua_start, 4);
+    const auto b = run_episode(cxx_task, *cxx_env, cxx_chooser, cxx_start, 4);
+    EXPECT_EQ(a.decisions, b.decisions);
+    EXPECT_EQ(a.ret, b.ret);
+  }
+  EXPECT_EQ(lua_learner.weights(), cxx_learner.weights());
+  EXPECT_NE(std::count(cxx_learner.weights().begin(), cxx_learner.weights().end(), 0.0f),
+            static_cast<std::ptrdiff_t>(cxx_learner.weights().size()));  // it learned something
 }
 
 }  // namespace

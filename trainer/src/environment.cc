@@ -1,19 +1,39 @@
 #include "fsrl/trainer/environment.h"
 
-#include "fsrl/trainer/kick_environment.h"
-#include "fsrl/trainer/mountain_car_3d.h"
+#include <map>
+#include <stdexcept>
 
 namespace fsrl::trainer {
+namespace {
+
+std::map<std::string, EnvironmentFactory>& registry() {
+  static std::map<std::string, EnvironmentFactory> r;
+  return r;
+}
+
+}  // namespace
+
+bool register_environment(const std::string& name, EnvironmentFactory factory) {
+  if (!registry().emplace(name, std::move(factory)).second) {
+    throw std::logic_error("environment '" + name + "' is registered twice");
+  }
+  return true;
+}
+
+std::vector<std::string> environment_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : registry()) names.push_back(entry.first);
+  return names;
+}
 
 std::unique_ptr<Environment> make_environment(const std::string& name, double decision_period) {
-  if (name == "inwalk_kick") return std::make_unique<KickEnvironment>(decision_period);
-  if (name == "mountain_car_3d") {
-    if (decision_period != 0) {
-      throw ScriptError("environment 'mountain_car_3d' decides every step: leave decision out");
-    }
-    return std::make_unique<MountainCar3D>();
+  const auto it = registry().find(name);
+  if (it == registry().end()) {
+    std::string known;
+    for (const auto& n : environment_names()) known += (known.empty() ? "" : ", ") + n;
+    throw ScriptError("unknown environment '" + name + "' (known: " + known + ")");
   }
-  throw ScriptError("unknown environment '" + name + "' (known: inwalk_kick, mountain_car_3d)");
+  return it->second(decision_period);
 }
 
 }  // namespace fsrl::trainer

@@ -10,21 +10,25 @@
 namespace fsrl::trainer {
 namespace {
 
-void pose(TableWriter& parent, const char* key, const sim::Pose2& p) {
-  TableWriter t = parent.child(key);
+void pose(RecordWriter& parent, const char* key, const sim::Pose2& p) {
+  RecordWriter& t = parent.child(key);
   t.number("x", p.x);
   t.number("y", p.y);
   t.number("theta", p.theta);
   t.done();
 }
 
-void vec(TableWriter& parent, const char* key, const sim::Vec3d& v) {
-  TableWriter t = parent.child(key);
+void vec(RecordWriter& parent, const char* key, const sim::Vec3d& v) {
+  RecordWriter& t = parent.child(key);
   t.number("x", v.x);
   t.number("y", v.y);
   t.number("z", v.z);
   t.done();
 }
+
+const bool registered = register_environment("inwalk_kick", [](double decision_period) {
+  return std::make_unique<KickEnvironment>(decision_period);
+});
 
 }  // namespace
 
@@ -36,18 +40,26 @@ KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams&
   install_trace();
 }
 
-void KickEnvironment::set_trace(std::function<void(const sim::Observation&)> trace) {
-  user_trace_ = std::move(trace);
+void KickEnvironment::set_recording(bool on) {
+  if (on == recording_) return;
+  recording_ = on;
   install_trace();
 }
 
+std::string KickEnvironment::picture(const std::string& title) const {
+  if (recorded_.samples.empty()) return {};
+  sim::EpisodeTrace t = recorded_;
+  t.title = title;
+  return sim::top_down_svg(t);
+}
+
 void KickEnvironment::install_trace() {
-  if (period_ <= 0 && !user_trace_) {
+  if (period_ <= 0 && !recording_) {
     world_.set_trace({});
     return;
   }
   world_.set_trace([this](const sim::Observation& o) {
-    if (user_trace_) user_trace_(o);
+    if (recording_) recorded_.samples.push_back(o);
     if (period_ > 0 && o.time >= next_decision_ - 1e-9) {
       captured_.push_back(o);
       next_decision_ += period_;
@@ -55,7 +67,7 @@ void KickEnvironment::install_trace() {
   });
 }
 
-void KickEnvironment::describe(TableWriter& world) const {
+void KickEnvironment::describe(RecordWriter& world) const {
   const auto& p = world_.params();
   world.number("field_length", p.field.length);
   world.number("field_width", p.field.width);
@@ -65,21 +77,21 @@ void KickEnvironment::describe(TableWriter& world) const {
   world.number("timeout", p.timeout);
 }
 
-void KickEnvironment::reset(TableReader& start) {
+void KickEnvironment::reset(RecordReader& start) {
   sim::EpisodeStart s;
   {
-    TableReader robot = start.table("robot");
+    RecordReader& robot = start.table("robot");
     s.robot = {robot.number("x"), robot.number("y"), robot.number("theta")};
     robot.finish();
   }
   {
-    TableReader ball = start.table("ball");
+    RecordReader& ball = start.table("ball");
     s.ball_x = ball.number("x");
     s.ball_y = ball.number("y");
     ball.finish();
   }
   {
-    TableReader target = start.table("target");
+    RecordReader& target = start.table("target");
     s.target_x = target.number("x");
     s.target_y = target.number("y");
     target.finish();
@@ -90,7 +102,12 @@ void KickEnvironment::reset(TableReader& start) {
 void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   captured_.clear();
   next_decision_ = period_;
+  if (recording_) {
+    recorded_.samples.clear();
+    recorded_.field = world_.params().field;
+  }
   obs_ = world_.reset(s);  // throws std::invalid_argument for a start it refuses
+  if (recording_) recorded_.samples.push_back(obs_);
   start_ = s;
   ball_start_ = obs_.ball;
   events_ = {};
@@ -130,13 +147,13 @@ bool KickEnvironment::terminal_event(const sim::Events& e) {
   return e.touched || e.timeout || e.robot_off_field || e.ball_off_field || e.stepped_on_ball;
 }
 
-void KickEnvironment::observe(TableWriter& obs) const {
+void KickEnvironment::observe(RecordWriter& obs) const {
   pose(obs, "robot", obs_.robot);
   pose(obs, "left_foot", obs_.left_foot);
   pose(obs, "right_foot", obs_.right_foot);
   vec(obs, "ball", obs_.ball);
   vec(obs, "ball_velocity", obs_.ball_velocity);
-  TableWriter t = obs.child("target");
+  RecordWriter& t = obs.child("target");
   t.number("x", obs_.target_x);
   t.number("y", obs_.target_y);
   t.done();
@@ -145,13 +162,13 @@ void KickEnvironment::observe(TableWriter& obs) const {
   obs.number("time", obs_.time);
 }
 
-void KickEnvironment::events(TableWriter& event) const {
+void KickEnvironment::events(RecordWriter& event) const {
   event.boolean("touched", events_.touched);
   if (events_.touched) {
     event.string("foot", events_.touch_foot == sim::Foot::kLeft ? "left" : "right");
     event.number("psi_error", metrics_.psi_error);
     event.number("alpha_error", metrics_.alpha_error);
-    TableWriter rest = event.child("rest");
+    RecordWriter& rest = event.child("rest");
     rest.number("x", outcome_.rest_position.x);
     rest.number("y", outcome_.rest_position.y);
     rest.done();

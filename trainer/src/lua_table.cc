@@ -39,6 +39,7 @@ void describe_value(lua_State* L, int index, char* out, std::size_t size) {
 }
 
 TableWriter::TableWriter(lua_State* L, int index) : L_(L), index_(lua_absindex(L, index)) {}
+TableWriter::~TableWriter() = default;
 
 // Every write is raw: a script's __index or __newindex on the tables it is handed never runs.
 void TableWriter::number(const char* key, double value) {
@@ -65,7 +66,7 @@ void TableWriter::clear(const char* key) {
   lua_rawset(L_, index_);
 }
 
-TableWriter TableWriter::child(const char* key) {
+RecordWriter& TableWriter::child(const char* key) {
   lua_checkstack(L_, 4);
   lua_pushstring(L_, key);
   if (lua_rawget(L_, index_) != LUA_TTABLE) {
@@ -75,7 +76,9 @@ TableWriter TableWriter::child(const char* key) {
     lua_pushvalue(L_, -2);
     lua_rawset(L_, index_);
   }
-  return TableWriter(L_, -1);
+  if (!child_) child_ = std::make_unique<TableWriter>(L_, -1);
+  child_->index_ = lua_absindex(L_, -1);
+  return *child_;
 }
 
 void TableWriter::done() { lua_remove(L_, index_); }
@@ -88,14 +91,11 @@ TableReader::TableReader(lua_State* L, int index, std::string where, std::string
 }
 
 TableReader::~TableReader() {
+  release_child();  // above this table on the stack: first
   if (pushed_) lua_remove(L_, index_);
 }
 
-TableReader::TableReader(TableReader&& other) noexcept
-    : L_(other.L_), index_(other.index_), where_(std::move(other.where_)),
-      path_(std::move(other.path_)), read_(std::move(other.read_)), pushed_(other.pushed_) {
-  other.pushed_ = false;
-}
+void TableReader::release_child() { child_.reset(); }
 
 void TableReader::fail(const std::string& key, const std::string& what) const {
   std::string name = path_;
@@ -126,7 +126,8 @@ double TableReader::number(const char* key) {
   return v;
 }
 
-TableReader TableReader::table(const char* key) {
+RecordReader& TableReader::table(const char* key) {
+  release_child();
   read_.insert(key);
   lua_pushstring(L_, key);
   const int type = lua_rawget(L_, index_);
@@ -135,9 +136,9 @@ TableReader TableReader::table(const char* key) {
     fail(key, type == LUA_TNIL ? "missing (expected a table)"
                                : std::string("expected a table, got ") + lua_typename(L_, type));
   }
-  TableReader child(L_, -1, where_, path_.empty() ? key : path_ + "." + key);
-  child.pushed_ = true;
-  return child;
+  child_ = std::make_unique<TableReader>(L_, -1, where_, path_.empty() ? key : path_ + "." + key);
+  child_->pushed_ = true;
+  return *child_;
 }
 
 void TableReader::finish() {

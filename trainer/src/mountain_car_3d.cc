@@ -21,18 +21,25 @@ void axis(double force, double& p, double& v) {
   }
 }
 
+const bool registered = register_environment("mountain_car_3d", [](double decision_period) {
+  if (decision_period != 0) {
+    throw ScriptError("environment 'mountain_car_3d' decides every step: leave decision out");
+  }
+  return std::make_unique<MountainCar3D>();
+});
+
 }  // namespace
 
 MountainCar3D::MountainCar3D() { outputs_ = {{"fx", {{"", 1.0}}}, {"fy", {{"", 1.0}}}}; }
 
-void MountainCar3D::describe(TableWriter& world) const {
+void MountainCar3D::describe(RecordWriter& world) const {
   world.number("min_position", kMinPos);
   world.number("max_position", kMaxPos);
   world.number("max_speed", kMaxSpeed);
   world.number("step_limit", kStepLimit);
 }
 
-void MountainCar3D::reset(TableReader& start) {
+void MountainCar3D::reset(RecordReader& start) {
   const double x = start.number("x"), vx = start.number("vx");
   const double y = start.number("y"), vy = start.number("vy");
   for (const double p : {x, y}) {
@@ -56,7 +63,7 @@ void MountainCar3D::step(std::span<const double> command) {
   ++steps_;
 }
 
-void MountainCar3D::observe(TableWriter& obs) const {
+void MountainCar3D::observe(RecordWriter& obs) const {
   obs.number("x", x_);
   obs.number("y", y_);
   obs.number("vx", vx_);
@@ -65,7 +72,7 @@ void MountainCar3D::observe(TableWriter& obs) const {
   obs.boolean("at_goal", at_goal());
 }
 
-void MountainCar3D::events(TableWriter& event) const {
+void MountainCar3D::events(RecordWriter& event) const {
   event.boolean("goal", at_goal());
   event.boolean("step_limit", steps_ >= kStepLimit);
 }

@@ -6,7 +6,7 @@
 
 namespace fsrl::trainer {
 
-Learner::Learner(const ScenarioSpec& spec, std::shared_ptr<const BasisPlugin> plugin)
+Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin> plugin)
     : basis_(spec.basis), state_(spec.state), map_(spec.state, spec.basis, std::move(plugin)),
       outputs_(spec.actions.size()), params_(spec.learning) {
   if (spec.centralized) {

@@ -11,7 +11,9 @@
 
 #include "fsrl/error.h"
 #include "fsrl/trainer/checkpoint.h"
+#include "fsrl/trainer/choosers.h"
 #include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/episode.h"
 #include "fsrl/trainer/rng.h"
 #include "fsrl/trainer/sarsa.h"
 #include "fsrl/trainer/scenario.h"
@@ -129,18 +131,14 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
     write_checkpoint(o.checkpoint, c);
   };
 
-  Learner::Step cur = learner.make_step(), next = learner.make_step();
-  std::vector<double> state(spec.state.size()), command(learner.num_outputs());
   std::vector<double> metrics(env->metric_names().size());
-  double t_sim = 0, t_lua = 0, t_learn = 0;
-  auto timed = [](double& acc, auto&& f) {
-    const auto t0 = Clock::now();
-    f();
-    acc += seconds_since(t0);
-  };
-  auto remember = [&](const std::vector<double>& s) {
-    if (!recent.empty() && recent.back() == s) return;
-    recent.push_back(s);
+  SarsaChooser chooser(learner, explore_rng);
+  EpisodeTimes times;
+  EpisodeHooks hooks;
+  hooks.times = &times;
+  hooks.on_state = [&](std::span<const double> s) {  // the last distinct states
+    if (!recent.empty() && std::equal(s.begin(), s.end(), recent.back().begin(), recent.back().end())) return;
+    recent.emplace_back(s.begin(), s.end());
     if (recent.size() > kGolden) recent.erase(recent.begin());
   };
 
@@ -152,49 +150,13 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
     }
     const double epsilon =
         std::exp(-spec.learning.decay * static_cast<double>(ep) / static_cast<double>(episodes));
-    timed(t_lua, [&] {
-      scenario->reset(start_rng, *env);
-      scenario->observe(*env);
-      scenario->features(state);
-    });
-    timed(t_learn, [&] {
-      learner.begin_episode();
-      learner.evaluate(state, cur);
-      learner.choose(cur, epsilon, explore_rng);
-    });
-    remember(state);
-    double ret = 0;
-    std::int64_t decisions = 0;
-    for (;;) {
-      ++decisions;
-      learner.command(cur, command);
-      timed(t_sim, [&] { env->step(command); });
-      double r = 0;
-      bool done = false;
-      timed(t_lua, [&] {
-        scenario->observe(*env);
-        r = scenario->reward();
-        done = scenario->terminal() || env->ended();
-        if (!done) scenario->features(state);
-      });
-      ret += r;
-      if (done) {
-        timed(t_learn, [&] { learner.update(cur, r, nullptr); });
-        break;
-      }
-      timed(t_learn, [&] {
-        learner.evaluate(state, next);
-        learner.choose(next, epsilon, explore_rng);
-        learner.update(cur, r, &next);
-      });
-      remember(state);
-      std::swap(cur, next);
-    }
+    chooser.set_epsilon(epsilon);
+    const EpisodeResult episode = run_episode(*scenario, *env, chooser, start_rng, spec.state.size(), hooks);
     env->metrics(metrics);
-    std::vector<double> row = {ret, static_cast<double>(decisions), epsilon};
+    std::vector<double> row = {episode.ret, static_cast<double>(episode.decisions), epsilon};
     row.insert(row.end(), metrics.begin(), metrics.end());
     result.curve.push_back(row);
-    result.decisions += decisions;
+    result.decisions += episode.decisions;
     if (o.on_episode) o.on_episode(ep, row);
     if (o.checkpoint_every > 0 && (ep + 1) % o.checkpoint_every == 0 && ep + 1 < episodes) {
       save(ep + 1);
@@ -231,9 +193,9 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
   model.validate();
   result.model = std::move(model);
   result.complete = true;
-  result.seconds_sim = t_sim;
-  result.seconds_lua = t_lua;
-  result.seconds_learning = t_learn;
+  result.seconds_sim = times.environment;
+  result.seconds_lua = times.task;
+  result.seconds_learning = times.chooser;
   result.seconds_total = seconds_since(t_start);
   return result;
 }

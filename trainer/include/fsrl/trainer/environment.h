@@ -1,16 +1,19 @@
 #pragma once
 /// @file
-/// A built-in environment a scenario trains against: the in-walk kick world (sim/) or the 3-D
-/// Mountain Car. It turns the host's view (commands in SI units, episode metrics) into the
-/// script's view (observation and event tables) and back.
-/// Thread safety: one Environment per trial.
+/// An environment a task trains against (the in-walk kick world of sim/, the 3-D Mountain Car):
+/// commands in SI units in, observations, events and per-episode metrics out, written into
+/// neutral records (record.h) so that it knows nothing of Lua. Environments register themselves
+/// by name (register_environment); make_environment builds one.
+/// Thread safety: one Environment per trial; the registry may be read from any thread once
+/// static initialisation is over.
 
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/lua_table.h"
+#include "fsrl/trainer/record.h"
 
 namespace fsrl::trainer {
 
@@ -24,26 +27,48 @@ class Environment {
  public:
   virtual ~Environment() = default;
   virtual const std::vector<OutputSpec>& outputs() const = 0;
-  /// The constant `world` argument of the script's reset().
-  virtual void describe(TableWriter& world) const = 0;
-  /// Starts an episode from the table the script's reset() returned.
+  /// The constant description of the world a task's reset may use.
+  virtual void describe(RecordWriter& world) const = 0;
+  /// Starts an episode from a start record.
   /// @throws ScriptError naming a bad or unknown key.
-  virtual void reset(TableReader& start) = 0;
+  virtual void reset(RecordReader& start) = 0;
   /// Runs one decision interval holding `command` (SI units, in outputs() order).
   virtual void step(std::span<const double> command) = 0;
-  virtual void observe(TableWriter& obs) const = 0;
+  virtual void observe(RecordWriter& obs) const = 0;
   /// The events of the last step (empty after reset).
-  virtual void events(TableWriter& event) const = 0;
-  /// True when the environment ends the episode whatever the script says (a time limit).
+  virtual void events(RecordWriter& event) const = 0;
+  /// True when the environment ends the episode whatever the task says (a time limit).
   virtual bool ended() const = 0;
-  /// Names of the per-episode metrics it reports (curves), and their values now.
+  /// Names of the per-episode metrics it reports (curves, evaluation), and their values now.
   virtual std::vector<std::string> metric_names() const = 0;
   virtual void metrics(std::span<double> out) const = 0;
+
+  /// Pictures, for environments that can draw an episode (the kick: top-down SVG). While
+  /// recording, each episode is recorded from its reset; picture() draws the last one.
+  virtual bool can_draw() const { return false; }
+  virtual void set_recording(bool /*on*/) {}
+  /// The last recorded episode as SVG, titled `title`; "" if nothing was recorded.
+  virtual std::string picture(const std::string& /*title*/) const { return {}; }
+  /// True if the episode that just ended is one to show (the kick: the ball was touched), and
+  /// what makes it so, for the picture's title ("with a touch").
+  virtual bool notable() const { return false; }
+  virtual const char* notable_name() const { return "notable"; }
 };
 
-/// The environment a scenario names ("inwalk_kick", "mountain_car_3d"); `decision_period` 0
-/// means one decision per gait half-step (the kick only).
-/// @throws ScriptError for an unknown name or a timing the environment cannot do.
+/// Builds an environment; `decision_period` 0 means the environment's own decision timing.
+/// @throws ScriptError for a timing the environment cannot do.
+using EnvironmentFactory = std::function<std::unique_ptr<Environment>(double decision_period)>;
+
+/// Registers `factory` under `name` (at static initialisation: `const bool registered =
+/// register_environment(...)` in the environment's source). Returns true.
+/// @throws std::logic_error if the name is taken.
+bool register_environment(const std::string& name, EnvironmentFactory factory);
+
+/// The registered names, sorted.
+std::vector<std::string> environment_names();
+
+/// The environment registered as `name`.
+/// @throws ScriptError for an unknown name (listing the known ones) or a timing it cannot do.
 std::unique_ptr<Environment> make_environment(const std::string& name, double decision_period);
 
 }  // namespace fsrl::trainer

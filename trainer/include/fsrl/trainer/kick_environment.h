@@ -13,6 +13,7 @@
 #include <deque>
 #include <functional>
 
+#include "fsrl/sim/top_down_svg.h"
 #include "fsrl/sim/world.h"
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/kick_metrics.h"
@@ -23,27 +24,34 @@ class KickEnvironment final : public Environment {
  public:
   explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {});
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
-  void describe(TableWriter& world) const override;
-  void reset(TableReader& start) override;
+  void describe(RecordWriter& world) const override;
+  void reset(RecordReader& start) override;
   void step(std::span<const double> command) override;
-  void observe(TableWriter& obs) const override;
-  void events(TableWriter& event) const override;
+  void observe(RecordWriter& obs) const override;
+  void events(RecordWriter& event) const override;
   bool ended() const override { return over_; }
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;
 
-  /// Starts an episode from a checked start (what reset() does after reading the table).
+  /// Pictures: the episode's report-interval observations, drawn top-down (sim/top_down_svg.h);
+  /// notable: the ball was touched.
+  bool can_draw() const override { return true; }
+  void set_recording(bool on) override;
+  std::string picture(const std::string& title) const override;
+  bool notable() const override { return metrics_.touched; }
+  const char* notable_name() const override { return "with a touch"; }
+
+  /// Starts an episode from a checked start (what reset() does after reading the record).
   void start_reset(const sim::EpisodeStart& start);
   const sim::Observation& observation() const { return obs_; }
   const KickMetrics& kick() const { return metrics_; }
   const sim::World& world() const { return world_; }
-  /// Called with every report-interval observation of step() and the outcome (to draw).
-  void set_trace(std::function<void(const sim::Observation&)> trace);
 
  private:
   static bool terminal_event(const sim::Events& e);
   void install_trace();
-  std::function<void(const sim::Observation&)> user_trace_;
+  bool recording_ = false;
+  sim::EpisodeTrace recorded_;
   sim::World world_;
   double period_;
   std::vector<OutputSpec> outputs_;

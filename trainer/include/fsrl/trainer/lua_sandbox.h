@@ -38,16 +38,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "fsrl/trainer/record.h"  // ScriptError: a script failed (file, line, Lua traceback)
+
 struct lua_State;
 
 namespace fsrl::trainer {
-
-/// A script failed: the message names the file and line and, for runtime errors, carries a
-/// Lua traceback.
-class ScriptError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// A call was interrupted because SandboxLimits::stop was set (Ctrl-C, SIGTERM).
 class Interrupted : public ScriptError {

@@ -17,11 +17,11 @@ class MountainCar3D final : public Environment {
   static constexpr int kStepLimit = 5000;
   MountainCar3D();
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
-  void describe(TableWriter& world) const override;
-  void reset(TableReader& start) override;
+  void describe(RecordWriter& world) const override;
+  void reset(RecordReader& start) override;
   void step(std::span<const double> command) override;
-  void observe(TableWriter& obs) const override;
-  void events(TableWriter& event) const override;
+  void observe(RecordWriter& obs) const override;
+  void events(RecordWriter& event) const override;
   bool ended() const override { return at_goal() || steps_ >= kStepLimit; }
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;

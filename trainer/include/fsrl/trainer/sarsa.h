@@ -25,16 +25,16 @@
 
 #include "fsrl/feature_map.h"
 #include "fsrl/model.h"
+#include "fsrl/trainer/problem.h"
 #include "fsrl/trainer/rng.h"
-#include "fsrl/trainer/scenario.h"
 
 namespace fsrl::trainer {
 
 class Learner {
  public:
-  /// The agents of a bound scenario (Scenario::bind) on `plugin`. @throws Error if the basis
-  /// does not fit the plugin.
-  Learner(const ScenarioSpec& spec, std::shared_ptr<const BasisPlugin> plugin);
+  /// The agents of `problem` on `plugin` (the actions' to_si factors set, as Scenario::bind
+  /// does). @throws Error if the basis does not fit the plugin.
+  Learner(const LearningProblem& problem, std::shared_ptr<const BasisPlugin> plugin);
 
   /// One decision: the state's features, every agent's Q-values, the chosen actions.
   struct Step {

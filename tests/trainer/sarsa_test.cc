@@ -1,15 +1,11 @@
-// Sarsa(lambda) on hand-checkable cases, the environments' physics and the kick's metrics.
+// Sarsa(lambda) on hand-checkable cases (fsrl/trainer/sarsa.h). Lua-free: fsrl_learning_tests.
+#include "fsrl/trainer/sarsa.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <lua.hpp>
 
-#include "fsrl/trainer/kick_metrics.h"
-#include "fsrl/trainer/lua_table.h"
-#include "fsrl/trainer/mountain_car_3d.h"
-#include "fsrl/trainer/sarsa.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -17,8 +13,8 @@ namespace {
 
 // One continuous dimension with 3 cores on [0, 2] and a triangular kernel of width 2 spacings:
 // a state on a core activates that core alone with value 1.
-ScenarioSpec tiny(bool centralized = false, bool accumulating = false) {
-  ScenarioSpec s;
+LearningProblem tiny(bool centralized = false, bool accumulating = false) {
+  LearningProblem s;
   s.state = {{"x", "", StateDim::Kind::kContinuous, 0, 2, 3}};
   s.basis = {"triangular", 0.5, 2.0, true};
   s.centralized = centralized;
@@ -127,93 +123,6 @@ TEST(LearnerTest, DivergenceIsAnError) {
   l.weights()[0] = INFINITY;
   l.evaluate(std::vector<double>{0.0}, s);
   EXPECT_THROW(l.update(s, 0.0, &s), std::runtime_error);
-}
-
-TEST(MountainCar3DTest, DynamicsOfThePaper) {
-  MountainCar3D car;
-  // Through the published equations: one push along x from rest at the start.
-  lua_State* L = luaL_newstate();
-  lua_newtable(L);
-  for (const char* k : {"x", "y"}) {
-    lua_pushnumber(L, -M_PI / 6);
-    lua_setfield(L, -2, k);
-  }
-  for (const char* k : {"vx", "vy"}) {
-    lua_pushnumber(L, 0);
-    lua_setfield(L, -2, k);
-  }
-  TableReader start(L, -1, "test");
-  car.reset(start);
-  start.finish();
-  car.step(std::vector<double>{1, 0});
-  double v = (0.001 - 0.0025 * std::cos(3 * -M_PI / 6)) * 0.999;
-  double vy = (-0.0025 * std::cos(3 * -M_PI / 6)) * 0.999;
-  double out[2];
-  car.metrics(out);
-  EXPECT_EQ(out[0], 1);  // steps
-  lua_newtable(L);
-  TableWriter w(L, -1);
-  car.observe(w);
-  lua_getfield(L, -1, "vx");
-  EXPECT_NEAR(lua_tonumber(L, -1), v, 1e-15);
-  lua_getfield(L, -2, "vy");
-  EXPECT_NEAR(lua_tonumber(L, -1), vy, 1e-15);
-  lua_getfield(L, -3, "x");
-  EXPECT_NEAR(lua_tonumber(L, -1), -M_PI / 6 + v, 1e-15);
-  lua_settop(L, 0);
-  // A diagonal push is 0.707 per axis.
-  MountainCar3D d;
-  lua_newtable(L);
-  lua_pushnumber(L, 0);
-  lua_setfield(L, -2, "x");
-  lua_pushnumber(L, 0);
-  lua_setfield(L, -2, "y");
-  lua_pushnumber(L, 0);
-  lua_setfield(L, -2, "vx");
-  lua_pushnumber(L, 0);
-  lua_setfield(L, -2, "vy");
-  TableReader s2(L, -1, "test");
-  d.reset(s2);
-  d.step(std::vector<double>{1, 1});
-  lua_newtable(L);
-  TableWriter w2(L, -1);
-  d.observe(w2);
-  lua_getfield(L, -1, "vx");
-  EXPECT_NEAR(lua_tonumber(L, -1), (0.001 * 0.707 - 0.0025) * 0.999, 1e-15);
-  lua_close(L);
-}
-
-TEST(KickMetricsTest, PaperNormalisations) {
-  const sim::Vec3d start{1.5, 0, 0.05};
-  sim::Outcome straight;
-  straight.touch_position = {1.45, 0, 0.05};
-  straight.rest_position = {0.45, 0, 0.05};
-  straight.direction = M_PI;
-  straight.distance = 1.0;
-  KickMetrics m = kick_metrics(start, straight, 0, 0);
-  EXPECT_NEAR(m.psi_error, 0.45, 1e-12);
-  EXPECT_NEAR(m.distance_error, 0.3, 1e-12);
-  EXPECT_NEAR(m.alpha_error, 0, 1e-12);
-  EXPECT_FALSE(m.goal);
-  // Half the scoring angle off: AngleError 0.5; a ball past the line between the posts scores.
-  sim::Outcome goal = straight;
-  const double max_angle = std::atan2(0.75, 1.45);
-  goal.direction = M_PI + max_angle / 2;
-  goal.rest_position = {-0.2, 1.65 * std::tan(max_angle / 2), 0.05};
-  m = kick_metrics(start, goal, 0, 0);
-  EXPECT_NEAR(m.angle_error, 0.5, 1e-12);
-  EXPECT_EQ(m.distance_error, 0);
-  EXPECT_TRUE(m.goal);
-  // Wide of the post: no goal; far off: AngleError capped at 1.
-  goal.rest_position = {-0.2, 0.9, 0.05};
-  goal.direction = M_PI / 2;
-  m = kick_metrics(start, goal, 0, 0);
-  EXPECT_FALSE(m.goal);
-  EXPECT_EQ(m.angle_error, 1);
-  const KickMetrics none = no_touch_metrics(start, 0, 0);
-  EXPECT_EQ(none.distance_error, 1);
-  EXPECT_EQ(none.angle_error, 1);
-  EXPECT_FALSE(none.touched);
 }
 
 }  // namespace

@@ -1,0 +1,17 @@
+# Fails if an archive of the trainer's core refers to any Lua symbol.
+# Usage: cmake "-DARCHIVES=a.a;b.a" -P check_no_lua.cmake
+foreach(archive ${ARCHIVES})
+  execute_process(COMMAND nm -u ${archive} OUTPUT_VARIABLE undefined RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "nm failed on ${archive}")
+  endif()
+  string(REGEX MATCHALL "[ \t](lua[A-Za-z_]*|luaL_[A-Za-z_]*)" lua "${undefined}")
+  if(lua)
+    message(FATAL_ERROR "${archive} needs Lua: ${lua}")
+  endif()
+  string(LENGTH "${undefined}" n)
+  if(n EQUAL 0)
+    message(FATAL_ERROR "nm listed no undefined symbol in ${archive}: the check would see nothing")
+  endif()
+  message(STATUS "${archive}: no Lua symbol among its undefined symbols")
+endforeach()

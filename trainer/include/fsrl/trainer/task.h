@@ -1,0 +1,31 @@
+#pragma once
+/// @file
+/// A task: what turns an environment into a learning problem's episodes. It starts episodes,
+/// reads the environment's observations and says what the agents see (the state features),
+/// what they get (the reward) and when an episode ends. The Lua scenario is one (scenario.h);
+/// a C++ class is another. Call order per episode (run_episode, episode.h): reset, observe,
+/// features; then per step observe, reward, terminal, and features unless it ended.
+/// Thread safety: one Task per thread. Not real-time.
+
+#include <span>
+
+#include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/rng.h"
+
+namespace fsrl::trainer {
+
+class Task {
+ public:
+  virtual ~Task() = default;
+  /// Starts an episode in `env` (Environment::reset with a start drawn from `rng`).
+  virtual void reset(Rng& rng, Environment& env) = 0;
+  /// Takes in the environment's observation and events: after reset and after every step.
+  virtual void observe(const Environment& env) = 0;
+  /// One value per state dimension, finite, discrete ones integers in range.
+  virtual void features(std::span<double> state) = 0;
+  /// A finite number.
+  virtual double reward() = 0;
+  virtual bool terminal() = 0;
+};
+
+}  // namespace fsrl::trainer

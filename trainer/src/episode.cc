@@ -1,0 +1,53 @@
+#include "fsrl/trainer/episode.h"
+
+#include <chrono>
+#include <vector>
+
+namespace fsrl::trainer {
+namespace {
+
+// Runs `f`, adding its wall clock to `*acc` if there is one.
+template <typename F>
+void timed(double* acc, F&& f) {
+  if (!acc) {
+    f();
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  *acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& start_rng,
+                          std::size_t num_dims, const EpisodeHooks& hooks) {
+  EpisodeTimes* t = hooks.times;
+  std::vector<double> state(num_dims), command(env.outputs().size());
+  timed(t ? &t->task : nullptr, [&] {
+    task.reset(start_rng, env);
+    task.observe(env);
+    task.features(state);
+  });
+  timed(t ? &t->chooser : nullptr, [&] { chooser.begin(state, command); });
+  if (hooks.on_state) hooks.on_state(state);
+  EpisodeResult result;
+  for (;;) {
+    ++result.decisions;
+    timed(t ? &t->environment : nullptr, [&] { env.step(command); });
+    double r = 0;
+    bool done = false;
+    timed(t ? &t->task : nullptr, [&] {
+      task.observe(env);
+      r = task.reward();
+      done = task.terminal() || env.ended();
+      if (!done) task.features(state);
+    });
+    result.ret += r;
+    timed(t ? &t->chooser : nullptr, [&] { chooser.next(r, state, done, command); });
+    if (done) return result;
+    if (hooks.on_state) hooks.on_state(state);
+  }
+}
+
+}  // namespace fsrl::trainer
