@@ -56,7 +56,6 @@ target_compile_options(fsrl_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 
 # Dependencies, all from Debian packages (see README).
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Lua 5.3 EXACT REQUIRED)
 find_package(Simbody REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -3,7 +3,9 @@ function(fsrl_add_basis_plugin name)
   add_library(fsrl_basis_${name} MODULE ${name}.c)
   target_include_directories(fsrl_basis_${name} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
   target_link_libraries(fsrl_basis_${name} PRIVATE fsrl_warnings m)
+  # Strict ISO C11 (no GNU extensions): what a plugin author's compiler is sure to accept.
   set_target_properties(fsrl_basis_${name} PROPERTIES
+    C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
     PREFIX "lib" C_VISIBILITY_PRESET hidden
     LIBRARY_OUTPUT_DIRECTORY ${FSRL_PLUGIN_BUILD_DIR})
   install(TARGETS fsrl_basis_${name} LIBRARY DESTINATION ${FSRL_PLUGIN_SUBDIR})

@@ -1,5 +1,4 @@
-# The deployable runtime: links only HDF5, libsodium (signatures) and libdl (Eigen is header-only
-# and private).
+# The deployable runtime: links only HDF5, libsodium (signatures) and libdl.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_package(Threads REQUIRED)
@@ -17,6 +16,7 @@ add_library(fsrl_runtime SHARED
   src/model_file.cc
   src/policy.cc
   src/policy_slot.cc
+  src/q_kernel.cc
   src/signature.cc
   src/staged_file.cc
   src/text.cc)
@@ -30,8 +30,10 @@ target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::SODIUM
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
-# Same bits from every SIMD clone of the Q-value kernel (see feature_map.cc).
-set_source_files_properties(src/feature_map.cc src/policy.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# Same bits from every SIMD clone of the Q-value kernel (q_kernel.cc): no floating-point
+# contraction anywhere in the runtime (no other source has an FMA-capable clone; this keeps any
+# future one from changing results).
+target_compile_options(fsrl_runtime PRIVATE -ffp-contract=off)
 set_target_properties(fsrl_runtime PROPERTIES
   OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)

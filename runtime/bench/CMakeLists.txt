@@ -1,4 +1,6 @@
 find_package(benchmark REQUIRED)
+# Eigen: the dense baseline of Table 3, in the benchmark only.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 add_executable(fsrl_bench_table3 table3_bench.cc)
 target_link_libraries(fsrl_bench_table3 PRIVATE fsrl::runtime benchmark::benchmark Eigen3::Eigen

@@ -83,10 +83,11 @@ std::shared_ptr<const BasisPlugin> BasisPlugin::load_as(const std::string& file,
     throw fail("ABI major version " + std::to_string(api->abi_major) + ", this host needs " +
                std::to_string(FSRL_BASIS_ABI_MAJOR));
   }
-  if (api->struct_size < sizeof(fsrl_basis_plugin)) {
+  // The frozen 1.0 size, not this host's sizeof: a plugin of any 1.x minor version passes.
+  if (api->struct_size < FSRL_BASIS_PLUGIN_SIZE_1_0) {
     throw fail("descriptor struct_size " + std::to_string(api->struct_size) +
                " is smaller than the ABI 1.0 descriptor (" +
-               std::to_string(sizeof(fsrl_basis_plugin)) + " bytes)");
+               std::to_string(FSRL_BASIS_PLUGIN_SIZE_1_0) + " bytes)");
   }
   if (api->struct_size > 4096) {
     throw fail("descriptor struct_size " + std::to_string(api->struct_size) + " is absurd");

@@ -8,6 +8,7 @@
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/q_kernel.h"
 #include "fsrl/signature.h"
 #include "fsrl/staged_file.h"
 #include "format.h"

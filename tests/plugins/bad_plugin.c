@@ -94,9 +94,16 @@ static int evaluate(const fsrl_basis_shape* s, const double* x, double* out, siz
 #endif
 }
 
-static const fsrl_basis_plugin descriptor = {
+/* The descriptor with room after it: FUTURE_MINOR is a plugin of a later 1.x minor version,
+ * whose descriptor has fields appended that this host does not know. */
+static const struct {
+  fsrl_basis_plugin d;
+  double appended[2];
+} storage = {{
 #if defined(BAD_STRUCT_SIZE)
     sizeof(fsrl_basis_plugin) - 8,
+#elif defined(BAD_FUTURE_MINOR)
+    sizeof(fsrl_basis_plugin) + 2 * sizeof(double),
 #else
     sizeof(fsrl_basis_plugin),
 #endif
@@ -105,7 +112,11 @@ static const fsrl_basis_plugin descriptor = {
 #else
     FSRL_BASIS_ABI_MAJOR,
 #endif
+#if defined(BAD_FUTURE_MINOR)
+    FSRL_BASIS_ABI_MINOR + 3,
+#else
     FSRL_BASIS_ABI_MINOR,
+#endif
 #if defined(BAD_NAME)
     "Not A Name!",
 #else
@@ -117,16 +128,16 @@ static const fsrl_basis_plugin descriptor = {
 #else
     evaluate
 #endif
-};
+}, {0.0, 0.0}};
 
 #if !defined(BAD_NO_ENTRY)
 FSRL_BASIS_EXPORT const fsrl_basis_plugin* fsrl_basis_plugin_entry(void) {
 #if defined(BAD_NULL_DESCRIPTOR)
   return NULL;
 #else
-  return &descriptor;
+  return &storage.d;
 #endif
 }
 #else
-FSRL_BASIS_EXPORT int some_other_symbol(void) { return descriptor.abi_major; }
+FSRL_BASIS_EXPORT int some_other_symbol(void) { return storage.d.abi_major; }
 #endif

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "fsrl/basis_abi.h"
 #include "fsrl/error.h"
 #include "test_util.h"
 
@@ -88,6 +89,14 @@ TEST(BasisPluginTest, FindsPluginsByNameOnThePluginPath) {
 TEST(BasisPluginTest, ControlPluginBuiltLikeTheBrokenOnesLoads) {
   // The negative tests below differ from this one in exactly one rule each.
   EXPECT_EQ(BasisPlugin::load(test::test_plugin_path("good"))->name(), "good");
+}
+
+// A plugin of a later 1.x minor version has fields appended: its struct_size exceeds this host's
+// sizeof, and it loads (the host compares with the frozen 1.0 size, FSRL_BASIS_PLUGIN_SIZE_1_0).
+TEST(BasisPluginTest, APluginOfALaterMinorVersionLoads) {
+  const auto p = BasisPlugin::load(test::test_plugin_path("future_minor"));
+  EXPECT_EQ(p->name(), "future_minor");
+  EXPECT_EQ(FSRL_BASIS_PLUGIN_SIZE_1_0, 40u);  // LP64
 }
 
 TEST(BasisPluginTest, RefusesMissingFile) {

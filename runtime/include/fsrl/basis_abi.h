@@ -49,6 +49,12 @@ typedef struct fsrl_basis_plugin {
   int (*evaluate)(const fsrl_basis_shape* shape, const double* x, double* out, size_t n);
 } fsrl_basis_plugin;
 
+/* The size of the ABI 1.0 descriptor (40 bytes on LP64): the least struct_size a host accepts.
+ * A later minor version appends fields, so its struct_size is larger; the host must not compare
+ * struct_size with its own sizeof(fsrl_basis_plugin), or it would refuse every older plugin. */
+#define FSRL_BASIS_PLUGIN_SIZE_1_0 \
+  (offsetof(fsrl_basis_plugin, evaluate) + sizeof(((const fsrl_basis_plugin*)0)->evaluate))
+
 /* The entry symbol's type. Plugins define it with FSRL_BASIS_EXPORT. */
 typedef const fsrl_basis_plugin* (*fsrl_basis_entry_fn)(void);
 
@@ -64,6 +70,7 @@ typedef const fsrl_basis_plugin* (*fsrl_basis_entry_fn)(void);
 static_assert(offsetof(fsrl_basis_plugin, struct_size) == 0, "ABI 1: struct_size comes first");
 static_assert(offsetof(fsrl_basis_plugin, kernel_name) == 8, "ABI 1 layout is frozen");
 static_assert(offsetof(fsrl_basis_plugin, evaluate) == 32, "ABI 1 layout is frozen");
+static_assert(sizeof(fsrl_basis_plugin) >= FSRL_BASIS_PLUGIN_SIZE_1_0, "fields are only appended");
 #endif
 
 #endif /* FSRL_BASIS_ABI_H_ */

@@ -16,22 +16,10 @@
 #include <vector>
 
 #include "fsrl/basis_plugin.h"
+#include "fsrl/decide_status.h"
 #include "fsrl/model.h"
 
 namespace fsrl {
-
-/// Outcome of a real-time call. Never an exception on the decision path.
-enum class DecideStatus : int {
-  kOk = 0,
-  kWrongStateSize = 1,      ///< state has a different number of values than the model's dims
-  kNonFiniteState = 2,      ///< a state value is NaN or infinite
-  kBadDiscreteValue = 3,    ///< a discrete value is not an integer in [0, count)
-  kWorkspaceMismatch = 4,   ///< the workspace was sized for a different layout
-  kPluginFailed = 5,        ///< the basis plugin returned an error or no coverage
-};
-
-/// A short, static description of a status ("state value is NaN or infinite").
-const char* to_string(DecideStatus status);
 
 /// Caller-owned buffers for one feature computation. Sized once; reused without allocating.
 struct SparseFeatures {
@@ -87,19 +75,5 @@ class FeatureMap {
   std::vector<std::uint32_t> pattern_;  // feature offsets within the window product
   std::shared_ptr<const BasisPlugin> plugin_;
 };
-
-/// Row stride granularity of weight matrices passed to accumulate_q, in floats (64 bytes).
-inline constexpr std::size_t kRowAlign = 16;
-
-/// q[a] = sum over active features f of value[f] * weights[index[f] * row_stride + a], for every
-/// a < row_stride: the one Q-value kernel, shared by the runtime and the trainer. `row_stride`
-/// must be a multiple of kRowAlign (pad the actions with zero weights); q must hold row_stride
-/// floats. Per action the sum runs in feature order. Real-time safe.
-void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
-                  float* q) noexcept;
-
-/// The greedy action of `n` >= 1 finite Q-values: the lowest index among equal maxima (what
-/// decide() picks; the trainer's greedy choice is the same function). Real-time safe.
-std::size_t greedy_action(const float* q, std::size_t n) noexcept;
 
 }  // namespace fsrl

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "fsrl/decide_status.h"
 #include "fsrl/feature_map.h"
 #include "fsrl/model.h"
 

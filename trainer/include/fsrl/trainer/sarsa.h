@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "fsrl/feature_map.h"
+#include "fsrl/q_kernel.h"
 #include "fsrl/model.h"
 #include "fsrl/trainer/problem.h"
 #include "fsrl/trainer/rng.h"
