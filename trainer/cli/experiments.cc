@@ -62,7 +62,7 @@ bool run_experiment(const ExperimentOptions& o) {
   }
   // Tables: the first and the last tenth of the episodes, mean and standard error over trials.
   const Curves& any = done.front().second;
-  std::vector<std::string> cols = headline(any.columns);
+  std::vector<std::string> cols = headline(any.headline_metrics);
   const std::size_t n = any.episodes(), tenth = std::max<std::size_t>(1, n / 10);
   std::ofstream md(fs::path(o.out) / "table.md"), csv(fs::path(o.out) / "table.csv");
   md << "| condition | trials |";

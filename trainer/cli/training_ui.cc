@@ -25,17 +25,17 @@ void install_stop_handlers() {
   std::signal(SIGTERM, on_signal);
 }
 
-// The columns a run's progress shows: the paper's metrics for the kick, else the return.
-std::vector<std::string> headline(const std::vector<std::string>& columns) {
-  for (const auto& c : columns) {
-    if (c == "distance_error") return {"distance_error", "angle_error", "goal"};
-  }
+// The columns a run's progress and tables show: the environment's headline metrics, else the
+// return and the decisions.
+std::vector<std::string> headline(const std::vector<std::string>& headline_metrics) {
+  if (!headline_metrics.empty()) return headline_metrics;
   return {"return", "decisions"};
 }
 
-std::vector<std::string> columns_of(const std::string& scenario) {
+ScenarioColumns columns_of(const std::string& scenario) {
   auto s = Scenario::load(scenario);
-  return curve_columns(*make_environment(s->spec().environment, s->spec().decision_period));
+  const auto env = make_environment(s->spec().environment, s->spec().decision_period);
+  return {curve_columns(*env), env->headline_metrics()};
 }
 
 static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {
@@ -44,9 +44,9 @@ static std::int64_t episodes_of(const std::string& scenario, std::int64_t reques
 
 // Runs one training with progress and Ctrl-C handling; returns false if interrupted.
 bool train_with_progress(const RunOptions& options, bool quiet, RunResult& result) {
-  const auto columns = columns_of(options.scenario);
-  Progress progress(options.trials, episodes_of(options.scenario, options.episodes), columns,
-                    headline(columns), quiet);
+  const ScenarioColumns columns = columns_of(options.scenario);
+  Progress progress(options.trials, episodes_of(options.scenario, options.episodes), columns.columns,
+                    headline(columns.headline_metrics), quiet);
   RunOptions o = options;
   o.stop = &g_stop;
   o.on_episode = [&](int t, std::int64_t ep, const std::vector<double>& row) { progress.episode(t, ep, row); };
@@ -75,7 +75,7 @@ void print_run_summary(const RunResult& r, const std::string& out) {
   const std::size_t n = c.episodes();
   const std::size_t tail = std::max<std::size_t>(1, n / 10);
   std::printf("\n%-6s %-10s", "trial", "seed");
-  const auto shown = headline(c.columns);
+  const auto shown = headline(c.headline_metrics);
   for (const auto& s : shown) std::printf(" %16s", s.c_str());
   std::printf("   (mean of the last %zu episodes)\n", tail);
   for (std::size_t t = 0; t < c.trials.size(); ++t) {

@@ -13,9 +13,13 @@ inline constexpr int kExitInterrupted = 130;
 
 /// SIGINT and SIGTERM ask running trials to checkpoint and stop.
 void install_stop_handlers();
-/// The curve columns of a scenario's runs, and the ones progress and summaries show.
-std::vector<std::string> columns_of(const std::string& scenario);
-std::vector<std::string> headline(const std::vector<std::string>& columns);
+/// The curve columns of a scenario's runs, and the environment's headline metrics.
+struct ScenarioColumns {
+  std::vector<std::string> columns, headline_metrics;
+};
+ScenarioColumns columns_of(const std::string& scenario);
+/// What progress and summaries show: the headline metrics, else the return and the decisions.
+std::vector<std::string> headline(const std::vector<std::string>& headline_metrics);
 /// Runs `options` with progress bars; false if interrupted (checkpoints written).
 bool train_with_progress(const RunOptions& options, bool quiet, RunResult& result);
 /// Per-trial table of the last tenth's headline metrics, and where the time went.

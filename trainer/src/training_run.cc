@@ -1,5 +1,6 @@
 #include "fsrl/trainer/training_run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -14,12 +15,19 @@ namespace fsrl::trainer {
 int best_trial(const Curves& c) {
   const std::size_t n = c.episodes();
   const std::size_t first = n - std::max<std::size_t>(1, n / 10);
-  const int d = c.column("distance_error"), a = c.column("angle_error"), r = c.column("return");
+  std::vector<int> ranked;
+  for (const auto& name : c.score_metrics) ranked.push_back(c.column(name));
+  const bool by_metrics = !ranked.empty() && std::find(ranked.begin(), ranked.end(), -1) == ranked.end();
+  const int r = c.column("return");
   int best = 0;
   double best_score = 0;
   for (std::size_t t = 0; t < c.trials.size(); ++t) {
-    const double score = d >= 0 && a >= 0 ? c.trial_mean(t, d, first, n) + c.trial_mean(t, a, first, n)
-                                          : -c.trial_mean(t, r, first, n);
+    double score = 0;
+    if (by_metrics) {
+      for (const int column : ranked) score += c.trial_mean(t, column, first, n);
+    } else {
+      score = -c.trial_mean(t, r, first, n);
+    }
     if (t == 0 || score < best_score) {
       best = static_cast<int>(t);
       best_score = score;
@@ -79,6 +87,8 @@ RunResult run_training(const RunOptions& o) {
   c.label = o.label.empty() ? std::get<std::string>(first.provenance.at("scenario_name")) + " " + c.kernel
                             : o.label;
   c.columns = result.trials.front().columns;
+  c.score_metrics = result.trials.front().score_metrics;
+  c.headline_metrics = result.trials.front().headline_metrics;
   for (int t = 0; t < o.trials; ++t) {
     const TrialResult& tr = result.trials[static_cast<std::size_t>(t)];
     c.seeds.push_back(o.seed + static_cast<std::uint64_t>(t));

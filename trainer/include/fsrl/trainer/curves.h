@@ -17,6 +17,8 @@ struct Curves {
   std::vector<std::uint64_t> seeds;
   /// [trial][episode][column]; every trial has the same number of episodes.
   std::vector<std::vector<std::vector<double>>> trials;
+  /// The environment's ranking and headline metrics (in memory only: not in curves.h5).
+  std::vector<std::string> score_metrics, headline_metrics;
 
   /// Index of `column`, or -1.
   int column(const std::string& name) const;

@@ -42,6 +42,12 @@ class Environment {
   /// Names of the per-episode metrics it reports (curves, evaluation), and their values now.
   virtual std::vector<std::string> metric_names() const = 0;
   virtual void metrics(std::span<double> out) const = 0;
+  /// The metrics that rank trials (the best trial's model becomes a run's model.h5): the sum of
+  /// their means over the last tenth of the episodes, lower is better. Empty: the return,
+  /// higher is better.
+  virtual std::vector<std::string> score_metrics() const { return {}; }
+  /// The metrics progress bars and tables show. Empty: the return and the decisions.
+  virtual std::vector<std::string> headline_metrics() const { return {}; }
 
   /// Pictures, for environments that can draw an episode (the kick: top-down SVG). While
   /// recording, each episode is recorded from its reset; picture() draws the last one.

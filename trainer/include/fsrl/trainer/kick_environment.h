@@ -32,6 +32,11 @@ class KickEnvironment final : public Environment {
   bool ended() const override { return over_; }
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;
+  /// The paper's errors rank trials and head tables, with the goal rate.
+  std::vector<std::string> score_metrics() const override { return {"distance_error", "angle_error"}; }
+  std::vector<std::string> headline_metrics() const override {
+    return {"distance_error", "angle_error", "goal"};
+  }
 
   /// Pictures: the episode's report-interval observations, drawn top-down (sim/top_down_svg.h);
   /// notable: the ball was touched.

@@ -3,8 +3,8 @@
 /// A training run: N independent trials of one scenario on a pool of threads, each with its own
 /// seed (seed + trial index) and checkpoint, and the run's outputs in one folder:
 ///   trial-01.h5 ...   the model of each trial (the runtime's format)
-///   model.h5          the best trial's model (lowest mean DistanceError + AngleError, or highest
-///                     mean return, over the last tenth of its episodes)
+///   model.h5          the best trial's model (best_trial: the environment's score metrics,
+///                     for the kick DistanceError + AngleError, over the last tenth of its episodes)
 ///   curves.h5         every trial's learning curves (curves.h)
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
 /// Outputs are written atomically once every trial is complete.
@@ -48,7 +48,8 @@ struct RunResult {
 /// @throws what run_trial throws (the first error of any trial, after the others stopped).
 RunResult run_training(const RunOptions& options);
 
-/// The index of the best trial by the rule above.
+/// The index of the best trial: by the sum of the environment's score metrics over the last
+/// tenth of the episodes (lowest wins), or by the return there (highest wins) if it names none.
 int best_trial(const Curves& curves);
 
 }  // namespace fsrl::trainer
