@@ -227,6 +227,10 @@ class Generator {
     limits.memory_bytes = std::size_t{8} << 20;
     limits.instructions = 100'000;
     limits.seconds = 0.1;
+    limits.on_stuck = [](int exit_code, const char* message) {  // as the command line does
+      std::fprintf(stderr, "%s\n", message);
+      _exit(exit_code);
+    };
     auto s = Scenario::load(path, limits);
     MountainCar3D env;
     s->bind(env);

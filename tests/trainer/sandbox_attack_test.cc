@@ -3,6 +3,7 @@
 // attack is on memory, that the memory stays bounded.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <sys/stat.h>
 
@@ -32,8 +33,15 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// What the command line does with a call stuck in C (trainer/cli: exit_stuck).
+void exit_like_the_cli(int code, const char* message) {
+  std::fprintf(stderr, "%s\n", message);
+  _exit(code);
+}
+
 SandboxLimits small_limits() {
   SandboxLimits l;
+  l.on_stuck = exit_like_the_cli;
   l.instructions = 2'000'000;
   l.memory_bytes = std::size_t{16} << 20;
   l.seconds = 5;
@@ -472,6 +480,31 @@ TEST_F(AttackDeathTest, UninterruptibleCEndsTheProcessWithinTheGrace) {
       },
       ::testing::ExitedWithCode(kWatchdogExitCode),
       "the C function string.find ran longer than the wall-clock limit of 0.3 s");
+}
+
+// The owner decides what a stuck call means: the library reports it with the exit code it
+// suggests and never ends the process itself.
+TEST_F(AttackDeathTest, AStuckCallIsReportedToItsOwnerWhoDecides) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  SandboxLimits l = small_limits();
+  l.seconds = 0.3;
+  l.on_stuck = [](int code, const char* message) {
+    std::fprintf(stderr, "owner got code %d: %s\n", code, message);
+    _exit(42);
+  };
+  EXPECT_EXIT(run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l), ::testing::ExitedWithCode(42),
+              "owner got code 3: fsrl: scenario .*script.lua: the C function string.find ran longer");
+  // No handler: the message, and the process goes on (here a timer ends it with its own code).
+  l.on_stuck = nullptr;
+  EXPECT_EXIT(
+      {
+        std::thread([] {
+          std::this_thread::sleep_for(std::chrono::duration<double>(0.3 + kWatchdogGraceSeconds + 1.0));
+          _exit(7);
+        }).detach();
+        run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
+      },
+      ::testing::ExitedWithCode(7), "cannot be interrupted.*\\[no handler: the call runs on\\]");
 }
 
 TEST_F(AttackDeathTest, StopEndsAProcessStuckInC) {

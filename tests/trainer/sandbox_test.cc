@@ -2,6 +2,7 @@
 // error, and the host keeps working afterwards.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <lua.hpp>
@@ -39,6 +40,10 @@ class SandboxTest : public ::testing::Test {
   }
   static SandboxLimits small_limits() {
     SandboxLimits l;
+    l.on_stuck = [](int code, const char* message) {  // as the command line does
+      std::fprintf(stderr, "%s\n", message);
+      _exit(code);
+    };
     l.instructions = 2'000'000;
     l.memory_bytes = std::size_t{16} << 20;
     l.seconds = 5;

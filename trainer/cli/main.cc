@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
   train->add_flag("--no-plot", no_plot, "do not draw curves.png");
 
   EvaluationOptions eval;
+  eval.limits = cli_limits();
   bool json = false;
   auto* evaluate_cmd = app.add_subcommand("evaluate", "run a model file through the runtime in the simulator, greedily");
   evaluate_cmd->add_option("model", eval.model, "model file (.h5)");

@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstdio>
 #include <thread>
+#include <unistd.h>
 
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/scenario.h"
@@ -20,6 +21,18 @@ void on_signal(int) { g_stop.store(true); }
 
 }  // namespace
 
+void exit_stuck(int exit_code, const char* message) {
+  std::fprintf(stderr, "%s\n", message);
+  std::fflush(stderr);
+  _exit(exit_code);
+}
+
+SandboxLimits cli_limits() {
+  SandboxLimits limits;
+  limits.on_stuck = exit_stuck;
+  return limits;
+}
+
 void install_stop_handlers() {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -33,13 +46,13 @@ std::vector<std::string> headline(const std::vector<std::string>& headline_metri
 }
 
 ScenarioColumns columns_of(const std::string& scenario) {
-  auto s = Scenario::load(scenario);
+  auto s = Scenario::load(scenario, cli_limits());
   const auto env = make_environment(s->spec().environment, s->spec().decision_period);
   return {curve_columns(*env), env->headline_metrics()};
 }
 
 static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {
-  return requested > 0 ? requested : Scenario::load(scenario)->spec().learning.episodes;
+  return requested > 0 ? requested : Scenario::load(scenario, cli_limits())->spec().learning.episodes;
 }
 
 // Runs one training with progress and Ctrl-C handling; returns false if interrupted.
@@ -49,6 +62,7 @@ bool train_with_progress(const RunOptions& options, bool quiet, RunResult& resul
                     headline(columns.headline_metrics), quiet);
   RunOptions o = options;
   o.stop = &g_stop;
+  o.limits = cli_limits();
   o.on_episode = [&](int t, std::int64_t ep, const std::vector<double>& row) { progress.episode(t, ep, row); };
   std::atomic<bool> done{false};
   std::thread painter([&] {

@@ -11,6 +11,11 @@ namespace fsrl::trainer::cli {
 
 inline constexpr int kExitInterrupted = 130;
 
+/// The command line's answer to a script stuck in C (SandboxLimits::on_stuck): print the
+/// message, end the process with `exit_code` (3, or 130 after a stop request).
+[[noreturn]] void exit_stuck(int exit_code, const char* message);
+/// Default sandbox limits with exit_stuck as the handler.
+SandboxLimits cli_limits();
 /// SIGINT and SIGTERM ask running trials to checkpoint and stop.
 void install_stop_handlers();
 /// The curve columns of a scenario's runs, and the environment's headline metrics.

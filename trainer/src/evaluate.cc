@@ -25,7 +25,7 @@ double percentile(std::vector<double> v, double q) {
 }  // namespace
 
 EvaluationResult evaluate(const EvaluationOptions& o) {
-  auto scenario = Scenario::load(o.scenario);
+  auto scenario = Scenario::load(o.scenario, o.limits);
   auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
   const ScenarioSpec& spec = scenario->spec();

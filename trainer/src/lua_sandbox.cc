@@ -60,6 +60,7 @@ struct Sandbox::State {
 
   // Shared with the watchdog thread.
   const std::atomic<bool>* stop = nullptr;
+  void (*on_stuck)(int, const char*) = nullptr;
   std::atomic<bool> in_call{false};
   std::atomic<std::uint64_t> call_seq{0};
   std::atomic<std::int64_t> deadline_ns{0};
@@ -89,16 +90,21 @@ struct Sandbox::State {
   }
   void leave_c() { c_depth.fetch_sub(1); }
 
-  [[noreturn]] void exit_stuck(int code, const char* why) {
+  // Reports a call that cannot be interrupted to the owner, once per call.
+  void report_stuck(int code, const char* why) {
     const char* fn = c_name.load();
-    std::fprintf(stderr,
-                 "fsrl: scenario %s: %s%s%s, and it cannot be interrupted; stopping the process "
-                 "(files written so far are complete; a training run resumes from its last "
-                 "checkpoint)\n",
-                 script.c_str(), fn ? "the C function " : "a single operation", fn ? fn : "",
-                 why);
-    std::fflush(stderr);
-    _exit(code);
+    char message[512];
+    std::snprintf(message, sizeof message,
+                  "fsrl: scenario %s: %s%s%s, and it cannot be interrupted; stopping the process "
+                  "(files written so far are complete; a training run resumes from its last "
+                  "checkpoint)",
+                  script.c_str(), fn ? "the C function " : "a single operation", fn ? fn : "", why);
+    if (on_stuck) {
+      on_stuck(code, message);
+    } else {
+      std::fprintf(stderr, "%s [no handler: the call runs on]\n", message);
+      std::fflush(stderr);
+    }
   }
 
   // Every kWatchEveryNs: a call past its deadline gets a count hook of 1 (the next instruction
@@ -112,7 +118,7 @@ struct Sandbox::State {
   }
   void watch() {
     std::unique_lock<std::mutex> lock(mutex);
-    std::uint64_t seen_seq = 0;
+    std::uint64_t seen_seq = 0, reported_seq = 0;
     std::int64_t seen_since = 0, stop_since = 0;
     while (!quit) {
       wake.wait_for(lock, std::chrono::nanoseconds(kWatchEveryNs));
@@ -134,13 +140,15 @@ struct Sandbox::State {
       }
       if (now > deadline) interrupt_now();
       const bool same_call = in_call.load() && call_seq.load() == seq;
+      if (same_call && reported_seq == seq) continue;
       if (stopping && same_call && now - std::max(stop_since, seen_since) > to_ns(kStopExitSeconds)) {
-        exit_stuck(kInterruptExitCode, " was running when a stop was requested");
-      }
-      if (same_call && now > deadline + to_ns(kWatchdogGraceSeconds)) {
+        reported_seq = seq;
+        report_stuck(kInterruptExitCode, " was running when a stop was requested");
+      } else if (same_call && now > deadline + to_ns(kWatchdogGraceSeconds)) {
         char why[96];
         std::snprintf(why, sizeof why, " ran longer than the wall-clock limit of %g s", seconds);
-        exit_stuck(kWatchdogExitCode, why);
+        reported_seq = seq;
+        report_stuck(kWatchdogExitCode, why);
       }
     }
   }
@@ -649,6 +657,7 @@ Sandbox::Sandbox(std::string folder, const SandboxLimits& limits)
   s.seconds = limits.seconds;
   s.folder = folder_;
   s.stop = limits.stop;
+  s.on_stuck = limits.on_stuck;
   s.host = 1;  // building the environment is the host's work
   L_ = lua_newstate(limited_alloc, &s);
   if (!L_) throw ScriptError("cannot create a Lua state (out of memory)");

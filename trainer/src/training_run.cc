@@ -59,6 +59,7 @@ RunResult run_training(const RunOptions& o) {
       to.checkpoint_every = o.checkpoint_every;
       to.resume = o.resume;
       to.stop = o.stop;
+      to.limits = o.limits;
       to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) {
         if (o.on_episode) o.on_episode(t, ep, row);
       };

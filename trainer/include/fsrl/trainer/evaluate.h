@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "fsrl/trainer/lua_sandbox.h"
+
 namespace fsrl::trainer {
 
 struct EvaluationOptions {
@@ -18,6 +20,7 @@ struct EvaluationOptions {
   int episodes = 100;
   std::uint64_t seed = 1;
   bool random_policy = false;
+  SandboxLimits limits;   ///< of the scenario's sandbox
   std::string svg;        ///< the kick only: draw the first episode with a touch (or, if none
                           ///< touches, the first) here; empty: no picture
 };

@@ -17,11 +17,12 @@
 /// that loop on sizes the script controls are bounded up front (string.rep, the table library:
 /// lengths over memory_bytes / 16, more elements than the cap could hold, are refused). A call
 /// still running kWatchdogGraceSeconds past its limit (a C function that cannot be interrupted,
-/// such as backtracking pattern matching) ends the process with exit code kWatchdogExitCode and
-/// a message naming the script and the function (every file fsrl writes is written atomically,
-/// so the last checkpoint stays intact). When `stop` is set, a running call is interrupted
-/// within kStopSeconds (Interrupted), and the process exits with kInterruptExitCode if it is
-/// stuck in C kStopExitSeconds after the stop.
+/// such as backtracking pattern matching) is reported to SandboxLimits::on_stuck with exit code
+/// kWatchdogExitCode and a message naming the script and the function; the command-line tools
+/// end the process there (every file fsrl writes is written atomically, so the last checkpoint
+/// stays intact). When `stop` is set, a running call is interrupted within kStopSeconds
+/// (Interrupted); one stuck in C kStopExitSeconds after the stop is reported with
+/// kInterruptExitCode. The library itself never ends the process.
 ///
 /// Host functions a script can reach check their arguments (stack space, integer ranges, sizes)
 /// and read script data with raw accesses only; the host's own accesses to script-visible tables
@@ -56,6 +57,12 @@ struct SandboxLimits {
   double seconds = 2.0;                               ///< wall clock per host call
   /// Set from another thread (a signal handler's flag): running and later calls are interrupted.
   const std::atomic<bool>* stop = nullptr;
+  /// Called from the watchdog thread, once per stuck call, when a call cannot be interrupted:
+  /// `exit_code` is what the process should end with (kWatchdogExitCode, kInterruptExitCode),
+  /// `message` one line naming the script and the C function. The owner decides: the
+  /// command-line tools print it and _exit(exit_code). Null: the message goes to stderr and the
+  /// call runs on until it returns by itself.
+  void (*on_stuck)(int exit_code, const char* message) = nullptr;
 };
 
 /// Exit code of a process whose script was stuck in a C function past the wall-clock limit.

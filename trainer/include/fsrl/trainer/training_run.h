@@ -33,6 +33,8 @@ struct RunOptions {
   std::int64_t checkpoint_every = 100;
   bool resume = false;
   const std::atomic<bool>* stop = nullptr;
+  /// The sandbox limits of every trial (TrialOptions::limits); `stop` above takes precedence.
+  SandboxLimits limits;
   /// Progress: (trial, episode, row) after every episode, from the trial's thread.
   std::function<void(int trial, std::int64_t episode, const std::vector<double>& row)> on_episode;
 };
