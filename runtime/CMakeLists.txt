@@ -2,17 +2,28 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_package(Threads REQUIRED)
+# Internal HDF5 helpers (src/h5.h), linked privately into the runtime and the trainer; hidden
+# in both. Their one lock lives in the runtime (src/h5_lock.cc).
+add_library(fsrl_h5 STATIC src/h5.cc)
+set_target_properties(fsrl_h5 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(fsrl_h5 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
+  ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(fsrl_h5 SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(fsrl_h5 PUBLIC ${HDF5_DEFINITIONS})
+target_link_libraries(fsrl_h5 PUBLIC ${HDF5_C_LIBRARIES} PRIVATE fsrl_warnings)
+target_compile_features(fsrl_h5 PUBLIC cxx_std_20)
+
 add_library(fsrl_runtime SHARED
   src/basis_plugin.cc
   src/c_api.cc
   src/feature_map.cc
-  src/h5.cc
+  src/h5_lock.cc
   src/deploy.cc
   src/deployer.cc
   src/isolated_check.cc
   src/library_folder.cc
   src/model.cc
-  src/model_builder.cc
   src/model_file.cc
   src/policy.cc
   src/policy_slot.cc
@@ -25,8 +36,14 @@ target_include_directories(fsrl_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(fsrl_runtime SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(fsrl_runtime PRIVATE ${HDF5_C_LIBRARIES} PkgConfig::SODIUM ${CMAKE_DL_LIBS}
+target_link_libraries(fsrl_runtime PRIVATE fsrl_h5 ${HDF5_C_LIBRARIES} PkgConfig::SODIUM ${CMAKE_DL_LIBS}
                       Threads::Threads fsrl_warnings)
+# Exports only the API marked FSRL_API (fsrl/export.h): hidden by default, and the version
+# script keeps the standard library's template instantiations local.
+set_target_properties(fsrl_runtime PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_options(fsrl_runtime PRIVATE
+  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/src/exports.map)
+set_property(TARGET fsrl_runtime APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/exports.map)
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
@@ -35,8 +52,7 @@ target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
 # future one from changing results).
 target_compile_options(fsrl_runtime PRIVATE -ffp-contract=off)
 set_target_properties(fsrl_runtime PROPERTIES
-  OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  CXX_VISIBILITY_PRESET default)
+  OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_compile_features(fsrl_runtime PUBLIC cxx_std_20)
 
 # The child process of check_isolated(), beside the plugins: lib/fsrl/fsrl-validate.
@@ -46,6 +62,12 @@ set_target_properties(fsrl_validate PROPERTIES OUTPUT_NAME fsrl-validate
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/fsrl
   INSTALL_RPATH "$ORIGIN/..")
 install(TARGETS fsrl_validate RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/fsrl)
+
+# Builders of the paper's layouts and of random models, for the CLI's make-model, the benchmarks
+# and the tests: not part of the deployable library.
+add_library(fsrl_model_tools STATIC tools/model_builder.cc)
+target_include_directories(fsrl_model_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/include)
+target_link_libraries(fsrl_model_tools PUBLIC fsrl::runtime PRIVATE fsrl_warnings)
 
 add_subdirectory(cli)
 add_subdirectory(examples)

@@ -23,7 +23,7 @@ endforeach()
 add_library(fsrl_test_util STATIC runtime/test_util.cc)
 target_include_directories(fsrl_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
 target_include_directories(fsrl_test_util SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(fsrl_test_util PUBLIC fsrl::runtime GTest::gtest GTest::gmock
+target_link_libraries(fsrl_test_util PUBLIC fsrl::runtime fsrl_model_tools GTest::gtest GTest::gmock
                       ${HDF5_C_LIBRARIES} fsrl_warnings)
 target_compile_definitions(fsrl_test_util PUBLIC
   FSRL_TEST_PLUGIN_DIR="${FSRL_TEST_PLUGIN_DIR}"
@@ -82,6 +82,13 @@ add_test(NAME runtime_dependencies
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_dependencies.cmake)
 set_tests_properties(runtime_dependencies PROPERTIES LABELS unit)
+
+# The runtime library exports its documented API and nothing else.
+add_test(NAME runtime_exported_symbols
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
+          -DHEADER=${PROJECT_SOURCE_DIR}/runtime/include/fsrl/fsrl.h
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/exported_symbols.cmake)
+set_tests_properties(runtime_exported_symbols PROPERTIES LABELS unit)
 
 # A reader with only h5py and numpy computes the runtime's Q-values from docs/model-format.md.
 find_program(FSRL_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)

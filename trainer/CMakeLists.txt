@@ -36,14 +36,12 @@ add_library(fsrl_trainer STATIC
   src/evaluate.cc
   src/training_run.cc
   src/trial.cc)
-# The runtime's internal HDF5 helpers (runtime/src/h5.h, exported by libfsrl_runtime) write the
-# checkpoints and curves with the same strictness and atomicity as model files.
-target_include_directories(fsrl_trainer PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
-target_include_directories(fsrl_trainer SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+# The runtime's internal HDF5 helpers (fsrl_h5, runtime/src/h5.h) write the checkpoints and
+# curves with the same strictness and atomicity as model files.
 target_compile_definitions(fsrl_trainer PRIVATE FSRL_VERSION="${PROJECT_VERSION}")
 # Whole archive: nothing references an environment's registration but the registry itself.
 target_link_libraries(fsrl_trainer PUBLIC fsrl_scenario "$<LINK_LIBRARY:WHOLE_ARCHIVE,fsrl_environments>"
-                      PRIVATE ${HDF5_C_LIBRARIES} fsrl_warnings)
+                      PRIVATE fsrl_h5 fsrl_warnings)
 
 # fsrl-train: train, evaluate, experiment.
 add_executable(fsrl_train_cli cli/main.cc cli/experiments.cc cli/paths.cc cli/progress.cc

@@ -3,8 +3,8 @@ find_package(benchmark REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 add_executable(fsrl_bench_table3 table3_bench.cc)
-target_link_libraries(fsrl_bench_table3 PRIVATE fsrl::runtime benchmark::benchmark Eigen3::Eigen
+target_link_libraries(fsrl_bench_table3 PRIVATE fsrl::runtime fsrl_model_tools benchmark::benchmark Eigen3::Eigen
                       fsrl_warnings)
 
 add_executable(fsrl_bench_swap_latency swap_latency_bench.cc)
-target_link_libraries(fsrl_bench_swap_latency PRIVATE fsrl::runtime Threads::Threads fsrl_warnings)
+target_link_libraries(fsrl_bench_swap_latency PRIVATE fsrl::runtime fsrl_model_tools Threads::Threads fsrl_warnings)

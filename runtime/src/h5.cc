@@ -14,11 +14,6 @@
 
 namespace fsrl::h5 {
 
-std::mutex& h5_mutex() {
-  static std::mutex m;
-  return m;
-}
-
 Id& Id::operator=(Id&& o) noexcept {
   if (this != &o) {
     reset();

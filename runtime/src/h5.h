@@ -10,9 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "fsrl/export.h"
+
 namespace fsrl::h5 {
 
-std::mutex& h5_mutex();
+// The one lock of the process's libhdf5 calls (libhdf5 is built without thread safety). Defined
+// in the runtime library (h5_lock.cc) and exported from it, so that every copy of these helpers
+// (the runtime's, the trainer's) takes the same lock.
+FSRL_API std::mutex& h5_mutex();
 
 // Holds the HDF5 lock for one file operation and silences HDF5's own error printing on this
 // thread (errors become fsrl::Error messages instead).

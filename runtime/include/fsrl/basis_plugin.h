@@ -12,10 +12,11 @@
 
 #include "fsrl/basis_abi.h"
 #include "fsrl/staged_file.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
-class BasisPlugin {
+class FSRL_API BasisPlugin {
  public:
   /// Loads the shared library at `path`, resolves FSRL_BASIS_ENTRY_SYMBOL and validates the
   /// descriptor (struct size, ABI major, name, version, functions) and the kernel itself with the

@@ -1,4 +1,5 @@
 #pragma once
+#include "fsrl/export.h"
 /// @file
 /// The outcome of a decision (fsrl::decide in policy.h, and the feature computation it starts
 /// with). The C API's FSRL_* status codes have the same values.
@@ -16,6 +17,6 @@ enum class DecideStatus : int {
 };
 
 /// A short, static description of a status ("state value is NaN or infinite").
-const char* to_string(DecideStatus status);
+FSRL_API const char* to_string(DecideStatus status);
 
 }  // namespace fsrl

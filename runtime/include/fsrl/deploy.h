@@ -21,6 +21,7 @@
 #include "fsrl/policy.h"
 #include "fsrl/signature.h"
 #include "fsrl/staged_file.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -44,19 +45,19 @@ struct UntrustedModel {
 /// Stages `model_path`, verifies its signature (with trusted keys), checks it alone in the
 /// child, reads the copy.
 /// @throws Error with the reason (the validator's message, a crash, a timeout).
-UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options = {});
+FSRL_API UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options = {});
 
 /// Binds a staged model to a plugin: `plugin_path` is staged, its signature verified (with
 /// trusted keys), and checked in the child with the
 /// model's copy (golden examples recomputed there), then loaded from its copy; empty: the
 /// installed plugin of the model's kernel (found on the plugin path; installed plugins are
 /// trusted, but checked all the same). @throws Error with the reason.
-std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
+FSRL_API std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
                                              const std::string& plugin_path,
                                              const DeployOptions& options = {});
 
 /// stage_model() then bind_untrusted().
-std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
+FSRL_API std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
                                              const std::string& plugin_path,
                                              const DeployOptions& options = {});
 

@@ -28,6 +28,7 @@
 
 #include "fsrl/deploy.h"
 #include "fsrl/policy_slot.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -55,7 +56,7 @@ struct DeploymentStatus {
   std::string last_refusal;   ///< the reason, clean text; empty if none
 };
 
-class Deployer {
+class FSRL_API Deployer {
  public:
   /// Deploys `model_path` (with the dropped plugin of its kernel if the plugins folder has one)
   /// as version 1, then starts watching the folders.
@@ -83,6 +84,6 @@ class Deployer {
 };
 
 /// True for `libfsrl_basis_<kernel>.so` with a non-empty kernel; `kernel` receives it.
-bool is_plugin_file_name(const std::string& name, std::string* kernel = nullptr);
+FSRL_API bool is_plugin_file_name(const std::string& name, std::string* kernel = nullptr);
 
 }  // namespace fsrl

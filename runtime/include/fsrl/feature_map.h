@@ -18,6 +18,7 @@
 #include "fsrl/basis_plugin.h"
 #include "fsrl/decide_status.h"
 #include "fsrl/model.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -33,7 +34,7 @@ struct SparseFeatures {
 
 /// Immutable once built; compute() is thread-safe on a shared FeatureMap with per-thread
 /// SparseFeatures.
-class FeatureMap {
+class FSRL_API FeatureMap {
  public:
   /// @throws Error if the basis does not fit (see BasisPlugin::validate_shape).
   FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,

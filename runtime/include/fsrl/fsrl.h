@@ -10,6 +10,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "fsrl/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -32,34 +34,34 @@ enum {
 /* Loads a model file and its basis plugin. `plugin` is a plugin file path, a kernel name to find
  * on the plugin path, or NULL for the model's own kernel. On failure returns NULL and writes a
  * NUL-terminated message naming the problem into `error` (if not NULL). */
-fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
+FSRL_API fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
                               size_t error_size);
 /* As fsrl_policy_load with the model's own installed plugin, but the model and the plugin each
  * need a valid signature FILE.sig beside them from a key in `trusted_keys_dir` (*.pub files from
  * `fsrl-runtime keygen`); each file's private copy is verified before it is parsed or loaded. */
-fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted_keys_dir,
+FSRL_API fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted_keys_dir,
                                      char* error, size_t error_size);
-void fsrl_policy_free(fsrl_policy* policy);
+FSRL_API void fsrl_policy_free(fsrl_policy* policy);
 
-size_t fsrl_policy_num_dims(const fsrl_policy* policy);
-size_t fsrl_policy_num_agents(const fsrl_policy* policy);
-size_t fsrl_policy_num_actions(const fsrl_policy* policy, size_t agent);
-size_t fsrl_policy_num_outputs(const fsrl_policy* policy, size_t agent);
+FSRL_API size_t fsrl_policy_num_dims(const fsrl_policy* policy);
+FSRL_API size_t fsrl_policy_num_agents(const fsrl_policy* policy);
+FSRL_API size_t fsrl_policy_num_actions(const fsrl_policy* policy, size_t agent);
+FSRL_API size_t fsrl_policy_num_outputs(const fsrl_policy* policy, size_t agent);
 /* Value of output `output` of agent `agent`'s action `action`; NaN if out of range. */
-double fsrl_policy_action_value(const fsrl_policy* policy, size_t agent, size_t action,
+FSRL_API double fsrl_policy_action_value(const fsrl_policy* policy, size_t agent, size_t action,
                                 size_t output);
 
-fsrl_workspace* fsrl_workspace_create(const fsrl_policy* policy);
-void fsrl_workspace_free(fsrl_workspace* workspace);
+FSRL_API fsrl_workspace* fsrl_workspace_create(const fsrl_policy* policy);
+FSRL_API void fsrl_workspace_free(fsrl_workspace* workspace);
 
 /* Decides for `state` (num_dims values). Writes each agent's greedy action index into
  * `actions` (num_agents entries). Returns FSRL_OK or a status code. */
-int fsrl_decide(const fsrl_policy* policy, fsrl_workspace* workspace, const double* state,
+FSRL_API int fsrl_decide(const fsrl_policy* policy, fsrl_workspace* workspace, const double* state,
                 size_t state_size, int32_t* actions, size_t num_agents);
 
 /* Q-values of agent `agent` from the last successful fsrl_decide; `count` receives their number.
  * The pointer stays valid until the next fsrl_decide with this workspace. */
-const float* fsrl_workspace_q_values(const fsrl_workspace* workspace,
+FSRL_API const float* fsrl_workspace_q_values(const fsrl_workspace* workspace,
                                      const fsrl_policy* policy, size_t agent, size_t* count);
 
 /* ---- Deploying while serving (fsrl/deployer.h) ----
@@ -89,29 +91,29 @@ typedef struct fsrl_deployer_options {
 } fsrl_deployer_options;
 
 /* Fills `options` with the defaults (no folders, no keys, 10 s checks, 4 readers). */
-void fsrl_deployer_options_init(fsrl_deployer_options* options);
+FSRL_API void fsrl_deployer_options_init(fsrl_deployer_options* options);
 
 /* Deploys `model_path` as version 1 and starts watching. NULL on failure, with the message in
  * `error`. */
-fsrl_deployer* fsrl_deployer_create(const char* model_path, const fsrl_deployer_options* options,
+FSRL_API fsrl_deployer* fsrl_deployer_create(const char* model_path, const fsrl_deployer_options* options,
                                     char* error, size_t error_size);
 /* Stops watching and frees. Precondition: every reader of it has been freed. */
-void fsrl_deployer_free(fsrl_deployer* deployer);
+FSRL_API void fsrl_deployer_free(fsrl_deployer* deployer);
 
 /* Claims a reader slot (NULL with a message if all max_readers are taken). */
-fsrl_reader* fsrl_deployer_reader(fsrl_deployer* deployer, char* error, size_t error_size);
-void fsrl_reader_free(fsrl_reader* reader);
+FSRL_API fsrl_reader* fsrl_deployer_reader(fsrl_deployer* deployer, char* error, size_t error_size);
+FSRL_API void fsrl_reader_free(fsrl_reader* reader);
 
 /* Decides on the version served now. Writes each agent's greedy action into `actions`
  * (num_agents entries, which must equal the served model's agent count: else
  * FSRL_WRONG_AGENT_COUNT) and, if not NULL, the version decided with into `version`. */
-int fsrl_deployer_decide(fsrl_deployer* deployer, fsrl_reader* reader, const double* state,
+FSRL_API int fsrl_deployer_decide(fsrl_deployer* deployer, fsrl_reader* reader, const double* state,
                          size_t state_size, int32_t* actions, size_t num_agents,
                          uint64_t* version);
 
 /* Deploys one file now as a drop would (a model *.h5 or a plugin libfsrl_basis_<kernel>.so):
  * 1 if published, 0 if refused (the reason in `error`), FSRL_INVALID_ARGUMENT for NULLs. */
-int fsrl_deployer_deploy(fsrl_deployer* deployer, const char* path, char* error, size_t error_size);
+FSRL_API int fsrl_deployer_deploy(fsrl_deployer* deployer, const char* path, char* error, size_t error_size);
 
 typedef struct fsrl_deployment_status {
   uint64_t version; /* served now; 1 is the initial model */
@@ -120,11 +122,11 @@ typedef struct fsrl_deployment_status {
 } fsrl_deployment_status;
 
 /* The counts, and the reason of the latest refusal into `last_refusal` ("" if none; may be NULL). */
-void fsrl_deployer_status(const fsrl_deployer* deployer, fsrl_deployment_status* status,
+FSRL_API void fsrl_deployer_status(const fsrl_deployer* deployer, fsrl_deployment_status* status,
                           char* last_refusal, size_t last_refusal_size);
 
 /* A static description of a status code. */
-const char* fsrl_status_string(int status);
+FSRL_API const char* fsrl_status_string(int status);
 
 #ifdef __cplusplus
 } /* extern "C" */

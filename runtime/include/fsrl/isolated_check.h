@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstddef>
 #include <string>
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -28,13 +29,13 @@ struct CheckResult {
 
 /// The validator program: $FSRL_VALIDATOR if set, else `fsrl/fsrl-validate` beside the runtime
 /// library (build and install trees alike).
-std::string validator_path();
+FSRL_API std::string validator_path();
 
 /// Runs the validator in a child process on `model_path` (read and validate the file) and/or
 /// `plugin_path` (load and self-test the plugin); with both, also binds them and recomputes the
 /// golden examples. Either path may be empty. Never throws for bad input: a bad file, a crash
 /// (signal), an abort or a timeout all come back as ok = false with a message naming the file.
-CheckResult check_isolated(const std::string& model_path, const std::string& plugin_path,
+FSRL_API CheckResult check_isolated(const std::string& model_path, const std::string& plugin_path,
                            bool allow_kernel_mismatch, const IsolationLimits& limits = {});
 
 }  // namespace fsrl

@@ -9,6 +9,7 @@
 #include <string>
 #include <variant>
 #include <vector>
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -72,12 +73,12 @@ struct GoldenExamples {
 
 /// The format's rule for names (state dimensions, agents, outputs, the kernel, provenance keys):
 /// 1 to kMaxStringLength characters of [A-Za-z0-9_.-].
-bool is_model_name(const std::string& s);
+FSRL_API bool is_model_name(const std::string& s);
 
 /// Checks the state-space rules of the format alone. @throws Error naming the field.
-void validate_state_space(const std::vector<StateDim>& state);
+FSRL_API void validate_state_space(const std::vector<StateDim>& state);
 
-struct Model {
+struct FSRL_API Model {
   std::vector<StateDim> state;
   BasisSpec basis;
   std::vector<Agent> agents;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "fsrl/model.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
@@ -20,12 +21,12 @@ inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{2} << 30;
 /// checked; unknown objects, links other than hard links, external storage, virtual datasets,
 /// filters and variable-length types are refused.
 /// @throws Error whose message starts with the path and names the offending field.
-Model read_model_file(const std::string& path);
+FSRL_API Model read_model_file(const std::string& path);
 
 /// Validates `model`, then writes it atomically: a temporary file in the same folder, fsync,
 /// rename over `path`, fsync of the folder. On failure `path` is untouched and no temporary
 /// file is left behind.
 /// @throws Error
-void write_model_file(const std::string& path, const Model& model);
+FSRL_API void write_model_file(const std::string& path, const Model& model);
 
 }  // namespace fsrl

@@ -20,13 +20,14 @@
 #include "fsrl/decide_status.h"
 #include "fsrl/feature_map.h"
 #include "fsrl/model.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
 class Workspace;
 class TrustedKeys;
 
-class Policy {
+class FSRL_API Policy {
  public:
   struct Options {
     /// Accept a plugin whose kernel name differs from the model's (e.g. to try a kernel the
@@ -96,7 +97,7 @@ class Policy {
 };
 
 /// Caller-owned buffers of one decision. Construct once per thread (allocates), reuse forever.
-class Workspace {
+class FSRL_API Workspace {
  public:
   explicit Workspace(const Policy& policy);
 
@@ -124,10 +125,10 @@ class Workspace {
 /// One decision: features once, Q-values of every agent in one fused sparse pass, the greedy
 /// action of each agent (lowest index among equal maxima). Results land in `ws`.
 /// Real-time safe and thread-safe as stated at the top of this file.
-DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
+FSRL_API DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
 
 /// Golden examples for `states` ([G x dims]) as `policy` computes them, for model producers.
 /// @throws Error if a state is invalid.
-GoldenExamples compute_golden_examples(const Policy& policy, std::span<const double> states);
+FSRL_API GoldenExamples compute_golden_examples(const Policy& policy, std::span<const double> states);
 
 }  // namespace fsrl

@@ -25,10 +25,11 @@
 #include <vector>
 
 #include "fsrl/policy.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
-class PolicySlot {
+class FSRL_API PolicySlot {
  public:
   /// `max_readers` bounds the number of Readers alive at once; every snapshot preallocates one
   /// Workspace per reader so that a swap to another layout needs no allocation when deciding.

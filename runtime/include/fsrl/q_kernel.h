@@ -7,6 +7,7 @@
 
 #include <cstddef>
 
+#include "fsrl/export.h"
 #include "fsrl/feature_map.h"
 
 namespace fsrl {
@@ -18,11 +19,11 @@ inline constexpr std::size_t kRowAlign = 16;
 /// a < row_stride: the one Q-value kernel, shared by the runtime and the trainer. `row_stride`
 /// must be a multiple of kRowAlign (pad the actions with zero weights); q must hold row_stride
 /// floats. Per action the sum runs in feature order. Real-time safe.
-void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
+FSRL_API void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
                   float* q) noexcept;
 
 /// The greedy action of `n` >= 1 finite Q-values: the lowest index among equal maxima (what
 /// decide() picks; the trainer's greedy choice is the same function). Real-time safe.
-std::size_t greedy_action(const float* q, std::size_t n) noexcept;
+FSRL_API std::size_t greedy_action(const float* q, std::size_t n) noexcept;
 
 }  // namespace fsrl

@@ -25,13 +25,14 @@
 #include <vector>
 
 #include "fsrl/staged_file.h"
+#include "fsrl/export.h"
 
 namespace fsrl {
 
 using PublicKey = std::array<std::uint8_t, 32>;
 
 /// The public keys of a trusted folder: every `*.pub` file in it (other files are ignored).
-class TrustedKeys {
+class FSRL_API TrustedKeys {
  public:
   /// @throws Error naming the folder or the key file (unreadable, malformed, no key at all).
   static std::shared_ptr<const TrustedKeys> load_folder(const std::string& folder);
@@ -60,10 +61,10 @@ inline constexpr std::uint64_t kMaxSignatureFileBytes = 4096;
 
 /// Writes a new key pair to `stem + ".pub"` and `stem + ".key"` (mode 0600); refuses to
 /// overwrite either. @throws Error
-void generate_key_pair(const std::string& stem);
+FSRL_API void generate_key_pair(const std::string& stem);
 
 /// Signs `file` with the secret key in `key_path` and writes `file + ".sig"` (atomically: a
 /// temporary beside it, then a rename). Returns the signature file's path. @throws Error
-std::string sign_file(const std::string& key_path, const std::string& file);
+FSRL_API std::string sign_file(const std::string& key_path, const std::string& file);
 
 }  // namespace fsrl

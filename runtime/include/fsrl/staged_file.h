@@ -14,10 +14,11 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include "fsrl/export.h"
 
 namespace fsrl {
 
-class StagedFile {
+class FSRL_API StagedFile {
  public:
   /// Copies `path`. @throws Error naming `path` (not a regular file, a symbolic link, too large,
   /// unreadable, or the private folder cannot be made).

@@ -11,24 +11,25 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include "fsrl/export.h"
 
 namespace fsrl {
 
 /// True if `s` is valid UTF-8.
-bool is_valid_utf8(std::string_view s);
+FSRL_API bool is_valid_utf8(std::string_view s);
 
 /// Why `s` is not clean text ("byte 3 is not valid UTF-8", "byte 0 is a control character
 /// (0x0a)"), or an empty string if it is clean.
-std::string text_problem(std::string_view s);
+FSRL_API std::string text_problem(std::string_view s);
 
 /// `s` as one printable line: bytes of invalid UTF-8, control characters and backslashes as
 /// \xNN and \\ (newline as \n, tab kept); valid multi-byte characters are kept. At most
 /// `max_bytes` bytes of `s` are shown, followed by "... (N more bytes)".
-std::string escape_text(std::string_view s, std::size_t max_bytes = 256);
+FSRL_API std::string escape_text(std::string_view s, std::size_t max_bytes = 256);
 
 /// `s` unchanged if it is clean text of at most `max_bytes` bytes, else escape_text(s, max_bytes):
 /// for messages that may already be clean (built from escaped parts), so that they are not
 /// escaped twice, while anything else is.
-std::string shown_text(std::string_view s, std::size_t max_bytes = 1024);
+FSRL_API std::string shown_text(std::string_view s, std::size_t max_bytes = 1024);
 
 }  // namespace fsrl
