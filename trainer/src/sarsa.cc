@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "fsrl/error.h"
+
 namespace fsrl::trainer {
 
 Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin> plugin)
@@ -122,7 +124,7 @@ void Learner::update(const Step& s, double reward, const Step* next) {
                static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]);
     }
     if (!std::isfinite(delta)) {
-      throw std::runtime_error("learning diverged: the TD error of agent '" + a.layout.name +
+      throw Error("learning diverged: the TD error of agent '" + a.layout.name +
                                "' is not finite (learning rate too large?)");
     }
     // Decay, dropping what falls below the cut-off.

@@ -15,13 +15,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "fsrl/error.h"
+
 namespace fsrl::trainer {
 
 /// Bad data from a task or script: a missing, unknown or mistyped key, a value out of range.
-/// The message names the key and, for scripts, the file and line.
-class ScriptError : public std::runtime_error {
+/// The message names the key and, for scripts, the file and line. The kind of fsrl::Error that
+/// callers tell apart (the command line: exit code 3, other Errors 1).
+class ScriptError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 class RecordWriter {
