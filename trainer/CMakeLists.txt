@@ -25,7 +25,8 @@ target_link_libraries(fsrl_environments PUBLIC fsrl_learning fsrl_sim PRIVATE fs
 add_library(fsrl_scenario STATIC
   src/lua_sandbox.cc
   src/lua_table.cc
-  src/scenario.cc)
+  src/scenario.cc
+  src/scenario_declarations.cc)
 target_include_directories(fsrl_scenario SYSTEM PUBLIC ${LUA_INCLUDE_DIR})
 target_link_libraries(fsrl_scenario PUBLIC fsrl_learning ${LUA_LIBRARIES} Threads::Threads
                       PRIVATE fsrl_warnings)
