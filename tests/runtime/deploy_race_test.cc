@@ -23,13 +23,10 @@ using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 TEST(DeployRaceTest, OnlyValidatedBytesAreEverServed) {
-  test::TempDir dir;
-  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
-  fs::create_directories(models);
-  fs::create_directories(plugins);
-  const Model a = test::valid_model("cosine", 1), b = test::valid_model("cosine", 2);
-  write_model_file(dir.file("a.h5"), a);
-  write_model_file(dir.file("b.h5"), b);
+  test::DeploySetup setup;
+  const test::TempDir& dir = setup.dir;
+  const fs::path &models = setup.models, &plugins = setup.plugins;
+  const Model &a = setup.a, &b = setup.b;
   const std::vector<double> state = {400, 10, -20, 1};
   const std::string answer_a = test::expected_action_index(a, state);
   const std::string answer_b = test::expected_action_index(b, state);

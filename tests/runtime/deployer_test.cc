@@ -30,12 +30,6 @@ std::string built_plugin(const std::string& kernel) {
   return std::string(FSRL_BUILD_PLUGIN_DIR) + "/" + BasisPlugin::file_name(kernel);
 }
 
-// Moves a file into a folder atomically, as a deployment should.
-void drop(const std::string& from, const fs::path& folder, const std::string& name) {
-  fs::copy_file(from, folder / ("." + name + ".part"), fs::copy_options::overwrite_existing);
-  fs::rename(folder / ("." + name + ".part"), folder / name);
-}
-
 // Polls until `pred(status)` holds (at most 30 s).
 template <typename Pred>
 DeploymentStatus wait_status(const Deployer& d, Pred&& pred) {
@@ -66,13 +60,10 @@ struct Log {
 };
 
 TEST(DeployerTest, DeploysDropsWhileAThreadDecidesAndRefusesBadOnes) {
-  test::TempDir dir;
-  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
-  fs::create_directories(models);
-  fs::create_directories(plugins);
-  const Model a = test::valid_model("cosine", 1), b = test::valid_model("cosine", 2);
-  write_model_file(dir.file("a.h5"), a);
-  write_model_file(dir.file("b.h5"), b);
+  test::DeploySetup setup;
+  const test::TempDir& dir = setup.dir;
+  const fs::path &models = setup.models, &plugins = setup.plugins;
+  const Model& b = setup.b;
   std::ofstream(dir.file("bad.h5")) << "not an HDF5 file";
   Log log;
   DeployerOptions options;
@@ -99,7 +90,7 @@ TEST(DeployerTest, DeploysDropsWhileAThreadDecidesAndRefusesBadOnes) {
     }
   });
 
-  drop(dir.file("bad.h5"), models, "bad.h5");
+  test::drop(dir.file("bad.h5"), models, "bad.h5");
   auto s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 1; });
   EXPECT_EQ(s.refused, 1);
   EXPECT_EQ(s.version, 1u);
@@ -107,7 +98,7 @@ TEST(DeployerTest, DeploysDropsWhileAThreadDecidesAndRefusesBadOnes) {
   EXPECT_THAT(s.last_refusal, HasSubstr("bad.h5"));
   EXPECT_THAT(s.last_refusal, Not(HasSubstr(StagedFile::private_folder())));  // named as dropped
 
-  drop(dir.file("b.h5"), models, "b.h5");
+  test::drop(dir.file("b.h5"), models, "b.h5");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 2; });
   EXPECT_EQ(s.version, 2u);
   EXPECT_EQ(s.model, (models / "b.h5").string());
@@ -127,13 +118,13 @@ TEST(DeployerTest, DeploysDropsWhileAThreadDecidesAndRefusesBadOnes) {
 
   // A crashing plugin under the model's kernel name: refused; the plugin of another kernel:
   // refused without a mismatch allowed; then the real cosine plugin: version 3.
-  drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
+  test::drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 2; });
   EXPECT_THAT(s.last_refusal, HasSubstr("validator crashed with signal 11"));
-  drop(built_plugin("triangular"), plugins, "libfsrl_basis_triangular.so");
+  test::drop(built_plugin("triangular"), plugins, "libfsrl_basis_triangular.so");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 3; });
   EXPECT_THAT(s.last_refusal, HasSubstr("is not the deployed model's kernel 'cosine'"));
-  drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
+  test::drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 3; });
   EXPECT_EQ(s.version, 3u);
   EXPECT_EQ(s.plugin, (plugins / "libfsrl_basis_cosine.so").string());
@@ -220,7 +211,7 @@ TEST(DeployerTest, WithTrustedKeysASignatureDeploysItsFile) {
   fs::copy_file(dir.file("lab.pub"), dir.file("trusted/lab.pub"));
   write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
   write_model_file(dir.file("b.h5"), test::valid_model("cosine", 2));
-  drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
+  test::drop(built_plugin("cosine"), plugins, "libfsrl_basis_cosine.so");
   sign_file(dir.file("lab.key"), dir.file("a.h5"));
   sign_file(dir.file("lab.key"), dir.file("b.h5"));
   DeployerOptions options;
@@ -235,16 +226,16 @@ TEST(DeployerTest, WithTrustedKeysASignatureDeploysItsFile) {
   }
   sign_file(dir.file("lab.key"), (plugins / "libfsrl_basis_cosine.so").string());
   Deployer deployer(dir.file("a.h5"), options);
-  drop(dir.file("b.h5"), models, "b.h5");
+  test::drop(dir.file("b.h5"), models, "b.h5");
   auto s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 1; });
   EXPECT_THAT(s.last_refusal, HasSubstr("b.h5.sig"));
   EXPECT_EQ(s.version, 1u);
-  drop(dir.file("b.h5.sig"), models, "b.h5.sig");
+  test::drop(dir.file("b.h5.sig"), models, "b.h5.sig");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 2; });
   EXPECT_EQ(s.version, 2u);
   EXPECT_EQ(s.model, (models / "b.h5").string());
   // A signature for other bytes: the next drop under that name is refused.
-  drop(dir.file("a.h5"), models, "b.h5");
+  test::drop(dir.file("a.h5"), models, "b.h5");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.refused >= 2; });
   EXPECT_THAT(s.last_refusal, HasSubstr("does not match its bytes"));
   EXPECT_EQ(deployer.status().version, 2u);

@@ -16,24 +16,15 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-// Moves a file into a watched folder atomically, as a deployment should.
-void drop(const std::string& from, const fs::path& folder, const std::string& name) {
-  fs::copy_file(from, folder / ("." + name + ".part"));
-  fs::rename(folder / ("." + name + ".part"), folder / name);
-}
-
 std::size_t count_lines(const std::string& s) {
   return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
 }
 
 TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
-  test::TempDir dir;
-  const fs::path models = dir.path() / "models", plugins = dir.path() / "plugins";
-  fs::create_directories(models);
-  fs::create_directories(plugins);
-  const Model a = test::valid_model("cosine", 1), b = test::valid_model("cosine", 2);
-  write_model_file(dir.file("a.h5"), a);
-  write_model_file(dir.file("b.h5"), b);
+  test::DeploySetup setup;
+  const test::TempDir& dir = setup.dir;
+  const fs::path &models = setup.models, &plugins = setup.plugins;
+  const Model &a = setup.a, &b = setup.b;
   const std::vector<double> s = {400, 10, -20, 1};
   const std::string line = "[400,10,-20,1]";
   const std::string out = dir.file("out.txt"), log = dir.file("log.txt");
@@ -60,7 +51,7 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   EXPECT_THAT(c, HasSubstr("\"version\":1"));
 
   // A new model: validated out of process, then swapped in.
-  drop(dir.file("b.h5"), models, "b.h5");
+  test::drop(dir.file("b.h5"), models, "b.h5");
   ASSERT_TRUE(version_reaches(2)) << test::read_file(log);
   const auto before = count_lines(test::read_file(out));
   serve.write_line(line);
@@ -71,8 +62,8 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   const auto size = fs::file_size(dir.file("a.h5"));
   fs::copy_file(dir.file("a.h5"), dir.file("bad.h5"));
   fs::resize_file(dir.file("bad.h5"), size / 2);
-  drop(dir.file("bad.h5"), models, "bad.h5");
-  drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
+  test::drop(dir.file("bad.h5"), models, "bad.h5");
+  test::drop(test::test_plugin_path("crash"), plugins, "libfsrl_basis_cosine.so");
   const auto refusals = test::wait_for_file(log, [](const std::string& l) {
     return count_lines(l) >= 4 && l.find("validator crashed") != std::string::npos;
   });
@@ -82,7 +73,7 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
 
   // A good plugin for the model's kernel: the model is rebound to it.
   fs::remove(plugins / "libfsrl_basis_cosine.so");
-  drop(std::string(FSRL_BUILD_PLUGIN_DIR) + "/libfsrl_basis_cosine.so", plugins,
+  test::drop(std::string(FSRL_BUILD_PLUGIN_DIR) + "/libfsrl_basis_cosine.so", plugins,
        "libfsrl_basis_cosine.so");
   ASSERT_TRUE(version_reaches(3)) << test::read_file(log);
   serve.write_line(":status");

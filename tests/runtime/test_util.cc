@@ -1,5 +1,6 @@
 #include "test_util.h"
 
+#include "fsrl/model_file.h"
 #include "fsrl/policy.h"
 
 #include <fcntl.h>
@@ -148,6 +149,21 @@ std::string expected_action_index(const Model& m, const std::vector<double>& sta
   if (decide(*policy, state, ws) != DecideStatus::kOk) return "(the state is refused)";
   return "\"action_index\":{\"vtheta\":" + std::to_string(ws.actions()[2]) +
          ",\"vx\":" + std::to_string(ws.actions()[0]) + ",\"vy\":" + std::to_string(ws.actions()[1]) + "}";
+}
+
+DeploySetup::DeploySetup()
+    : models(dir.path() / "models"), plugins(dir.path() / "plugins"),
+      a(valid_model("cosine", 1)), b(valid_model("cosine", 2)) {
+  std::filesystem::create_directories(models);
+  std::filesystem::create_directories(plugins);
+  write_model_file(dir.file("a.h5"), a);
+  write_model_file(dir.file("b.h5"), b);
+}
+
+void drop(const std::string& from, const std::filesystem::path& folder, const std::string& name) {
+  const auto part = folder / ("." + name + ".part");
+  std::filesystem::copy_file(from, part, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::rename(part, folder / name);
 }
 
 }  // namespace fsrl::test

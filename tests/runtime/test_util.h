@@ -66,6 +66,19 @@ class ChildProcess {
   int status_ = -1;
 };
 
+// A deployment: a temporary folder with the watched folders models/ and plugins/ in it, and two
+// valid cosine models beside them, a.h5 (seed 1) and b.h5 (seed 2), that decide differently.
+struct DeploySetup {
+  DeploySetup();
+  TempDir dir;
+  std::filesystem::path models, plugins;
+  Model a, b;
+};
+
+// Moves a copy of `from` into `folder` as `name` atomically (a temporary, then a rename), as a
+// deployment should; replaces what is there.
+void drop(const std::string& from, const std::filesystem::path& folder, const std::string& name);
+
 // Reads a whole file ("" if missing).
 std::string read_file(const std::string& path);
 // Polls `path` until `pred(content)` holds or `timeout_ms` passes; returns the last content.
