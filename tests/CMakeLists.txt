@@ -137,8 +137,9 @@ add_test(NAME learning_core_needs_no_lua
           -P ${CMAKE_CURRENT_SOURCE_DIR}/trainer/check_no_lua.cmake)
 set_tests_properties(learning_core_needs_no_lua PROPERTIES LABELS unit)
 
-add_executable(fsrl_trainer_tests trainer/sandbox_attack_test.cc trainer/sandbox_test.cc trainer/scenario_test.cc
-               trainer/trial_test.cc)
+add_executable(fsrl_trainer_tests trainer/evaluate_test.cc trainer/lua_sandbox_attack_test.cc
+               trainer/lua_sandbox_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc
+               trainer/training_run_test.cc trainer/trial_test.cc)
 target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_trainer fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
                            FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")

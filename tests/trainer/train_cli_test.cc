@@ -1,0 +1,53 @@
+// fsrl-train's exit codes: Ctrl-C checkpoints and exits 130, a broken script exits 3 naming the
+// file and line, a usage error exits 2.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "fsrl/trainer/checkpoint.h"
+#include "test_util.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::string kScripts = FSRL_SCRIPTS_DIR;
+const std::string kKick = kScripts + "/inwalk_kick.lua";
+
+TEST(TrainCliTest, CtrlCCheckpointsAndExits130) {
+  test::TempDir dir;
+  const std::string out = dir.file("run");
+  test::ChildProcess child({FSRL_TRAIN_CLI, "train", kKick, "-o", out, "--episodes", "100000", "-q",
+                            "--no-plot"},
+                           dir.file("out.txt"), dir.file("err.txt"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  child.kill(SIGINT);
+  EXPECT_EQ(child.wait(), 130);
+  EXPECT_THAT(test::read_file(dir.file("err.txt")), HasSubstr("continue with --resume"));
+  const Checkpoint c = read_checkpoint(out + "/checkpoints/trial-01.ckpt.h5");
+  EXPECT_GT(c.next_episode, 0);
+  EXPECT_FALSE(fs::exists(out + "/model.h5"));
+}
+
+TEST(TrainCliTest, BrokenScriptExits3NamingFileAndLine) {
+  test::TempDir dir;
+  std::ofstream(dir.file("bad.lua")) << "scenario { name = 'x', environment = 'inwalk_kick' }\nstate {\n"
+                                        "  continuous { name = 'rho', min = 0, max = 1, core = 3 },\n}\n";
+  const auto r = test::run_command(std::string(FSRL_TRAIN_CLI) + " train " + dir.file("bad.lua") + " -o " +
+                                   dir.file("o") + " -q 2>&1");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_THAT(r.output, HasSubstr("bad.lua:3: continuous: unknown key 'core'"));
+  const auto usage = test::run_command(std::string(FSRL_TRAIN_CLI) + " train 2>&1");
+  EXPECT_EQ(usage.exit_code, 2);
+  EXPECT_THAT(usage.output, HasSubstr("scenario is required"));
+}
+
+}  // namespace
+}  // namespace fsrl::trainer
