@@ -27,21 +27,17 @@ struct ServeArgs {
   std::size_t max_decision_cost = Policy::Options{}.max_decision_cost;
 };
 
-// Text from outside as one escaped line (fsrl/text.h), so that a name or a message can neither
-// forge log lines nor break the JSON of :status.
-std::string shown(const std::string& s) { return shown_text(s, 1024); }
-
 // A JSON string of clean text; the replace handler is the last resort that never throws.
 std::string json_text(const std::string& s) {
-  return nlohmann::json(shown(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return nlohmann::json(shown_text(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 void print_status(const Deployer& deployer) {
   const DeploymentStatus s = deployer.status();
-  const nlohmann::json j = {{"model", shown(s.model)},   {"plugin", shown(s.plugin)},
+  const nlohmann::json j = {{"model", shown_text(s.model)},   {"plugin", shown_text(s.plugin)},
                             {"accepted", s.accepted},    {"refused", s.refused},
                             {"last_refusal", s.last_refusal}, {"version", s.version},
-                            {"kernel", shown(s.kernel)}};
+                            {"kernel", shown_text(s.kernel)}};
   std::printf("%s\n", nlohmann::json{{"status", j}}
                           .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
                           .c_str());
@@ -137,7 +133,7 @@ void add_serve(CLI::App& app, int& exit_code) {
       if (!a->trusted_keys.empty()) options.deploy.trusted_keys = TrustedKeys::load_folder(a->trusted_keys);
       deployer = std::make_unique<Deployer>(a->model, std::move(options));
     } catch (const Error& e) {
-      log->error("cannot start: {}", shown(e.what()));
+      log->error("cannot start: {}", shown_text(e.what()));
       exit_code = kExitInvalid;
       return;
     }

@@ -35,6 +35,20 @@ void set_error(char* error, std::size_t size, const char* message) {
   if (error != nullptr && size > 0) std::snprintf(error, size, "%s", message);
 }
 
+// Runs `body` and returns what it returns; an exception becomes the message in `error` and
+// `failed` is returned, so that none crosses the C boundary.
+template <typename Result, typename Body>
+Result guarded(char* error, std::size_t size, const char* function, Result failed, Body&& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    set_error(error, size, e.what());
+  } catch (...) {
+    set_error(error, size, (std::string(function) + ": unknown error").c_str());
+  }
+  return failed;
+}
+
 }  // namespace
 
 extern "C" {
@@ -46,7 +60,7 @@ fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* 
     set_error(error, error_size, "fsrl_policy_load: model_path is NULL");
     return nullptr;
   }
-  try {
+  return guarded(error, error_size, "fsrl_policy_load", static_cast<fsrl_policy*>(nullptr), [&] {
     fsrl::Model model = fsrl::read_model_file(model_path);
     std::shared_ptr<const fsrl::BasisPlugin> basis;
     const bool is_path = plugin != nullptr && std::strchr(plugin, '/') != nullptr;
@@ -56,12 +70,7 @@ fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* 
       basis = fsrl::BasisPlugin::find(plugin != nullptr ? plugin : model.basis.kernel);
     }
     return new fsrl_policy{fsrl::Policy::create(std::move(model), std::move(basis))};
-  } catch (const std::exception& e) {
-    set_error(error, error_size, e.what());
-  } catch (...) {
-    set_error(error, error_size, "fsrl_policy_load: unknown error");
-  }
-  return nullptr;
+  });
 }
 
 fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted_keys_dir,
@@ -71,15 +80,10 @@ fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted
     set_error(error, error_size, "fsrl_policy_load_signed: model_path or trusted_keys_dir is NULL");
     return nullptr;
   }
-  try {
+  return guarded(error, error_size, "fsrl_policy_load_signed", static_cast<fsrl_policy*>(nullptr), [&] {
     const auto keys = fsrl::TrustedKeys::load_folder(trusted_keys_dir);
     return new fsrl_policy{fsrl::Policy::load(model_path, *keys)};
-  } catch (const std::exception& e) {
-    set_error(error, error_size, e.what());
-  } catch (...) {
-    set_error(error, error_size, "fsrl_policy_load_signed: unknown error");
-  }
-  return nullptr;
+  });
 }
 
 void fsrl_policy_free(fsrl_policy* policy) { delete policy; }
@@ -167,7 +171,7 @@ fsrl_deployer* fsrl_deployer_create(const char* model_path, const fsrl_deployer_
     set_error(error, error_size, "fsrl_deployer_create: check_timeout_ms and max_readers must be positive");
     return nullptr;
   }
-  try {
+  return guarded(error, error_size, "fsrl_deployer_create", static_cast<fsrl_deployer*>(nullptr), [&] {
     fsrl::DeployerOptions options;
     options.models_dir = o->models_dir ? o->models_dir : "";
     options.plugins_dir = o->plugins_dir ? o->plugins_dir : "";
@@ -182,12 +186,7 @@ fsrl_deployer* fsrl_deployer_create(const char* model_path, const fsrl_deployer_
       };
     }
     return new fsrl_deployer{std::make_unique<fsrl::Deployer>(model_path, std::move(options))};
-  } catch (const std::exception& e) {
-    set_error(error, error_size, e.what());
-  } catch (...) {
-    set_error(error, error_size, "fsrl_deployer_create: unknown error");
-  }
-  return nullptr;
+  });
 }
 
 void fsrl_deployer_free(fsrl_deployer* deployer) { delete deployer; }
@@ -198,14 +197,9 @@ fsrl_reader* fsrl_deployer_reader(fsrl_deployer* d, char* error, size_t error_si
     set_error(error, error_size, "fsrl_deployer_reader: deployer is NULL");
     return nullptr;
   }
-  try {
+  return guarded(error, error_size, "fsrl_deployer_reader", static_cast<fsrl_reader*>(nullptr), [&] {
     return new fsrl_reader{d->deployer->slot().reader(), d};
-  } catch (const std::exception& e) {
-    set_error(error, error_size, e.what());
-  } catch (...) {
-    set_error(error, error_size, "fsrl_deployer_reader: unknown error");
-  }
-  return nullptr;
+  });
 }
 
 void fsrl_reader_free(fsrl_reader* reader) { delete reader; }
@@ -233,19 +227,14 @@ int fsrl_deployer_deploy(fsrl_deployer* d, const char* path, char* error, size_t
     set_error(error, error_size, "fsrl_deployer_deploy: deployer or path is NULL");
     return FSRL_INVALID_ARGUMENT;
   }
-  try {
+  return guarded(error, error_size, "fsrl_deployer_deploy", 0, [&] {
     const std::string p = path;
     const bool plugin = fsrl::is_plugin_file_name(std::filesystem::path(p).filename().string());
     std::string why;
     const bool ok = plugin ? d->deployer->deploy_plugin(p, &why) : d->deployer->deploy_model(p, &why);
     if (!ok) set_error(error, error_size, why.c_str());
     return ok ? 1 : 0;
-  } catch (const std::exception& e) {
-    set_error(error, error_size, e.what());
-  } catch (...) {
-    set_error(error, error_size, "fsrl_deployer_deploy: unknown error");
-  }
-  return 0;
+  });
 }
 
 void fsrl_deployer_status(const fsrl_deployer* d, fsrl_deployment_status* status, char* last_refusal,

@@ -21,10 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Text from outside (paths, refusal messages) as one escaped line, so that a name or a message
-// cannot forge log lines.
-std::string shown(const std::string& s) { return shown_text(s, 1024); }
-
 class Fd {
  public:
   explicit Fd(int fd = -1) : fd_(fd) {}
@@ -63,7 +59,7 @@ class Deployer::Impl {
     status_.plugin = plugin;
     status_.kernel = slot_->current()->features().plugin().name();
     status_.version = 1;
-    log(LogLevel::kInfo, "serving " + shown(model_path) + " (kernel '" + shown(status_.kernel) + "', version 1)");
+    log(LogLevel::kInfo, "serving " + shown_text(model_path) + " (kernel '" + shown_text(status_.kernel) + "', version 1)");
     if (options_.models_dir.empty() && options_.plugins_dir.empty()) return;
     watch_fd_ = std::make_unique<Fd>(inotify_init1(IN_CLOEXEC | IN_NONBLOCK));
     if (watch_fd_->get() < 0) throw Error(std::string("cannot watch folders: inotify: ") + std::strerror(errno));
@@ -141,7 +137,7 @@ class Deployer::Impl {
     }
     try {
       refuse(what, why);
-      if (why_out) *why_out = shown(why);
+      if (why_out) *why_out = shown_text(why);
     } catch (...) {  // a message that cannot be built must not end the watcher either
     }
     return false;
@@ -150,7 +146,7 @@ class Deployer::Impl {
   int add_watch(const std::string& dir) {
     if (dir.empty()) return -1;
     const int wd = inotify_add_watch(watch_fd_->get(), dir.c_str(), IN_MOVED_TO | IN_CLOSE_WRITE);
-    if (wd < 0) throw Error("cannot watch '" + shown(dir) + "': " + std::strerror(errno));
+    if (wd < 0) throw Error("cannot watch '" + shown_text(dir) + "': " + std::strerror(errno));
     return wd;
   }
 
@@ -183,7 +179,7 @@ class Deployer::Impl {
       status_.version = version;  // with the fields above in one update: a status is consistent
       ++status_.accepted;
     }
-    log(LogLevel::kInfo, "deployed " + shown(what) + " (kernel '" + shown(kernel) + "', version " +
+    log(LogLevel::kInfo, "deployed " + shown_text(what) + " (kernel '" + shown_text(kernel) + "', version " +
                              std::to_string(version) + ")");
   }
 
@@ -192,9 +188,9 @@ class Deployer::Impl {
     {
       std::lock_guard<std::mutex> lock(status_mutex_);
       refused = ++status_.refused;
-      status_.last_refusal = shown(why);
+      status_.last_refusal = shown_text(why);
     }
-    log(LogLevel::kWarning, "refused " + shown(what) + ": " + shown(why) + " (refused so far: " +
+    log(LogLevel::kWarning, "refused " + shown_text(what) + ": " + shown_text(why) + " (refused so far: " +
                                 std::to_string(refused) + "; still serving version " +
                                 std::to_string(slot_->version()) + ")");
   }

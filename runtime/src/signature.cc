@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <sodium.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -32,29 +31,8 @@ void init_sodium() {
 
 // A small file read once: regular, links not followed, at most `max` bytes.
 std::string read_small_file(const std::string& path, std::uint64_t max) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) {
-    throw Error(quoted(path) + (errno == ELOOP ? ": is a symbolic link"
-                                               : ": cannot open: " + std::string(std::strerror(errno))));
-  }
-  struct stat st {};
-  std::string error, text;
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    error = "not a regular file";
-  } else if (static_cast<std::uint64_t>(st.st_size) > max) {
-    error = std::to_string(st.st_size) + " bytes, more than the limit of " + std::to_string(max);
-  }
-  char buf[4096];
-  while (error.empty()) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) error = std::string("cannot read: ") + std::strerror(errno);
-    if (n <= 0) break;
-    text.append(buf, static_cast<std::size_t>(n));
-    if (text.size() > max) error = "grew past the limit of " + std::to_string(max) + " bytes";
-  }
-  ::close(fd);
-  if (!error.empty()) throw Error(quoted(path) + ": " + error);
+  std::string text, why;
+  if (!read_bounded_file(path, max, false, text, why)) throw Error(quoted(path) + ": " + why);
   return text;
 }
 

@@ -14,6 +14,49 @@
 #include "fsrl/text.h"
 
 namespace fsrl {
+namespace {
+
+// "4 MiB" for whole MiB, else "4096 bytes".
+std::string limit_text(std::uint64_t bytes) {
+  if (bytes >= (1u << 20) && bytes % (1u << 20) == 0) return std::to_string(bytes >> 20) + " MiB";
+  return std::to_string(bytes) + " bytes";
+}
+
+}  // namespace
+
+bool read_bounded_file(const std::string& path, std::uint64_t max_bytes, bool follow_links,
+                       std::string& text, std::string& why) {
+  text.clear();
+  why.clear();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | (follow_links ? 0 : O_NOFOLLOW));
+  if (fd < 0) {
+    why = errno == ELOOP && !follow_links ? "is a symbolic link" : std::strerror(errno);
+    return false;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    why = std::strerror(errno);
+  } else if (!S_ISREG(st.st_mode)) {
+    why = "not a regular file";
+  } else if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    why = std::to_string(st.st_size) + " bytes, more than the limit of " + limit_text(max_bytes);
+  } else {
+    text.resize(static_cast<std::size_t>(st.st_size) + 1);  // one more: a file that grew
+    std::size_t got = 0;
+    while (got < text.size()) {
+      const ssize_t r = ::read(fd, text.data() + got, text.size() - got);
+      if (r < 0 && errno == EINTR) continue;
+      if (r < 0) why = std::strerror(errno);
+      if (r <= 0) break;
+      got += static_cast<std::size_t>(r);
+    }
+    if (why.empty() && got > static_cast<std::size_t>(st.st_size)) why = "it changed while being read";
+    text.resize(got);
+  }
+  ::close(fd);
+  if (!why.empty()) text.clear();
+  return why.empty();
+}
 
 const std::string& StagedFile::private_folder() {
   static const std::string folder = [] {
@@ -47,8 +90,7 @@ std::shared_ptr<const StagedFile> StagedFile::copy(const std::string& path, std:
   } else if (!S_ISREG(st.st_mode)) {
     error = "not a regular file";
   } else if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
-    error = std::to_string(st.st_size) + " bytes, more than the limit of " +
-            std::to_string(max_bytes >> 20) + " MiB";
+    error = std::to_string(st.st_size) + " bytes, more than the limit of " + limit_text(max_bytes);
   }
   const int out =
       error.empty() ? ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600) : -1;

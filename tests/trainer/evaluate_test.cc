@@ -10,6 +10,7 @@
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/trainer/trial.h"
+#include "scripts.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -17,9 +18,6 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
-
-const std::string kScripts = FSRL_SCRIPTS_DIR;
-const std::string kKick = kScripts + "/inwalk_kick.lua";
 
 TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
   test::TempDir dir;

@@ -14,6 +14,7 @@
 #include "fsrl/trainer/kick_environment.h"
 #include "fsrl/trainer/mountain_car_3d.h"
 #include "mountain_car_task.h"
+#include "scripts.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -21,8 +22,6 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
-
-const std::string kScripts = FSRL_SCRIPTS_DIR;
 
 // A complete, valid scenario; tests replace one piece of it.
 const char* kValid = R"(scenario { name = "t", environment = "inwalk_kick" }

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "fsrl/trainer/checkpoint.h"
+#include "scripts.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -17,9 +18,6 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
-
-const std::string kScripts = FSRL_SCRIPTS_DIR;
-const std::string kKick = kScripts + "/inwalk_kick.lua";
 
 TEST(TrainCliTest, CtrlCCheckpointsAndExits130) {
   test::TempDir dir;

@@ -19,6 +19,7 @@
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/evaluate.h"
 #include "fsrl/trainer/training_run.h"
+#include "scripts.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -26,9 +27,6 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
-
-const std::string kScripts = FSRL_SCRIPTS_DIR;
-const std::string kKick = kScripts + "/inwalk_kick.lua";
 
 TrialOptions short_trial(const std::string& checkpoint = "") {
   TrialOptions o;

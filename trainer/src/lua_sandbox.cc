@@ -1,11 +1,7 @@
 #include "fsrl/trainer/lua_sandbox.h"
 
-#include <fcntl.h>
 #include <lua.hpp>
-#include <sys/stat.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
@@ -16,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "fsrl/staged_file.h"
 #include "fsrl/text.h"
 #include "fsrl/trainer/lua_table.h"
 
@@ -604,38 +601,12 @@ int message_handler(lua_State* L) {
 }
 
 // A script file: a regular file (no FIFO or device can block or stream forever) of at most
-// kMaxScriptBytes, read once.
+// kMaxScriptBytes, read once (links followed: a scenario folder may link its modules).
 std::string read_text(const std::string& path) {
-  auto fail = [&](const std::string& why) {
-    return ScriptError("cannot read scenario file '" + fsrl::escape_text(path) + "': " + why);
-  };
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw fail(std::strerror(errno));
-  struct stat st {};
-  std::string text;
-  std::string error;
-  if (::fstat(fd, &st) != 0) {
-    error = std::strerror(errno);
-  } else if (!S_ISREG(st.st_mode)) {
-    error = "not a regular file";
-  } else if (static_cast<std::uint64_t>(st.st_size) > kMaxScriptBytes) {
-    error = std::to_string(st.st_size) + " bytes, more than the limit of " +
-            std::to_string(kMaxScriptBytes >> 20) + " MiB";
-  } else {
-    text.resize(static_cast<std::size_t>(st.st_size) + 1);  // one more: a file that grew
-    std::size_t got = 0;
-    while (got < text.size()) {
-      const ssize_t r = ::read(fd, text.data() + got, text.size() - got);
-      if (r < 0 && errno == EINTR) continue;
-      if (r < 0) error = std::strerror(errno);
-      if (r <= 0) break;
-      got += static_cast<std::size_t>(r);
-    }
-    if (error.empty() && got > static_cast<std::size_t>(st.st_size)) error = "it changed while being read";
-    text.resize(got);
+  std::string text, why;
+  if (!fsrl::read_bounded_file(path, kMaxScriptBytes, true, text, why)) {
+    throw ScriptError("cannot read scenario file '" + fsrl::escape_text(path) + "': " + why);
   }
-  ::close(fd);
-  if (!error.empty()) throw fail(error);
   return text;
 }
 
