@@ -14,6 +14,10 @@ target_compile_definitions(fsrl_h5 PUBLIC ${HDF5_DEFINITIONS})
 target_link_libraries(fsrl_h5 PUBLIC ${HDF5_C_LIBRARIES} PRIVATE fsrl_warnings)
 target_compile_features(fsrl_h5 PUBLIC cxx_std_20)
 
+# The error vocabulary (fsrl/error.h) for parts that do not link the runtime: header-only, C++17.
+add_library(fsrl_error INTERFACE)
+target_include_directories(fsrl_error INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
 add_library(fsrl_runtime SHARED
   src/basis_plugin.cc
   src/c_api.cc

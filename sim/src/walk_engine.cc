@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+#include <string>
+
+#include "fsrl/error.h"
 
 namespace fsrl::sim {
 namespace {
@@ -11,7 +13,7 @@ double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 void require_positive(double v, const char* name) {
   if (!std::isfinite(v) || !(v > 0.0)) {
-    throw std::invalid_argument(std::string("walk parameter ") + name + " must be positive and finite");
+    throw Error(std::string("walk parameter ") + name + " must be positive and finite");
   }
 }
 
@@ -38,7 +40,7 @@ void WalkParams::validate() const {
   require_positive(max_change_fraction, "max_change_fraction");
   require_positive(hip_offset_y, "hip_offset_y");
   if (!std::isfinite(foot_lift) || foot_lift < 0.0) {
-    throw std::invalid_argument("walk parameter foot_lift must be finite and not negative");
+    throw Error("walk parameter foot_lift must be finite and not negative");
   }
 }
 
@@ -59,7 +61,7 @@ Pose2 integrate(const Pose2& start, const WalkCommand& c, double t) {
 WalkEngine::WalkEngine(const WalkParams& params, const Pose2& body) : params_(params), body_start_(body) {
   params_.validate();
   if (!std::isfinite(body.x) || !std::isfinite(body.y) || !std::isfinite(body.theta)) {
-    throw std::invalid_argument("walk engine: the start pose must be finite");
+    throw Error("walk engine: the start pose must be finite");
   }
   foot_start_[0] = compose(body, {0.0, params_.hip_offset_y, 0.0});
   foot_start_[1] = compose(body, {0.0, -params_.hip_offset_y, 0.0});
@@ -68,7 +70,7 @@ WalkEngine::WalkEngine(const WalkParams& params, const Pose2& body) : params_(pa
 
 WalkCommand WalkEngine::begin_phase(const WalkCommand& request) {
   if (!std::isfinite(request.vx) || !std::isfinite(request.vy) || !std::isfinite(request.vtheta)) {
-    throw std::invalid_argument("walk command must be finite (vx, vy, vtheta)");
+    throw Error("walk command must be finite (vx, vy, vtheta)");
   }
   const WalkParams& p = params_;
   WalkCommand next{std::clamp(request.vx, -p.max_backward, p.max_forward),

@@ -138,14 +138,14 @@ TEST(WalkEngineTest, AnalyticDerivativesMatchFiniteDifferences) {
 TEST(WalkEngineTest, BadInputIsRejectedAndChangesNothing) {
   WalkEngine walk(WalkParams{});
   walk.begin_phase({0.05, 0, 0});
-  EXPECT_THROW(walk.begin_phase({NAN, 0, 0}), std::invalid_argument);
-  EXPECT_THROW(walk.begin_phase({0, INFINITY, 0}), std::invalid_argument);
+  EXPECT_THROW(walk.begin_phase({NAN, 0, 0}), fsrl::Error);
+  EXPECT_THROW(walk.begin_phase({0, INFINITY, 0}), fsrl::Error);
   EXPECT_EQ(walk.phase_index(), 1);
   EXPECT_EQ(walk.command().vx, 0.05);
   WalkParams bad;
   bad.half_step = 0;
-  EXPECT_THROW(WalkEngine{bad}, std::invalid_argument);
-  EXPECT_THROW(WalkEngine(WalkParams{}, {NAN, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(WalkEngine{bad}, fsrl::Error);
+  EXPECT_THROW(WalkEngine(WalkParams{}, {NAN, 0, 0}), fsrl::Error);
 }
 
 TEST(WalkEngineTest, SameCommandsGiveTheSameBits) {

@@ -70,12 +70,12 @@ TEST(WorldTest, SameInputsGiveTheSameBits) {
 
 TEST(WorldTest, BadInputIsRejectedAndChangesNothing) {
   World world;
-  EXPECT_THROW(world.step({0.1, 0, 0}), std::logic_error);
-  EXPECT_THROW(world.reset({{NAN, 0, 0}, 1.5, 0, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(world.step({0.1, 0, 0}), fsrl::UsageError);
+  EXPECT_THROW(world.reset({{NAN, 0, 0}, 1.5, 0, 0, 0}), fsrl::Error);
   auto message = [&](const EpisodeStart& s) {
     try {
       world.reset(s);
-    } catch (const std::invalid_argument& e) {
+    } catch (const fsrl::Error& e) {
       return std::string(e.what());
     }
     return std::string("accepted");
@@ -88,10 +88,10 @@ TEST(WorldTest, BadInputIsRejectedAndChangesNothing) {
   EXPECT_EQ(message({{2.5, 0, 0}, 2.8, 0, 0, 0}), "accepted");
   world.reset(straight_start());
   const Observation before = world.step({0.05, 0, 0}).observation;
-  EXPECT_THROW(world.step({0, NAN, 0}), std::invalid_argument);
+  EXPECT_THROW(world.step({0, NAN, 0}), fsrl::Error);
   const StepResult after = world.step({0.05, 0, 0});
   EXPECT_NEAR(after.observation.time, before.time + world.params().walk.half_step, 1e-9);
-  EXPECT_THROW(world.outcome(), std::logic_error);  // nothing touched
+  EXPECT_THROW(world.outcome(), fsrl::UsageError);  // nothing touched
 }
 
 TEST(WorldTest, LeavingTheFieldIsAnEvent) {

@@ -28,7 +28,7 @@ TEST(EnvironmentTest, UnknownNamesAndTimingsAreRefused) {
   }
   EXPECT_THROW(make_environment("mountain_car_3d", 0.1), ScriptError);
   EXPECT_THROW(register_environment("mountain_car_3d", [](double) { return std::unique_ptr<Environment>(); }),
-               std::logic_error);
+               UsageError);
 }
 
 }  // namespace

@@ -53,7 +53,7 @@ TEST(MountainCar3DTest, StartsOutsideTheWorldAreRefused) {
   start.number("vx", 0);
   start.number("y", 0);
   start.number("vy", 0);
-  EXPECT_THROW(car.reset(start), std::invalid_argument);
+  EXPECT_THROW(car.reset(start), Error);
   Record missing("start");
   missing.number("x", 0);
   try {

@@ -122,7 +122,7 @@ TEST(LearnerTest, DivergenceIsAnError) {
   l.begin_episode();
   l.weights()[0] = INFINITY;
   l.evaluate(std::vector<double>{0.0}, s);
-  EXPECT_THROW(l.update(s, 0.0, &s), std::runtime_error);
+  EXPECT_THROW(l.update(s, 0.0, &s), fsrl::Error);
 }
 
 }  // namespace

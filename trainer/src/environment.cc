@@ -1,7 +1,7 @@
 #include "fsrl/trainer/environment.h"
 
 #include <map>
-#include <stdexcept>
+#include "fsrl/error.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -15,7 +15,7 @@ std::map<std::string, EnvironmentFactory>& registry() {
 
 bool register_environment(const std::string& name, EnvironmentFactory factory) {
   if (!registry().emplace(name, std::move(factory)).second) {
-    throw std::logic_error("environment '" + name + "' is registered twice");
+    throw UsageError("environment '" + name + "' is registered twice");
   }
   return true;
 }

@@ -106,7 +106,7 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
     recorded_.samples.clear();
     recorded_.field = world_.params().field;
   }
-  obs_ = world_.reset(s);  // throws std::invalid_argument for a start it refuses
+  obs_ = world_.reset(s);  // throws fsrl::Error for a start it refuses
   if (recording_) recorded_.samples.push_back(obs_);
   start_ = s;
   ball_start_ = obs_.ball;

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+#include "fsrl/error.h"
 
 
 namespace fsrl::trainer {
@@ -43,10 +43,10 @@ void MountainCar3D::reset(RecordReader& start) {
   const double x = start.number("x"), vx = start.number("vx");
   const double y = start.number("y"), vy = start.number("vy");
   for (const double p : {x, y}) {
-    if (p < kMinPos || p > kMaxPos) throw std::invalid_argument("position outside [-1.2, 0.6]");
+    if (p < kMinPos || p > kMaxPos) throw Error("position outside [-1.2, 0.6]");
   }
   for (const double v : {vx, vy}) {
-    if (std::abs(v) > kMaxSpeed) throw std::invalid_argument("speed outside [-0.07, 0.07]");
+    if (std::abs(v) > kMaxSpeed) throw Error("speed outside [-0.07, 0.07]");
   }
   x_ = x, y_ = y, vx_ = vx, vy_ = vy;
   steps_ = 0;

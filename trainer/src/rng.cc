@@ -2,7 +2,7 @@
 
 #include <cmath>
 #include <sstream>
-#include <stdexcept>
+#include "fsrl/error.h"
 
 namespace fsrl::trainer {
 
@@ -29,7 +29,7 @@ void Rng::restore(const std::string& text) {
   std::istringstream in(text);
   std::mt19937_64 engine;
   in >> engine;
-  if (in.fail()) throw std::invalid_argument("random generator state is not valid");
+  if (in.fail()) throw Error("random generator state is not valid");
   engine_ = engine;
 }
 

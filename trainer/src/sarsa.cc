@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
 #include "fsrl/error.h"
 
@@ -77,7 +76,7 @@ Learner::Step Learner::make_step() const {
 void Learner::evaluate(std::span<const double> state, Step& step) const {
   const DecideStatus status = map_.compute(state, step.features);
   if (status != DecideStatus::kOk) {
-    throw std::invalid_argument(std::string("the runtime refuses the state: ") + to_string(status));
+    throw Error(std::string("the runtime refuses the state: ") + to_string(status));
   }
   accumulate_q(step.features, weights_.data(), row_stride_, step.q.data());
 }

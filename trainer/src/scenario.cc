@@ -228,7 +228,9 @@ void Scenario::reset(Rng& rng, Environment& env) {
     TableReader start(L, -1, where(reset_, "reset") + " returned");
     try {
       env.reset(start);
-    } catch (const std::invalid_argument& e) {
+    } catch (const ScriptError&) {
+      throw;
+    } catch (const Error& e) {
       throw ScriptError(where(reset_, "reset") + " returned a start the environment refuses: " +
                         e.what());
     }

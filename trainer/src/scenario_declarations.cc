@@ -26,7 +26,7 @@ class DeclTable {
             bool list_allowed = false)
       : L_(L), what_(what), known_(std::move(known)) {
     if (!lua_istable(L, 1) || lua_gettop(L) != 1) {
-      throw std::runtime_error(what + " takes one table: " + what + " { ... }");
+      throw ScriptError(what + " takes one table: " + what + " { ... }");
     }
     lua_pushnil(L);
     while (lua_next(L, 1) != 0) {
@@ -40,12 +40,12 @@ class DeclTable {
         if (!ok) {
           const std::string shown = fsrl::escape_text(key, 48);
           lua_pop(L, 1);
-          throw std::runtime_error(what + ": unknown key '" + shown + "' (expected: " +
+          throw ScriptError(what + ": unknown key '" + shown + "' (expected: " +
                                    list(known_) + ")");
         }
       } else if (!(list_allowed && lua_isinteger(L, -1))) {
         lua_pop(L, 1);
-        throw std::runtime_error(what + ": unexpected non-name key");
+        throw ScriptError(what + ": unexpected non-name key");
       }
     }
   }
@@ -58,7 +58,7 @@ class DeclTable {
     push_field(key, LUA_TNUMBER, "a number");
     const double v = lua_tonumber(L_, -1);
     lua_pop(L_, 1);
-    if (!std::isfinite(v)) throw std::runtime_error(what_ + ": '" + key + "' must be finite");
+    if (!std::isfinite(v)) throw ScriptError(what_ + ": '" + key + "' must be finite");
     return v;
   }
   double number(const char* key, double fallback) const {
@@ -67,7 +67,7 @@ class DeclTable {
   std::int64_t integer(const char* key, std::int64_t lo) const {
     const double v = number(key);
     if (v != std::floor(v) || v < static_cast<double>(lo) || v > 1e9) {
-      throw std::runtime_error(what_ + ": '" + key + "' must be an integer >= " +
+      throw ScriptError(what_ + ": '" + key + "' must be an integer >= " +
                                std::to_string(lo));
     }
     return static_cast<std::int64_t>(v);
@@ -80,14 +80,14 @@ class DeclTable {
     const char* text = lua_tolstring(L_, -1, &len);
     if (len > kMaxStringLength) {
       lua_pop(L_, 1);
-      throw std::runtime_error(what_ + ": '" + key + "' is " + std::to_string(len) +
+      throw ScriptError(what_ + ": '" + key + "' is " + std::to_string(len) +
                                " bytes long, more than the limit of " +
                                std::to_string(kMaxStringLength));
     }
     std::string s(text, len);
     lua_pop(L_, 1);
     if (const std::string problem = fsrl::text_problem(s); !problem.empty()) {
-      throw std::runtime_error(what_ + ": '" + key + "' is not clean text: " + problem + " ('" +
+      throw ScriptError(what_ + ": '" + key + "' is not clean text: " + problem + " ('" +
                                fsrl::escape_text(s, 48) + "')");
     }
     return s;
@@ -96,7 +96,7 @@ class DeclTable {
   std::string name() const {
     std::string s = string("name");
     if (!is_model_name(s)) {
-      throw std::runtime_error(what_ + ": name '" + fsrl::escape_text(s, 48) +
+      throw ScriptError(what_ + ": name '" + fsrl::escape_text(s, 48) +
                                "' is not a name of the model format (1 to 256 of [A-Za-z0-9_.-])");
     }
     return s;
@@ -109,7 +109,7 @@ class DeclTable {
     const bool v = lua_toboolean(L_, -1);
     lua_pop(L_, 1);
     if (type == LUA_TNIL) return fallback;
-    if (type != LUA_TBOOLEAN) throw std::runtime_error(what_ + ": '" + key + "' must be a boolean");
+    if (type != LUA_TBOOLEAN) throw ScriptError(what_ + ": '" + key + "' must be a boolean");
     return v;
   }
   /// A list of numbers under `key` (at stack top afterwards nothing is left).
@@ -117,7 +117,7 @@ class DeclTable {
     std::vector<double> out;
     if (lua_getfield_raw(key) != LUA_TTABLE) {
       lua_pop(L_, 1);
-      throw std::runtime_error(what_ + ": '" + key + "' must be a list of numbers");
+      throw ScriptError(what_ + ": '" + key + "' must be a list of numbers");
     }
     out = read_numbers(-1, key);
     lua_pop(L_, 1);
@@ -128,7 +128,7 @@ class DeclTable {
                                    std::size_t limit = kMaxActions) const {
     std::vector<double> out;
     if (lua_rawlen(L_, index) > limit) {
-      throw std::runtime_error(what_ + ": " + key + " lists " + std::to_string(lua_rawlen(L_, index)) +
+      throw ScriptError(what_ + ": " + key + " lists " + std::to_string(lua_rawlen(L_, index)) +
                                " values, more than the limit of " + std::to_string(limit));
     }
     const auto n = static_cast<lua_Integer>(lua_rawlen(L_, index));
@@ -137,7 +137,7 @@ class DeclTable {
       const double v = lua_tonumber(L_, -1);
       lua_pop(L_, 1);
       if (type != LUA_TNUMBER || !std::isfinite(v)) {
-        throw std::runtime_error(what_ + ": " + key + "[" + std::to_string(i) +
+        throw ScriptError(what_ + ": " + key + "[" + std::to_string(i) +
                                  "] must be a finite number");
       }
       out.push_back(v);
@@ -157,7 +157,7 @@ class DeclTable {
     const bool missing = lua_isnil(L_, -1);
     const std::string got = luaL_typename(L_, -1);
     lua_pop(L_, 1);
-    throw std::runtime_error(what_ + ": " + (missing ? "missing key '" + std::string(key) + "'"
+    throw ScriptError(what_ + ": " + (missing ? "missing key '" + std::string(key) + "'"
                                                      : "'" + std::string(key) + "' must be " +
                                                            name + ", got " + got));
   }
@@ -204,12 +204,12 @@ int decl_scenario(lua_State* L) {
       lua_pop(L, 1);
       if (type == LUA_TSTRING) {
         if (t.string("decision") != "half_step") {
-          throw std::runtime_error("scenario: decision must be \"half_step\" or a period in seconds");
+          throw ScriptError("scenario: decision must be \"half_step\" or a period in seconds");
         }
         d.spec->decision_period = 0;
       } else {
         const double p = t.number("decision");
-        if (!(p > 0 && p <= 60)) throw std::runtime_error("scenario: decision period must be in (0, 60] s");
+        if (!(p > 0 && p <= 60)) throw ScriptError("scenario: decision period must be in (0, 60] s");
         d.spec->decision_period = p;
       }
     }
@@ -227,7 +227,7 @@ int decl_basis(lua_State* L) {
     b.sigma = t.number("sigma", b.sigma);
     b.width = t.number("width", b.width);
     b.normalised = t.boolean("normalised", b.normalised);
-    if (!(b.sigma > 0) || !(b.width > 0)) throw std::runtime_error("basis: sigma and width must be > 0");
+    if (!(b.sigma > 0) || !(b.width > 0)) throw ScriptError("basis: sigma and width must be > 0");
     return 0;
   });
 }
@@ -247,12 +247,12 @@ int decl_learning(lua_State* L) {
     if (t.has("episodes")) p.episodes = t.integer("episodes", 1);
     const std::string traces = t.string("traces", "replacing");
     if (traces != "replacing" && traces != "accumulating") {
-      throw std::runtime_error("learning: traces must be \"replacing\" or \"accumulating\"");
+      throw ScriptError("learning: traces must be \"replacing\" or \"accumulating\"");
     }
     p.accumulating = traces == "accumulating";
     auto in01 = [](double v, const char* name, bool closed) {
       if (!(v > 0 && (closed ? v <= 1 : v < 1))) {
-        throw std::runtime_error(std::string("learning: ") + name + " must be in (0, 1" +
+        throw ScriptError(std::string("learning: ") + name + " must be in (0, 1" +
                                  (closed ? "]" : ")"));
       }
     };
@@ -260,7 +260,7 @@ int decl_learning(lua_State* L) {
     in01(p.gamma, "gamma", true);
     in01(p.lambda, "lambda", true);
     in01(p.trace_cutoff, "trace_cutoff", false);
-    if (!(p.decay >= 0)) throw std::runtime_error("learning: decay must be >= 0");
+    if (!(p.decay >= 0)) throw ScriptError("learning: decay must be >= 0");
     return 0;
   });
 }
@@ -275,7 +275,7 @@ int decl_continuous(lua_State* L) {
     item.dim.min = t.number("min");
     item.dim.max = t.number("max");
     item.dim.count = static_cast<std::int32_t>(t.integer("cores", 2));
-    if (!(item.dim.max > item.dim.min)) throw std::runtime_error("continuous: max must exceed min");
+    if (!(item.dim.max > item.dim.min)) throw ScriptError("continuous: max must exceed min");
     return decl_of(L).push_marker(L, std::move(item));
   });
 }
@@ -301,15 +301,15 @@ int decl_agent(lua_State* L) {
     item.action.unit = t.string("unit", "");
     if (t.has("values")) {
       if (t.has("min") || t.has("max") || t.has("count")) {
-        throw std::runtime_error("agent: give either values or min, max and count");
+        throw ScriptError("agent: give either values or min, max and count");
       }
       item.action.values = t.numbers("values");
     } else {
       const double lo = t.number("min"), hi = t.number("max");
       const auto n = t.integer("count", 1);
-      if (n > 1 && !(hi > lo)) throw std::runtime_error("agent: max must exceed min");
+      if (n > 1 && !(hi > lo)) throw ScriptError("agent: max must exceed min");
       if (static_cast<std::size_t>(n) > kMaxActions) {
-        throw std::runtime_error("agent: count = " + std::to_string(n) + " is more than the limit of " +
+        throw ScriptError("agent: count = " + std::to_string(n) + " is more than the limit of " +
                                  std::to_string(kMaxActions) + " actions");
       }
       for (std::int64_t i = 0; i < n; ++i) {
@@ -317,7 +317,7 @@ int decl_agent(lua_State* L) {
                                                             static_cast<double>(n - 1));
       }
     }
-    if (item.action.values.empty()) throw std::runtime_error("agent: no action values");
+    if (item.action.values.empty()) throw ScriptError("agent: no action values");
     return decl_of(L).push_marker(L, std::move(item));
   });
 }
@@ -333,7 +333,7 @@ int decl_state(lua_State* L) {
     try {
       validate_state_space(d.spec->state);
     } catch (const fsrl::Error& e) {
-      throw std::runtime_error(std::string("state: ") + e.what());
+      throw ScriptError(std::string("state: ") + e.what());
     }
     d.check_budget("state");
     return 0;
@@ -347,27 +347,27 @@ int decl_agents(lua_State* L) {
     d.once("agents", line);
     const std::string dec = t.string("decomposition", "decentralized");
     if (dec != "decentralized" && dec != "centralized") {
-      throw std::runtime_error("agents: decomposition must be \"decentralized\" or \"centralized\"");
+      throw ScriptError("agents: decomposition must be \"decentralized\" or \"centralized\"");
     }
     d.spec->centralized = dec == "centralized";
     std::set<std::string> names;
     for (const auto* item : d.listed(L, "agents", {"agent"})) {
       if (!names.insert(item->action.name).second) {
-        throw std::runtime_error("agents: '" + item->action.name + "' is declared twice");
+        throw ScriptError("agents: '" + item->action.name + "' is declared twice");
       }
       d.spec->actions.push_back(item->action);
     }
     if (t.has("joint")) {
-      if (!d.spec->centralized) throw std::runtime_error("agents: joint needs decomposition = \"centralized\"");
+      if (!d.spec->centralized) throw ScriptError("agents: joint needs decomposition = \"centralized\"");
       lua_pushliteral(L, "joint");
       if (lua_rawget(L, 1) != LUA_TTABLE) {
         lua_pop(L, 1);
-        throw std::runtime_error("agents: joint must be a list of rows");
+        throw ScriptError("agents: joint must be a list of rows");
       }
       if (lua_rawlen(L, -1) > kMaxJointActions) {
         const auto rows = lua_rawlen(L, -1);
         lua_pop(L, 1);
-        throw std::runtime_error("agents: joint lists " + std::to_string(rows) +
+        throw ScriptError("agents: joint lists " + std::to_string(rows) +
                                  " rows, more than the limit of " + std::to_string(kMaxJointActions));
       }
       const auto n = static_cast<lua_Integer>(lua_rawlen(L, -1));
@@ -379,13 +379,13 @@ int decl_agents(lua_State* L) {
         lua_pop(L, 1);
         if (!table || row.size() != d.spec->actions.size()) {
           lua_pop(L, 1);
-          throw std::runtime_error("agents: joint[" + std::to_string(i) + "] must list one value per agent (" +
+          throw ScriptError("agents: joint[" + std::to_string(i) + "] must list one value per agent (" +
                                    std::to_string(d.spec->actions.size()) + ")");
         }
         d.spec->joint_actions.push_back(std::move(row));
       }
       lua_pop(L, 1);
-      if (d.spec->joint_actions.empty()) throw std::runtime_error("agents: joint is empty");
+      if (d.spec->joint_actions.empty()) throw ScriptError("agents: joint is empty");
     }
     d.check_budget("agents");
     return 0;

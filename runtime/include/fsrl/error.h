@@ -1,7 +1,13 @@
 #pragma once
 /// @file
-/// The one exception type of the fsrl runtime. Only loading, validation and construction throw;
-/// the decision path never does (it returns a DecideStatus).
+/// The error vocabulary of every part of fsrl (runtime, sim, trainer). In the runtime only
+/// loading, validation and construction throw; the decision path never does (it returns a
+/// DecideStatus). Header-only and C++17, so that parts which do not link the runtime (the
+/// simulator, built as C++17 for Simbody) throw the same types.
+///
+/// Kinds, where callers need to tell them apart: Error itself is bad input; UsageError a call
+/// against a documented precondition (a bug in the caller); the trainer adds ScriptError (a bad
+/// scenario script or task, fsrl/learning/record.h).
 
 #include <stdexcept>
 #include <string>
@@ -14,6 +20,13 @@ namespace fsrl {
 class FSRL_API Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// Thrown for a call out of order or against a documented precondition (World::step before
+/// reset, an environment registered twice): the caller's bug, not bad input.
+class FSRL_API UsageError : public Error {
+ public:
+  using Error::Error;
 };
 
 }  // namespace fsrl

@@ -18,6 +18,8 @@
 #include <array>
 #include <string>
 
+#include "fsrl/error.h"
+
 namespace fsrl::sim {
 
 struct Pose2 {
@@ -48,7 +50,7 @@ struct WalkParams {
   double hip_offset_y = 0.050;    ///< feet rest this far left and right of the body centre
   double foot_lift = 0.017;       ///< swing foot apex height above the ground [m]
 
-  /// @throws std::invalid_argument naming the first non-finite or non-positive field.
+  /// @throws fsrl::Error naming the first non-finite or non-positive field.
   void validate() const;
 };
 
@@ -71,7 +73,7 @@ class WalkEngine {
 
   /// Starts the next phase with `request`: clips it to the limits (backward and forward
   /// separately), then limits its change from the previous phase's command. Returns the command
-  /// the phase will hold. Requires: finite request (std::invalid_argument otherwise; the state
+  /// the phase will hold. Requires: finite request (fsrl::Error otherwise; the state
   /// is unchanged).
   WalkCommand begin_phase(const WalkCommand& request);
 

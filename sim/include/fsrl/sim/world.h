@@ -14,7 +14,7 @@
 #include <array>
 #include <functional>
 #include <memory>
-#include <stdexcept>
+#include "fsrl/error.h"
 
 #include "fsrl/sim/walk_engine.h"
 
@@ -124,29 +124,29 @@ struct Outcome {
 
 class World {
  public:
-  /// @throws std::invalid_argument naming a bad parameter.
+  /// @throws fsrl::Error naming a bad parameter.
   explicit World(const WorldParams& params = {});
   ~World();
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  /// Starts an episode. @throws std::invalid_argument for a non-finite or off-carpet start, or
+  /// Starts an episode. @throws fsrl::Error for a non-finite or off-carpet start, or
   /// a ball under the robot's feet; the world is left as it was.
   Observation reset(const EpisodeStart& start);
 
   /// Runs one walk phase with `command` (clipped by the walk engine's documented rule).
-  /// @throws std::invalid_argument for a non-finite command (nothing is changed), std::logic_error
+  /// @throws fsrl::Error for a non-finite command (nothing is changed), fsrl::UsageError
   /// before reset().
   StepResult step(const WalkCommand& command);
 
   /// After a touch: integrates the ball alone (no further contact with the robot) until it is at
-  /// rest or `max_time` seconds have passed. @throws std::logic_error if there was no touch.
+  /// rest or `max_time` seconds have passed. @throws fsrl::UsageError if there was no touch.
   Outcome outcome(double max_time = 30.0);
 
   const WorldParams& params() const { return params_; }
 
   /// The robot's bodies now, from the Simbody state (for visualisers and checks).
-  /// @throws std::logic_error before reset().
+  /// @throws fsrl::UsageError before reset().
   RobotFrames robot_frames() const;
 
   /// Called with the observation at every report interval of step() and outcome(), e.g. to draw

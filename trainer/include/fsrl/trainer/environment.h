@@ -30,7 +30,8 @@ class Environment {
   /// The constant description of the world a task's reset may use.
   virtual void describe(RecordWriter& world) const = 0;
   /// Starts an episode from a start record.
-  /// @throws ScriptError naming a bad or unknown key.
+  /// @throws ScriptError naming a bad or unknown key, fsrl::Error for a start the environment
+  /// refuses (off its field, out of its ranges).
   virtual void reset(RecordReader& start) = 0;
   /// Runs one decision interval holding `command` (SI units, in outputs() order).
   virtual void step(std::span<const double> command) = 0;
@@ -67,7 +68,7 @@ using EnvironmentFactory = std::function<std::unique_ptr<Environment>(double dec
 
 /// Registers `factory` under `name` (at static initialisation: `const bool registered =
 /// register_environment(...)` in the environment's source). Returns true.
-/// @throws std::logic_error if the name is taken.
+/// @throws fsrl::UsageError if the name is taken.
 bool register_environment(const std::string& name, EnvironmentFactory factory);
 
 /// The registered names, sorted.

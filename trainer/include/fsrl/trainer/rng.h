@@ -9,6 +9,8 @@
 #include <random>
 #include <string>
 
+#include "fsrl/error.h"
+
 namespace fsrl::trainer {
 
 class Rng {
@@ -24,7 +26,7 @@ class Rng {
   /// Standard normal (Box-Muller on two uniforms; no cached second value, so the state is the
   /// engine's alone).
   double normal();
-  /// The engine's state as text, and back. @throws std::invalid_argument for bad text.
+  /// The engine's state as text, and back. @throws fsrl::Error for bad text.
   std::string save() const;
   void restore(const std::string& text);
 

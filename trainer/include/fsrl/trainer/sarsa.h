@@ -23,6 +23,7 @@
 #include <span>
 #include <vector>
 
+#include "fsrl/error.h"
 #include "fsrl/feature_map.h"
 #include "fsrl/q_kernel.h"
 #include "fsrl/model.h"
@@ -45,7 +46,7 @@ class Learner {
   };
   Step make_step() const;
 
-  /// Features and Q-values of `state`. @throws std::invalid_argument if the runtime refuses it.
+  /// Features and Q-values of `state`. @throws fsrl::Error if the runtime refuses it.
   void evaluate(std::span<const double> state, Step& step) const;
   /// Epsilon-greedy per agent: each explores on its own coin; greedy ties go to the lowest index
   /// (greedy_action, the runtime's rule).

@@ -60,8 +60,8 @@ struct TrialResult {
   std::int64_t decisions = 0;
 };
 
-/// @throws ScriptError (the scenario), Error (the plugin, a checkpoint that does not fit),
-/// std::runtime_error (divergence).
+/// @throws ScriptError (the scenario), Error (the plugin, divergence, a checkpoint that does not
+/// fit).
 TrialResult run_trial(const TrialOptions& options);
 
 /// The curve columns of a trial in `env`: return, decisions, epsilon, then its metrics.

@@ -1,0 +1,48 @@
+// The multibody system: the free ball, the robot's bodies on prescribed Bushings, gravity and
+// the ball's contact force.
+#include <cmath>
+
+#include "world_impl.h"
+
+namespace fsrl::sim {
+
+World::Impl::Impl(const WorldParams& p) {
+  const BallParams& b = p.ball;
+  SimTK::Body::Rigid ball_body(SimTK::MassProperties(
+      b.mass, Vec3(0), SimTK::UnitInertia(b.inertia_factor * b.radius * b.radius)));
+  ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body,
+                                    SimTK::Transform());
+  // The robot is kinematic: its masses do not matter to the ball; the NAO's, as uniform boxes
+  // (torso 100 x 120 x 190 mm, feet their collision boxes) and rods (the leg segments, their
+  // centres halfway down).
+  const LegGeometry legs;
+  const SimTK::Body::Rigid torso_body(
+      SimTK::MassProperties(1.05, Vec3(0), SimTK::UnitInertia::brick(0.05, 0.06, 0.095)));
+  const SimTK::Body::Rigid foot_body(SimTK::MassProperties(
+      0.172, Vec3(0), SimTK::UnitInertia::brick(kFootHalf[0], kFootHalf[1], kFootHalf[2])));
+  auto segment_body = [](double mass, double length) {
+    const Vec3 centre(0, 0, -length / 2);
+    return SimTK::Body::Rigid(SimTK::MassProperties(
+        mass, centre,
+        SimTK::UnitInertia::cylinderAlongZ(0.02, length / 2).shiftFromCentroid(-centre)));
+  };
+  const SimTK::Body::Rigid thigh_body = segment_body(0.390, legs.thigh);
+  const SimTK::Body::Rigid tibia_body = segment_body(0.301, legs.tibia);
+  for (int i = 0; i < kRobotBodies; ++i) {
+    const SimTK::Body::Rigid& body = i == kTorso                             ? torso_body
+                                     : (i == kLeftFoot || i == kRightFoot)   ? foot_body
+                                     : (i == kLeftThigh || i == kRightThigh) ? thigh_body
+                                                                             : tibia_body;
+    robot[i] = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), body,
+                                             SimTK::Transform());
+    SimTK::Motion::Custom(robot[i], new_walk_motion(this, i));
+  }
+  SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
+  SimTK::Force::Custom(forces, new_ball_contact(this, b));
+  system.realizeTopology();
+  ball_radius = b.radius;
+  // Hertz: m g = k d^1.5.
+  rest_height = b.radius - std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);
+}
+
+}  // namespace fsrl::sim

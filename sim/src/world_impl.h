@@ -1,0 +1,122 @@
+#pragma once
+// Internal to fsrl_sim: the world's state (World::Impl) and what its parts share. The parts, by
+// concept: world_assembly.cc (the multibody system), walk_motion.cc (the robot's prescribed
+// motion), ball_contact.cc (the ball's contact force), ball_glide.cc (the fast path: the ball's
+// analytic glide and when a foot can reach it), world.cc (episodes: reset, step, outcome).
+
+#include <Simbody.h>
+
+#include <array>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+
+#include "fsrl/sim/carpet_motion.h"
+#include "fsrl/sim/leg_kinematics.h"
+#include "fsrl/sim/world.h"
+
+namespace fsrl::sim {
+
+using SimTK::Real;
+using SimTK::Vec3;
+
+// The torso origin above the ground (the hips 215 mm): the legs' 203 mm reach the ankles with the
+// knees bent about 60 degrees, as in a NAO's walk. The torso and the legs have no contact.
+inline constexpr double kTorsoHeight = 0.30;
+inline const Vec3 kFootHalf(0.075, 0.0375, 0.015);  // NAO foot collision box 150 x 75 x 30 mm
+
+enum RobotBody {
+  kTorso,
+  kLeftFoot,
+  kRightFoot,
+  kLeftThigh,
+  kLeftTibia,
+  kRightThigh,
+  kRightTibia,
+  kRobotBodies
+};
+
+// A foot can reach the ball once the gap between them is below this: more than the ball's sag
+// and its ringing on the carpet.
+inline constexpr double kReachGap = 0.002;
+
+// Distance from a point (the ball's centre) to a foot's collision box, from the walk engine's
+// pose of that foot (sole centre, height and yaw).
+double gap_to_foot(const Vec3& c, const FootState& f);
+
+struct World::Impl {
+  // What the prescribed motions and the contact force read; owned here, read by Simbody.
+  std::optional<WalkEngine> engine;
+  double phase_start = 0;
+  // Touch bookkeeping written by the contact force (mutable: forces are const in Simbody).
+  mutable bool touched = false, stepped_on = false;
+  mutable double touch_time = 0;
+  mutable Foot touch_foot = Foot::kLeft;
+  bool ignore_feet = false;
+  bool ignore_phase_end = false;  // outcome(): the robot holds still after the last phase
+  Vec3d touch_position;
+
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  SimTK::MobilizedBody::Free ball;
+  // The robot's bodies, in the order of RobotBody, each on a Bushing prescribed from the walk.
+  std::array<SimTK::MobilizedBody::Bushing, kRobotBodies> robot;
+  std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
+  SimTK::State state;  // scratch for resets; the live state is integrator->getState()
+  bool started = false;
+  bool ball_asleep = true;  // resting since the reset, never touched
+  // Simulated time. While phases are skipped the integrator's state stays behind; it is moved
+  // to `clock` only when a phase needs integrating again.
+  double clock = 0;
+  EpisodeStart start;
+  std::function<void(const Observation&)> trace;
+  double phase_length = 0;  // the walk's half-step
+  double rest_height = 0;   // of the ball's centre, pressed into the carpet by its weight
+  double ball_radius = 0;
+
+  explicit Impl(const WorldParams& p);
+  // The prescribed motion of robot body `which` at time `t` into the phase. Computed for all
+  // bodies at once and kept until the time or the phase changes (Simbody asks for q, qdot and
+  // qdotdot of each body separately).
+  const SegmentMotion& prescribed(int which, double t) const;
+  mutable std::array<SegmentMotion, kRobotBodies> motions;
+  mutable double motions_time = std::numeric_limits<double>::quiet_NaN();
+  void forget_motions() const { motions_time = std::numeric_limits<double>::quiet_NaN(); }
+  Observation observe() const;
+  // The robot at `time` (analytic), the ball as the integrator's state has it.
+  Observation observe_at(double time) const;
+  // Fast path, after a touch: the ball on the carpet, clear of the feet, travelling along a line
+  // (sliding, then rolling without slip): its motion is analytic (carpet_motion.h).
+  struct Glide {
+    bool on = false;
+    double t0 = 0;
+    Vec3 p0, dir;       // the start, at the resting height, and the line of travel
+    double spin_z = 0;  // spin about the vertical: kept, nothing acts on it
+    std::optional<CarpetMotion> motion;
+  };
+  Glide glide;
+  // Ball centre and velocity at `time`: analytic while gliding, else the integrator's state.
+  void ball_at(double time, Vec3& position, Vec3& velocity) const;
+  // The earliest time into the current phase, in [from, until], at which a foot can reach the
+  // ball (the gap is below kReachGap, but still open); negative if none can.
+  double first_reach(double from, double until) const;
+  // No point of the swing foot moves faster than this during the current phase.
+  double foot_speed_bound() const;
+  // If the integrated ball now moves on the carpet along a line, clear of the feet, and no foot
+  // can reach it for the rest of the phase, switches to the analytic glide and returns true.
+  bool try_start_glide(const BallParams& b);
+  // Puts the analytic ball into Simbody at `time` and restarts there.
+  void end_glide(double time);
+  void restart_at(double time);
+};
+
+// The Simbody parts that read the world's state; Simbody takes ownership of what these return.
+// Prescribes robot body `which` (RobotBody) from the walk engine (walk_motion.cc).
+SimTK::Motion::Custom::Implementation* new_walk_motion(const World::Impl* world, int which);
+// All contacts of the ball (ball_contact.cc).
+SimTK::Force::Custom::Implementation* new_ball_contact(const World::Impl* world,
+                                                       const BallParams& params);
+
+}  // namespace fsrl::sim
