@@ -126,8 +126,9 @@ set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 # The trainer: the Lua sandbox, scenarios, learning, runs.
 # The trainer's Lua-free core and the built-in environments: built without Lua's headers or
 # library, so a dependency on Lua fails to compile or link here.
-add_executable(fsrl_learning_tests trainer/environment_test.cc trainer/episode_test.cc
-               trainer/kick_metrics_test.cc trainer/mountain_car_3d_test.cc trainer/record_test.cc
+add_executable(fsrl_learning_tests trainer/choosers_test.cc trainer/environment_test.cc
+               trainer/episode_test.cc trainer/kick_environment_test.cc trainer/kick_metrics_test.cc
+               trainer/mountain_car_3d_test.cc trainer/record_test.cc trainer/rng_test.cc
                trainer/sarsa_test.cc)
 target_link_libraries(fsrl_learning_tests PRIVATE fsrl_learning
                       "$<LINK_LIBRARY:WHOLE_ARCHIVE,fsrl_environments>" fsrl_test_util GTest::gtest_main)
@@ -137,9 +138,11 @@ add_test(NAME learning_core_needs_no_lua
           -P ${CMAKE_CURRENT_SOURCE_DIR}/trainer/check_no_lua.cmake)
 set_tests_properties(learning_core_needs_no_lua PROPERTIES LABELS unit)
 
-add_executable(fsrl_trainer_tests trainer/evaluate_test.cc trainer/lua_sandbox_attack_test.cc
-               trainer/lua_sandbox_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc
-               trainer/training_run_test.cc trainer/trial_test.cc)
+add_executable(fsrl_trainer_tests trainer/checkpoint_test.cc trainer/curves_test.cc
+               trainer/evaluate_test.cc trainer/lua_sandbox_attack_test.cc trainer/lua_sandbox_test.cc
+               trainer/lua_table_test.cc trainer/scenario_declarations_test.cc
+               trainer/scenario_test.cc trainer/train_cli_test.cc trainer/training_run_test.cc
+               trainer/trial_test.cc)
 target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_trainer fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
                            FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")

@@ -68,8 +68,15 @@ void write_attr(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_t
   check_status(H5Awrite(attr.get(), mem_type, data), name, "cannot write attribute");
 }
 
+// `count` values in memory must fill the shape exactly (HDF5 would read past a shorter buffer).
 void write_dataset(hid_t group, const std::string& name, hid_t file_type, hid_t mem_type,
-                   const void* data, const std::vector<hsize_t>& dims) {
+                   const void* data, std::size_t count, const std::vector<hsize_t>& dims) {
+  hsize_t cells = 1;
+  for (const hsize_t d : dims) cells *= d;
+  if (cells != count) {
+    throw Error(name + ": cannot write " + std::to_string(count) + " values as " +
+                std::to_string(cells) + " (the shape they were given)");
+  }
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
   // No timestamps in object headers: the same model gives the same bytes.
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
@@ -266,22 +273,22 @@ void write_strings(hid_t group, const std::string& name, const std::vector<std::
   for (std::size_t i = 0; i < values.size(); ++i) {
     std::memcpy(buf.data() + i * stride, values[i].data(), values[i].size());
   }
-  write_dataset(group, name, t.get(), t.get(), buf.data(), {values.size()});
+  write_dataset(group, name, t.get(), t.get(), buf.data(), values.size(), {values.size()});
 }
 
 void write_f64(hid_t group, const std::string& name, const std::vector<double>& values,
                const std::vector<hsize_t>& dims) {
-  write_dataset(group, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), dims);
+  write_dataset(group, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), values.size(), dims);
 }
 
 void write_f32(hid_t group, const std::string& name, const std::vector<float>& values,
                const std::vector<hsize_t>& dims) {
-  write_dataset(group, name, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, values.data(), dims);
+  write_dataset(group, name, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, values.data(), values.size(), dims);
 }
 
 void write_i32(hid_t group, const std::string& name, const std::vector<std::int32_t>& values,
                const std::vector<hsize_t>& dims) {
-  write_dataset(group, name, H5T_STD_I32LE, H5T_NATIVE_INT32, values.data(), dims);
+  write_dataset(group, name, H5T_STD_I32LE, H5T_NATIVE_INT32, values.data(), values.size(), dims);
 }
 
 std::vector<std::string> link_names(hid_t group, const std::string& path) {

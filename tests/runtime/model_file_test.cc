@@ -16,6 +16,9 @@ namespace fsrl {
 namespace {
 
 using ::testing::HasSubstr;
+using test::replace_f64;
+using test::set_int_attr;
+using test::set_string_attr;
 
 TEST(ModelFileTest, RoundTripKeepsEverything) {
   test::TempDir dir;
@@ -112,17 +115,6 @@ TEST(ModelFileTest, ModelWithoutGoldenExamplesIsNotWritten) {
 
 // ------------------------------------------------------------------------- rejection rules
 
-void replace_f64(hid_t parent, const char* name, const std::vector<double>& v,
-                 std::vector<hsize_t> dims) {
-  H5Ldelete(parent, name, H5P_DEFAULT);
-  const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-  const hid_t set = H5Dcreate2(parent, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                               H5P_DEFAULT);
-  H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Dclose(set);
-  H5Sclose(space);
-}
-
 void replace_i32(hid_t parent, const char* name, const std::vector<std::int32_t>& v) {
   H5Ldelete(parent, name, H5P_DEFAULT);
   const hsize_t n = v.size();
@@ -146,15 +138,6 @@ void set_f32_element(hid_t file, const char* path, hsize_t row, hsize_t col, flo
   H5Dclose(set);
 }
 
-void set_int_attr(hid_t obj, const char* name, std::int64_t value) {
-  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t a = H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(a, H5T_NATIVE_INT64, &value);
-  H5Aclose(a);
-  H5Sclose(space);
-}
-
 void set_f64_attr(hid_t obj, const char* name, double value) {
   if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
   const hid_t space = H5Screate(H5S_SCALAR);
@@ -162,23 +145,6 @@ void set_f64_attr(hid_t obj, const char* name, double value) {
   H5Awrite(a, H5T_NATIVE_DOUBLE, &value);
   H5Aclose(a);
   H5Sclose(space);
-}
-
-void set_string_attr(hid_t obj, const char* name, const std::string& value, bool variable) {
-  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-  const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, variable ? H5T_VARIABLE : value.size() + 1);
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-  const char* p = value.c_str();
-  if (variable) {
-    H5Awrite(a, type, &p);
-  } else {
-    H5Awrite(a, type, p);
-  }
-  H5Aclose(a);
-  H5Sclose(space);
-  H5Tclose(type);
 }
 
 // Rewrites a dataset with a creation property list (chunking, filters, external storage).

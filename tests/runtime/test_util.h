@@ -40,6 +40,11 @@ std::string expected_action_index(const Model& m, const std::vector<double>& sta
 
 // Opens an HDF5 file read-write, runs `edit` on it, closes it.
 void edit_h5(const std::string& path, const std::function<void(hid_t file)>& edit);
+// Edits for edit_h5: each replaces an attribute or a dataset (removing the old one first).
+void replace_f64(hid_t parent, const char* name, const std::vector<double>& v,
+                 std::vector<hsize_t> dims);
+void set_int_attr(hid_t obj, const char* name, std::int64_t value);
+void set_string_attr(hid_t obj, const char* name, const std::string& value, bool variable = false);
 
 // Runs a shell command; returns its exit status and captures stdout (and stderr if asked).
 struct CommandResult {

@@ -1,5 +1,6 @@
-// Scenarios: the paper's two scripts load as declared; every declaration and returned value is
-// checked with the key, file and line in the message; an edited script is picked up at once.
+// Scenarios: the paper's two scripts load as declared; every value a script returns is checked
+// with the key, file and line in the message; an edited script is picked up at once. (The
+// declarations' checks: scenario_declarations_test.cc.)
 #include "fsrl/trainer/scenario.h"
 
 #include <gmock/gmock.h>
@@ -14,6 +15,7 @@
 #include "fsrl/trainer/kick_environment.h"
 #include "fsrl/trainer/mountain_car_3d.h"
 #include "mountain_car_task.h"
+#include "scenario_fixture.h"
 #include "scripts.h"
 #include "test_util.h"
 
@@ -23,67 +25,8 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
 
-// A complete, valid scenario; tests replace one piece of it.
-const char* kValid = R"(scenario { name = "t", environment = "inwalk_kick" }
-state {
-  continuous { name = "rho", unit = "mm", min = 0, max = 800, cores = 15 },
-  discrete { name = "phaseType", values = 2 },
-}
-agents {
-  agent { name = "vx", unit = "mm/s", min = 0, max = 120, count = 4 },
-  agent { name = "vy", unit = "mm/s", min = -50, max = 50, count = 3 },
-  agent { name = "vtheta", unit = "deg/s", min = -30, max = 30, count = 3 },
-}
-function reset(rng, world)
-  return { robot = { x = 2.5, y = 0, theta = math.pi }, ball = { x = 1.5, y = 0 }, target = { x = 0, y = 0 } }
-end
-function features(obs) return { 1000 * math.abs(obs.ball.x - obs.robot.x), obs.phase_type } end
-function reward(obs, event) return -1 end
-function terminal(obs, event) return event.touched end
-)";
-
-class ScenarioTest : public ::testing::Test {
- protected:
-  std::string write(const std::string& text, const std::string& name = "s.lua") {
-    const std::string path = dir_.file(name);
-    std::ofstream(path) << text;
-    return path;
-  }
-  std::string replaced(const std::string& from, const std::string& to) {
-    std::string s = kValid;
-    const auto at = s.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    return s.replace(at, from.size(), to);
-  }
-  // The error loading `text`, or "".
-  std::string load_error(const std::string& text) {
-    try {
-      Scenario::load(write(text));
-    } catch (const ScriptError& e) {
-      return e.what();
-    }
-    return "";
-  }
-  // The error of one decision's calls with the scenario `text`, or "".
-  std::string call_error(const std::string& text) {
-    auto s = Scenario::load(write(text));
-    KickEnvironment env(0);
-    s->bind(env);
-    Rng rng(1);
-    try {
-      s->reset(rng, env);
-      s->observe(env);
-      std::vector<double> state(s->spec().state.size());
-      s->features(state);
-      s->reward();
-      s->terminal();
-    } catch (const ScriptError& e) {
-      return e.what();
-    }
-    return "";
-  }
-  test::TempDir dir_;
-};
+using testing_scenario::kValid;
+using testing_scenario::ScenarioTest;
 
 TEST_F(ScenarioTest, ProposedModelIsThePapers) {
   auto s = Scenario::load(kScripts + "/inwalk_kick.lua");
@@ -177,51 +120,6 @@ TEST_F(ScenarioTest, EditedScriptIsPickedUpOnTheNextLoad) {
   auto second = Scenario::load(path);
   EXPECT_EQ(second->spec().name, "edited");
   EXPECT_NE(first->spec().hash, second->spec().hash);
-}
-
-TEST_F(ScenarioTest, UnknownKeyNamesKeyFileAndLine) {
-  const std::string m = load_error(replaced("cores = 15", "core = 15"));
-  EXPECT_THAT(m, HasSubstr("s.lua:3: continuous: unknown key 'core'"));
-  EXPECT_THAT(m, HasSubstr("expected: name, unit, min, max, cores"));
-  EXPECT_THAT(load_error(replaced("name = \"t\",", "name = \"t\", speed = 2,")),
-              HasSubstr("s.lua:1: scenario: unknown key 'speed'"));
-  EXPECT_THAT(load_error(replaced("count = 3 },\n  agent { name = \"vtheta\"",
-                                  "count = 3, colour = 1 },\n  agent { name = \"vtheta\"")),
-              HasSubstr("s.lua:8: agent: unknown key 'colour'"));
-}
-
-TEST_F(ScenarioTest, MissingKeyNamesKeyFileAndLine) {
-  EXPECT_THAT(load_error(replaced(", cores = 15", "")), HasSubstr("s.lua:3: continuous: missing key 'cores'"));
-  EXPECT_THAT(load_error(replaced("values = 2", "")), HasSubstr("s.lua:4: discrete: missing key 'values'"));
-  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "")),
-              HasSubstr("s.lua:1: scenario: missing key 'environment'"));
-}
-
-TEST_F(ScenarioTest, BadDeclarationsAreRefused) {
-  EXPECT_THAT(load_error(replaced("cores = 15", "cores = 1.5")), HasSubstr("'cores' must be an integer"));
-  EXPECT_THAT(load_error(replaced("cores = 15", "cores = '15'")), HasSubstr("'cores' must be a number, got string"));
-  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 800, max = 0")), HasSubstr("max must exceed min"));
-  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 0, max = 0/0")), HasSubstr("'max' must be finite"));
-  EXPECT_THAT(load_error(replaced("discrete { name = \"phaseType\"", "discrete { name = \"rho\"")),
-              HasSubstr("state: "));
-  EXPECT_THAT(load_error(replaced("agents {", "agents { decomposition = \"both\",")),
-              HasSubstr("decomposition must be"));
-  EXPECT_THAT(load_error(replaced("agents {", "agents { 42,")), HasSubstr("agents[1] must be agent { ... }"));
-  EXPECT_THAT(load_error(replaced("state {\n", "state {\n  agent { name = \"x\", values = {1} },\n")),
-              HasSubstr("state[1] must be continuous { ... } or discrete { ... }"));
-  EXPECT_THAT(load_error(std::string(kValid) + "learning { alpha = 2 }\n"), HasSubstr("alpha must be in (0, 1]"));
-  EXPECT_THAT(load_error(std::string(kValid) + "learning { traces = \"dutch\" }\n"), HasSubstr("traces must be"));
-  EXPECT_THAT(load_error(std::string(kValid) + "basis { sigma = -1 }\n"), HasSubstr("sigma and width must be > 0"));
-  EXPECT_THAT(load_error(std::string(kValid) + "scenario { name = \"again\", environment = \"x\" }\n"),
-              HasSubstr("s.lua:17: scenario already declared at line 1"));
-  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "environment = \"inwalk_kick\", decision = -1")),
-              HasSubstr("s.lua:1: scenario: decision period must be in (0, 60] s"));
-}
-
-TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
-  EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
-  EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),
-              HasSubstr("missing function 'reward'"));
 }
 
 TEST_F(ScenarioTest, BindChecksOutputsAndUnits) {

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "fsrl/error.h"
+#include "fsrl/trainer/rng.h"
 #include "h5.h"
 
 namespace fsrl::trainer {
@@ -48,7 +49,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   c.scenario_hash = h5::read_string_attr(file.get(), "scenario_hash", where);
   c.plugin_hash = h5::read_string_attr(file.get(), "plugin_hash", where);
   c.kernel = h5::read_string_attr(file.get(), "kernel", where);
-  c.seed = std::stoull(h5::read_string_attr(file.get(), "seed", where));
+  c.seed = seed_from_text(h5::read_string_attr(file.get(), "seed", where), path + ": seed");
   c.episodes = h5::read_int_attr(file.get(), "episodes", where);
   c.next_episode = h5::read_int_attr(file.get(), "next_episode", where);
   c.rng_start = h5::read_string_attr(file.get(), "rng_start", where);

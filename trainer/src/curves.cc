@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "fsrl/error.h"
+#include "fsrl/trainer/rng.h"
 #include "h5.h"
 
 namespace fsrl::trainer {
@@ -70,6 +71,9 @@ Curves read_curves(const std::string& path) {
   if (h5::read_string_attr(file.get(), "schema", path) != "fsrl.curves") {
     throw Error(path + ": not an fsrl curves file");
   }
+  if (h5::read_int_attr(file.get(), "schema_version", path) != 1) {
+    throw Error(path + ": curves version not supported");
+  }
   c.scenario = h5::read_string_attr(file.get(), "scenario", path);
   c.kernel = h5::read_string_attr(file.get(), "kernel", path);
   c.label = h5::read_string_attr(file.get(), "label", path);
@@ -77,11 +81,15 @@ Curves read_curves(const std::string& path) {
   c.columns = h5::read_strings(file.get(), "columns", path, cols[0]);
   const auto sdims = h5::dataset_dims(file.get(), "seeds", path, 1);
   for (const auto& s : h5::read_strings(file.get(), "seeds", path, sdims[0])) {
-    c.seeds.push_back(std::stoull(s));
+    c.seeds.push_back(seed_from_text(s, path + ": /seeds"));
   }
   for (std::size_t col = 0; col < c.columns.size(); ++col) {
     const auto dims = h5::dataset_dims(file.get(), c.columns[col], path, 2);
     const auto data = h5::read_f64(file.get(), c.columns[col], path, dims);
+    if (col == 0 && dims[0] != c.seeds.size()) {
+      throw Error(path + ": /" + c.columns[col] + ": " + std::to_string(dims[0]) + " trials but " +
+                  std::to_string(c.seeds.size()) + " seeds");
+    }
     if (col == 0) {
       c.trials.assign(dims[0], std::vector<std::vector<double>>(dims[1], std::vector<double>(c.columns.size())));
     } else if (dims[0] != c.trials.size() || dims[1] != c.episodes()) {

@@ -100,13 +100,16 @@ void KickEnvironment::reset(RecordReader& start) {
 }
 
 void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
+  // The world refuses a bad start before it changes anything; so does this environment. The
+  // trace runs only while stepping, never inside reset.
+  const sim::Observation first = world_.reset(s);  // throws fsrl::Error for a start it refuses
   captured_.clear();
   next_decision_ = period_;
   if (recording_) {
     recorded_.samples.clear();
     recorded_.field = world_.params().field;
   }
-  obs_ = world_.reset(s);  // throws fsrl::Error for a start it refuses
+  obs_ = first;
   if (recording_) recorded_.samples.push_back(obs_);
   start_ = s;
   ball_start_ = obs_.ball;

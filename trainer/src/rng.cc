@@ -1,5 +1,6 @@
 #include "fsrl/trainer/rng.h"
 
+#include <charconv>
 #include <cmath>
 #include <sstream>
 #include "fsrl/error.h"
@@ -38,6 +39,16 @@ std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t index) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
+}
+
+std::uint64_t seed_from_text(const std::string& text, const std::string& where) {
+  std::uint64_t seed = 0;
+  const char* end = text.data() + text.size();
+  const auto [last, error] = std::from_chars(text.data(), end, seed);
+  if (text.empty() || text.size() > 20 || error != std::errc() || last != end) {
+    throw Error(where + ": a seed must be a decimal number below 2^64");
+  }
+  return seed;
 }
 
 }  // namespace fsrl::trainer

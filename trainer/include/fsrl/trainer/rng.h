@@ -38,4 +38,8 @@ class Rng {
 /// their generators do not overlap.
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t index);
 
+/// A seed as files store it (all 64 bits, decimal: "18446744073709551615"). @throws fsrl::Error
+/// naming `where` for anything but 1 to 20 decimal digits that fit in 64 bits.
+std::uint64_t seed_from_text(const std::string& text, const std::string& where);
+
 }  // namespace fsrl::trainer

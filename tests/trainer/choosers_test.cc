@@ -1,0 +1,70 @@
+// The choosers of the episode loop (fsrl/trainer/choosers.h): the random one draws every action
+// dimension from its generator; the policy one maps a model's outputs onto an environment's
+// commands by name and unit and decides through the runtime.
+#include "fsrl/trainer/choosers.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "countdown_environment.h"
+#include "fsrl/error.h"
+#include "fsrl/model_builder.h"
+#include "test_util.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using testing_env::Countdown;
+
+TEST(ChoosersTest, RandomChooserDrawsEveryActionDimension) {
+  std::vector<ActionDim> actions = {{"a", "", {1, 2, 3}, 1.0}, {"b", "mm", {5, 6}, 1e-3}};
+  Rng rng(7), copy(7);
+  RandomChooser chooser(actions, rng);
+  std::vector<double> command(2), state = {0};
+  for (int i = 0; i < 20; ++i) {
+    if (i == 0) {
+      chooser.begin(state, command);
+    } else {
+      chooser.next(0, state, false, command);
+    }
+    EXPECT_EQ(command[0], actions[0].values[copy.below(3)]);
+    EXPECT_EQ(command[1], actions[1].values[copy.below(2)] * 1e-3);
+  }
+  command = {-1, -1};
+  chooser.next(0, state, true, command);  // terminal: nothing drawn, nothing written
+  EXPECT_THAT(command, ElementsAre(-1, -1));
+}
+
+TEST(ChoosersTest, PolicyChooserMapsOutputsByNameAndUnit) {
+  std::vector<std::string> log;
+  Countdown env(log);
+  Model m = make_paper_model(Decomposition::kDecentralized, "cosine");
+  randomise_weights(m, 3, 1.0f);
+  add_golden_examples(m, fsrl::test::build_plugin("cosine"), 4, 4);
+  const auto policy = Policy::create(m, fsrl::test::build_plugin("cosine"));
+  try {
+    PolicyChooser chooser(policy, env);
+    ADD_FAILURE() << "a kick model was mapped onto a countdown";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("model output 'vx' is not a command of the environment"));
+  }
+  const auto kick = make_environment("inwalk_kick", 0);
+  PolicyChooser chooser(policy, *kick);
+  std::vector<double> command(3);
+  const std::vector<double> state = {400, 10, -20, 1};
+  chooser.begin(state, command);
+  Workspace ws(*policy);
+  ASSERT_EQ(decide(*policy, state, ws), DecideStatus::kOk);
+  EXPECT_DOUBLE_EQ(command[0], policy->action_value(0, static_cast<std::size_t>(ws.actions()[0]), 0) * 1e-3);
+  EXPECT_DOUBLE_EQ(command[2], policy->action_value(2, static_cast<std::size_t>(ws.actions()[2]), 0) * M_PI / 180);
+  EXPECT_EQ(chooser.latencies_ns().size(), 1u);
+  const std::vector<double> nan_state = {NAN, 10, -20, 1};
+  EXPECT_THROW(chooser.next(0, nan_state, false, command), Error);
+}
+
+}  // namespace
+}  // namespace fsrl::trainer

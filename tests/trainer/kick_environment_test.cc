@@ -1,0 +1,175 @@
+// The in-walk kick environment (fsrl/trainer/kick_environment.h) through its records, without
+// Lua: what a start and an observation hold, an episode that ends at the touch with the ball's
+// outcome in its events, decisions at a fixed period, pictures, and starts it refuses.
+#include "fsrl/trainer/kick_environment.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "fsrl/error.h"
+#include "fsrl/trainer/record.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+// The paper's start (world_test.cc): goal centre at (0, 0), ball 1.5 m from it, the robot 1 m
+// behind the ball facing it, `lateral` to the side.
+void write_start(Record& start, double lateral = 0.05, double ball_x = 1.5) {
+  Record& robot = start.child("robot");
+  robot.number("x", 2.5);
+  robot.number("y", lateral);
+  robot.number("theta", M_PI);
+  Record& ball = start.child("ball");
+  ball.number("x", ball_x);
+  ball.number("y", 0);
+  Record& target = start.child("target");
+  target.number("x", 0);
+  target.number("y", 0);
+}
+
+// Walks straight at 0.12 m/s until the episode ends; the number of steps.
+int walk_until_over(KickEnvironment& env, int limit = 200) {
+  const std::vector<double> forward = {0.12, 0, 0};
+  int steps = 0;
+  while (!env.ended() && steps < limit) {
+    env.step(forward);
+    ++steps;
+  }
+  return steps;
+}
+
+TEST(KickEnvironmentTest, DescribesTheFieldAndObservesTheStart) {
+  KickEnvironment env(0);
+  Record world("world");
+  env.describe(world);
+  EXPECT_EQ(world.get("field_length"), 9.0);
+  EXPECT_EQ(world.get("goal_width"), kGoalWidth);
+  EXPECT_EQ(world.get("half_step"), env.world().params().walk.half_step);
+  Record start("start");
+  write_start(start);
+  env.reset(start);
+  Record obs("obs");
+  env.observe(obs);
+  EXPECT_EQ(obs.sub("robot").get("x"), 2.5);
+  EXPECT_EQ(obs.sub("robot").get("theta"), M_PI);
+  EXPECT_EQ(obs.sub("ball").get("x"), 1.5);
+  EXPECT_LT(obs.sub("ball").get("z"), env.world().params().ball.radius);  // pressed into the carpet
+  EXPECT_EQ(obs.get("time"), 0);
+  EXPECT_FALSE(env.ended());
+  std::vector<double> m(env.metric_names().size());
+  env.metrics(m);
+  EXPECT_THAT(env.metric_names(), ElementsAre("distance_error", "angle_error", "touched", "goal", "sim_time"));
+  EXPECT_EQ(m[2], 0);  // not touched
+}
+
+TEST(KickEnvironmentTest, AnEpisodeEndsAtTheTouchWithTheOutcomeInItsEvents) {
+  KickEnvironment env(0);
+  Record start("start");
+  write_start(start);
+  env.reset(start);
+  const int steps = walk_until_over(env);
+  ASSERT_TRUE(env.ended()) << "no touch in " << steps << " half-steps";
+  Record event("event");
+  env.events(event);
+  EXPECT_EQ(event.get("touched"), 1);
+  EXPECT_EQ(event.text("foot"), "left");  // the left foot lines up (robot facing -x)
+  EXPECT_GT(event.get("distance"), 0.05);
+  EXPECT_EQ(event.get("psi_error"), env.kick().psi_error);
+  EXPECT_LT(event.sub("rest").get("x"), 1.5);  // towards the goal
+  std::vector<double> m(5);
+  env.metrics(m);
+  EXPECT_EQ(m[0], env.kick().distance_error);
+  EXPECT_EQ(m[2], 1);
+  EXPECT_EQ(m[4], env.observation().time);
+  // A new episode clears the last one's events.
+  env.reset(start);
+  Record after("event");
+  env.events(after);
+  EXPECT_EQ(after.get("touched"), 0);
+  EXPECT_FALSE(after.has("psi_error"));
+  EXPECT_FALSE(env.ended());
+}
+
+TEST(KickEnvironmentTest, AFixedPeriodDecidesInsideAPhase) {
+  const double period = 0.1;
+  KickEnvironment env(period);
+  const double half_step = env.world().params().walk.half_step;
+  ASSERT_GT(half_step, period);  // else every decision starts a phase
+  Record start("start");
+  write_start(start, 0.5);  // well beside the ball: no touch
+  env.reset(start);
+  const std::vector<double> forward = {0.05, 0, 0};
+  for (int i = 1; i <= 6; ++i) {
+    env.step(forward);
+    EXPECT_NEAR(env.observation().time, i * period, 0.011) << "decision " << i;  // 10 ms reports
+  }
+}
+
+TEST(KickEnvironmentTest, RecordsAPictureOfTheEpisode) {
+  KickEnvironment env(0);
+  EXPECT_EQ(env.picture("nothing yet"), "");
+  env.set_recording(true);
+  Record start("start");
+  write_start(start);
+  env.reset(start);
+  walk_until_over(env);
+  ASSERT_TRUE(env.notable());  // touched
+  const std::string svg = env.picture("straight walk");
+  EXPECT_THAT(svg, HasSubstr("<svg"));
+  EXPECT_THAT(svg, HasSubstr("straight walk"));
+  // A new episode starts a new picture.
+  env.reset(start);
+  env.step(std::vector<double>{0, 0, 0});
+  EXPECT_LT(env.picture("one step").size(), svg.size());
+}
+
+TEST(KickEnvironmentTest, RefusesBadStartsAndKeepsTheEpisodeItHad) {
+  KickEnvironment env(0);
+  Record start("start");
+  write_start(start);
+  env.reset(start);
+  env.step(std::vector<double>{0.05, 0, 0});
+  const double time = env.observation().time;
+  auto refusal = [&](Record& bad) {
+    try {
+      env.reset(bad);
+    } catch (const ScriptError& e) {
+      return "script: " + std::string(e.what());
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  Record under_foot("start");
+  write_start(under_foot, 0.05, 2.52);
+  EXPECT_EQ(refusal(under_foot), "episode start: the ball must not lie under or inside a foot");
+  Record off_carpet("start");
+  write_start(off_carpet);
+  off_carpet.child("robot").number("x", 40);
+  EXPECT_EQ(refusal(off_carpet), "episode start: the robot must stand on the carpet");
+  Record non_finite("start");
+  write_start(non_finite);
+  non_finite.child("ball").number("y", NAN);
+  EXPECT_THAT(refusal(non_finite), HasSubstr("script: "));  // a record's number must be finite
+  EXPECT_THAT(refusal(non_finite), HasSubstr("ball.y"));
+  Record extra("start");
+  write_start(extra);
+  extra.child("ball").number("spin", 3);
+  EXPECT_THAT(refusal(extra), HasSubstr("spin"));
+  Record missing("start");
+  missing.child("robot").number("x", 2.5);
+  EXPECT_THAT(refusal(missing), HasSubstr("robot.y"));
+  // The episode it had goes on.
+  EXPECT_EQ(env.observation().time, time);
+  env.step(std::vector<double>{0.05, 0, 0});
+  EXPECT_GT(env.observation().time, time);
+}
+
+}  // namespace
+}  // namespace fsrl::trainer

@@ -1,0 +1,61 @@
+// The scenario's declarations (trainer/src/scenario_declarations.cc): every declaration is
+// checked as it runs, with the key, the file and the line in the message.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "scenario_fixture.h"
+
+namespace fsrl::trainer {
+namespace {
+
+using ::testing::HasSubstr;
+using testing_scenario::kValid;
+using testing_scenario::ScenarioTest;
+
+TEST_F(ScenarioTest, UnknownKeyNamesKeyFileAndLine) {
+  const std::string m = load_error(replaced("cores = 15", "core = 15"));
+  EXPECT_THAT(m, HasSubstr("s.lua:3: continuous: unknown key 'core'"));
+  EXPECT_THAT(m, HasSubstr("expected: name, unit, min, max, cores"));
+  EXPECT_THAT(load_error(replaced("name = \"t\",", "name = \"t\", speed = 2,")),
+              HasSubstr("s.lua:1: scenario: unknown key 'speed'"));
+  EXPECT_THAT(load_error(replaced("count = 3 },\n  agent { name = \"vtheta\"",
+                                  "count = 3, colour = 1 },\n  agent { name = \"vtheta\"")),
+              HasSubstr("s.lua:8: agent: unknown key 'colour'"));
+}
+
+TEST_F(ScenarioTest, MissingKeyNamesKeyFileAndLine) {
+  EXPECT_THAT(load_error(replaced(", cores = 15", "")), HasSubstr("s.lua:3: continuous: missing key 'cores'"));
+  EXPECT_THAT(load_error(replaced("values = 2", "")), HasSubstr("s.lua:4: discrete: missing key 'values'"));
+  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "")),
+              HasSubstr("s.lua:1: scenario: missing key 'environment'"));
+}
+
+TEST_F(ScenarioTest, BadDeclarationsAreRefused) {
+  EXPECT_THAT(load_error(replaced("cores = 15", "cores = 1.5")), HasSubstr("'cores' must be an integer"));
+  EXPECT_THAT(load_error(replaced("cores = 15", "cores = '15'")), HasSubstr("'cores' must be a number, got string"));
+  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 800, max = 0")), HasSubstr("max must exceed min"));
+  EXPECT_THAT(load_error(replaced("min = 0, max = 800", "min = 0, max = 0/0")), HasSubstr("'max' must be finite"));
+  EXPECT_THAT(load_error(replaced("discrete { name = \"phaseType\"", "discrete { name = \"rho\"")),
+              HasSubstr("state: "));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { decomposition = \"both\",")),
+              HasSubstr("decomposition must be"));
+  EXPECT_THAT(load_error(replaced("agents {", "agents { 42,")), HasSubstr("agents[1] must be agent { ... }"));
+  EXPECT_THAT(load_error(replaced("state {\n", "state {\n  agent { name = \"x\", values = {1} },\n")),
+              HasSubstr("state[1] must be continuous { ... } or discrete { ... }"));
+  EXPECT_THAT(load_error(std::string(kValid) + "learning { alpha = 2 }\n"), HasSubstr("alpha must be in (0, 1]"));
+  EXPECT_THAT(load_error(std::string(kValid) + "learning { traces = \"dutch\" }\n"), HasSubstr("traces must be"));
+  EXPECT_THAT(load_error(std::string(kValid) + "basis { sigma = -1 }\n"), HasSubstr("sigma and width must be > 0"));
+  EXPECT_THAT(load_error(std::string(kValid) + "scenario { name = \"again\", environment = \"x\" }\n"),
+              HasSubstr("s.lua:17: scenario already declared at line 1"));
+  EXPECT_THAT(load_error(replaced("environment = \"inwalk_kick\"", "environment = \"inwalk_kick\", decision = -1")),
+              HasSubstr("s.lua:1: scenario: decision period must be in (0, 60] s"));
+}
+
+TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
+  EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
+  EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),
+              HasSubstr("missing function 'reward'"));
+}
+
+}  // namespace
+}  // namespace fsrl::trainer
