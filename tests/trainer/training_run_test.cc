@@ -1,9 +1,15 @@
-// Training runs (fsrl/trainer/training_run.h): which trial's model becomes model.h5.
+// Training runs (fsrl/trainer/training_run.h): which trial's model becomes model.h5, by the
+// training curves or by greedy episodes on validation starts.
 #include "fsrl/trainer/training_run.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "fsrl/trainer/environment.h"
+#include "fsrl/trainer/evaluate.h"
+#include "scripts.h"
+#include "test_util.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -25,6 +31,44 @@ TEST(BestTrialTest, RanksByTheEnvironmentsScoreMetrics) {
   c.trials[0].back() = {-10, 5, 0, 0, 0};
   c.score_metrics = {"distance_error", "angle_error"};
   EXPECT_EQ(best_trial(c), 0);
+}
+
+// With validation, model.h5 is the trial whose model does best greedily on the validation
+// starts, as evaluate() measures it independently.
+TEST(ValidationTest, PicksTheTrialThatScoresBestOnValidationStarts) {
+  test::TempDir dir;
+  RunOptions o;
+  o.scenario = kKick;
+  o.out = dir.path().string();
+  o.trials = 3;
+  o.jobs = 2;
+  o.seed = 11;
+  o.episodes = 40;
+  o.validation_episodes = 6;
+  o.validation_seed = 5;
+  const RunResult r = run_training(o);
+  ASSERT_TRUE(r.complete);
+  ASSERT_EQ(r.validation_score.size(), 3u);
+  std::vector<double> scores;
+  for (int t = 0; t < 3; ++t) {
+    EvaluationOptions e;
+    e.model = dir.file("trial-0" + std::to_string(t + 1) + ".h5");
+    e.scenario = kKick;
+    e.episodes = 6;
+    e.seed = 5;
+    const EvaluationResult ev = evaluate(e);
+    // Score: DistanceError + AngleError, the kick's score metrics (metrics: return, decisions, ...).
+    const auto mean = [&](const char* name) {
+      return ev.mean[static_cast<std::size_t>(std::find(ev.metrics.begin(), ev.metrics.end(), name) - ev.metrics.begin())];
+    };
+    scores.push_back(mean("distance_error") + mean("angle_error"));
+    EXPECT_EQ(r.validation_score[static_cast<std::size_t>(t)], scores.back()) << "trial " << t + 1;
+    ASSERT_EQ(r.validation_headline[static_cast<std::size_t>(t)].size(), 3u);  // DE, AE, goal
+    EXPECT_EQ(r.validation_headline[static_cast<std::size_t>(t)][2], mean("goal"));
+  }
+  const int best = static_cast<int>(std::min_element(scores.begin(), scores.end()) - scores.begin());
+  EXPECT_EQ(r.best_trial, best);
+  EXPECT_EQ(test::read_file(dir.file("model.h5")), test::read_file(dir.file("trial-0" + std::to_string(best + 1) + ".h5")));
 }
 
 }  // namespace

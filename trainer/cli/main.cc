@@ -106,6 +106,11 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", run.episodes, "episodes per trial (default: the scenario's)")->check(CLI::Range(1, 100000000));
   train->add_option("--kernel", run.kernel, "basis kernel plugin (default: the scenario's)");
   train->add_option("--checkpoint-every", run.checkpoint_every, "episodes between checkpoints")->capture_default_str()->check(CLI::Range(1, 100000000));
+  run.validation_episodes = 100;
+  train->add_option("--validate", run.validation_episodes,
+                    "greedy episodes per trial on validation starts to pick model.h5 by (0: by the "
+                    "training curves)")->capture_default_str()->check(CLI::Range(0, 1000000));
+  train->add_option("--validation-seed", run.validation_seed, "seed of the validation starts")->capture_default_str();
   train->add_flag("--resume", run.resume, "continue from the checkpoints in the output folder");
   train->add_flag("-q,--quiet", quiet, "no progress output");
   train->add_flag("--no-plot", no_plot, "do not draw curves.png");

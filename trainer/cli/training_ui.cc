@@ -90,13 +90,21 @@ void print_run_summary(const RunResult& r, const std::string& out) {
   const std::size_t tail = std::max<std::size_t>(1, n / 10);
   std::printf("\n%-6s %-10s", "trial", "seed");
   const auto shown = headline(c.headline_metrics);
+  const bool validated = !r.validation_score.empty();
   for (const auto& s : shown) std::printf(" %16s", s.c_str());
-  std::printf("   (mean of the last %zu episodes)\n", tail);
+  if (validated) {
+    for (const auto& s : c.headline_metrics) std::printf(" %16s", ("valid. " + s).c_str());
+  }
+  std::printf("   (training: mean of the last %zu episodes%s)\n", tail,
+              validated ? "; validation: greedy, through the runtime" : "");
   for (std::size_t t = 0; t < c.trials.size(); ++t) {
     std::printf("%-6zu %-10llu", t + 1, static_cast<unsigned long long>(c.seeds[t]));
     for (const auto& s : shown) {
       const int col = c.column(s);
       std::printf(" %16.3f", c.trial_mean(t, col, n - tail, n));
+    }
+    if (validated) {
+      for (const double v : r.validation_headline[t]) std::printf(" %16.3f", v);
     }
     std::printf("%s\n", static_cast<int>(t) == r.best_trial ? "   <- model.h5" : "");
   }

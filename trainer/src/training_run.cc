@@ -1,16 +1,87 @@
 #include "fsrl/trainer/training_run.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <thread>
 
+#include "fsrl/error.h"
 #include "fsrl/model_file.h"
+#include "fsrl/trainer/evaluate.h"
 
 namespace fsrl::trainer {
+
+namespace {
+
+// "trial-01" + suffix for trial index 0.
+std::string trial_name(int t, const char* suffix) {
+  char name[32];
+  std::snprintf(name, sizeof name, "trial-%02d%s", t + 1, suffix);
+  return name;
+}
+
+// Runs body(0) ... body(n - 1) on up to `jobs` threads; after the first exception no new index
+// starts, and that exception is rethrown once all threads have stopped.
+void parallel_for(int n, int jobs, const std::function<void(int)>& body) {
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex mutex;
+  auto work = [&] {
+    for (int i = next++; i < n && !failed; i = next++) {
+      try {
+        body(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::max(1, std::min(jobs, n)); ++j) pool.emplace_back(work);
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+}
+
+// Evaluates every trial's model greedily on the validation starts and picks the best.
+void validate(const RunOptions& o, RunResult& result) {
+  namespace fs = std::filesystem;
+  const Curves& c = result.curves;
+  const std::size_t trials = result.trials.size();
+  result.validation_score.assign(trials, 0);
+  result.validation_headline.assign(trials, {});
+  parallel_for(static_cast<int>(trials), o.jobs, [&](int t) {
+    EvaluationOptions e;
+    e.model = (fs::path(o.out) / trial_name(t, ".h5")).string();
+    e.scenario = o.scenario;
+    e.episodes = o.validation_episodes;
+    e.seed = o.validation_seed;
+    e.limits = o.limits;
+    const EvaluationResult r = evaluate(e);
+    auto mean = [&](const std::string& name) {
+      const auto at = std::find(r.metrics.begin(), r.metrics.end(), name);
+      if (at == r.metrics.end()) throw Error("validation: the evaluation has no metric '" + name + "'");
+      return r.mean[static_cast<std::size_t>(at - r.metrics.begin())];
+    };
+    double score = 0;
+    for (const auto& m : c.score_metrics) score += mean(m);
+    if (c.score_metrics.empty()) score = -mean("return");
+    std::vector<double> headline;
+    for (const auto& m : c.headline_metrics) headline.push_back(mean(m));
+    result.validation_score[static_cast<std::size_t>(t)] = score;
+    result.validation_headline[static_cast<std::size_t>(t)] = std::move(headline);
+  });
+  const auto best = std::min_element(result.validation_score.begin(), result.validation_score.end());
+  result.best_trial = static_cast<int>(best - result.validation_score.begin());
+}
+
+}  // namespace
 
 int best_trial(const Curves& c) {
   const std::size_t n = c.episodes();
@@ -42,40 +113,22 @@ RunResult run_training(const RunOptions& o) {
   fs::create_directories(fs::path(o.out) / "checkpoints");
   RunResult result;
   result.trials.resize(static_cast<std::size_t>(o.trials));
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex mutex;
-  auto work = [&] {
-    for (int t = next++; t < o.trials && !failed; t = next++) {
-      TrialOptions to;
-      to.scenario = o.scenario;
-      to.seed = o.seed + static_cast<std::uint64_t>(t);
-      to.episodes = o.episodes;
-      to.kernel = o.kernel;
-      char name[32];
-      std::snprintf(name, sizeof name, "trial-%02d.ckpt.h5", t + 1);
-      to.checkpoint = (fs::path(o.out) / "checkpoints" / name).string();
-      to.checkpoint_every = o.checkpoint_every;
-      to.resume = o.resume;
-      to.stop = o.stop;
-      to.limits = o.limits;
-      to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) {
-        if (o.on_episode) o.on_episode(t, ep, row);
-      };
-      try {
-        result.trials[static_cast<std::size_t>(t)] = run_trial(to);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < std::max(1, std::min(o.jobs, o.trials)); ++j) pool.emplace_back(work);
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
+  parallel_for(o.trials, o.jobs, [&](int t) {
+    TrialOptions to;
+    to.scenario = o.scenario;
+    to.seed = o.seed + static_cast<std::uint64_t>(t);
+    to.episodes = o.episodes;
+    to.kernel = o.kernel;
+    to.checkpoint = (fs::path(o.out) / "checkpoints" / trial_name(t, ".ckpt.h5")).string();
+    to.checkpoint_every = o.checkpoint_every;
+    to.resume = o.resume;
+    to.stop = o.stop;
+    to.limits = o.limits;
+    to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) {
+      if (o.on_episode) o.on_episode(t, ep, row);
+    };
+    result.trials[static_cast<std::size_t>(t)] = run_trial(to);
+  });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& t : result.trials) {
     if (!t.complete) return result;  // stopped: the checkpoints hold the progress
@@ -94,11 +147,10 @@ RunResult run_training(const RunOptions& o) {
     const TrialResult& tr = result.trials[static_cast<std::size_t>(t)];
     c.seeds.push_back(o.seed + static_cast<std::uint64_t>(t));
     c.trials.push_back(tr.curve);
-    char name[32];
-    std::snprintf(name, sizeof name, "trial-%02d.h5", t + 1);
-    write_model_file((fs::path(o.out) / name).string(), tr.model);
+    write_model_file((fs::path(o.out) / trial_name(t, ".h5")).string(), tr.model);
   }
   result.best_trial = best_trial(c);
+  if (o.validation_episodes > 0) validate(o, result);
   write_model_file((fs::path(o.out) / "model.h5").string(),
                    result.trials[static_cast<std::size_t>(result.best_trial)].model);
   write_curves((fs::path(o.out) / "curves.h5").string(), c);

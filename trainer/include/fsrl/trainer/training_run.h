@@ -3,8 +3,10 @@
 /// A training run: N independent trials of one scenario on a pool of threads, each with its own
 /// seed (seed + trial index) and checkpoint, and the run's outputs in one folder:
 ///   trial-01.h5 ...   the model of each trial (the runtime's format)
-///   model.h5          the best trial's model (best_trial: the environment's score metrics,
-///                     for the kick DistanceError + AngleError, over the last tenth of its episodes)
+///   model.h5          the best trial's model: with validation (the default of the command
+///                     line), the trial whose model scores best greedily through the runtime on
+///                     validation starts (seeded apart from training and from held-out
+///                     evaluations); without, best_trial on the training curves
 ///   curves.h5         every trial's learning curves (curves.h)
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
 /// Outputs are written atomically once every trial is complete.
@@ -21,6 +23,10 @@
 
 namespace fsrl::trainer {
 
+/// The seed of the validation starts: apart from the trials' own (seed + index, derived) and from
+/// the held-out evaluations the docs quote (evaluate --seed 7).
+inline constexpr std::uint64_t kValidationSeed = 1'000'003;
+
 struct RunOptions {
   std::string scenario;
   std::string out;                 ///< output folder (created)
@@ -35,6 +41,10 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;
   /// The sandbox limits of every trial (TrialOptions::limits); `stop` above takes precedence.
   SandboxLimits limits;
+  /// Greedy episodes per trial on validation starts (evaluate(), seed `validation_seed`) to pick
+  /// model.h5 by; 0: pick by the training curves (best_trial).
+  int validation_episodes = 0;
+  std::uint64_t validation_seed = kValidationSeed;
   /// Progress: (trial, episode, row) after every episode, from the trial's thread.
   std::function<void(int trial, std::int64_t episode, const std::vector<double>& row)> on_episode;
 };
@@ -43,6 +53,11 @@ struct RunResult {
   bool complete = false;       ///< false: stopped, checkpoints written
   Curves curves;
   int best_trial = 0;
+  /// With validation: per trial, the score it was picked by (the sum of the environment's score
+  /// metrics, lowest best; or minus the return) and its mean headline metrics on the validation
+  /// starts (curves.headline_metrics). Empty without validation.
+  std::vector<double> validation_score;
+  std::vector<std::vector<double>> validation_headline;
   std::vector<TrialResult> trials;
   double seconds = 0;
 };
