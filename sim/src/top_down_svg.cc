@@ -32,6 +32,22 @@ void footprint(std::ostringstream& out, const View& v, const Pose2& p, const cha
       << " " << num(v.px(p.x)) << " " << num(v.py(p.y)) << ")'/>\n";
 }
 
+// Text as XML character data.
+std::string xml(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '\'': out += "&apos;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string top_down_svg(const EpisodeTrace& t) {
@@ -46,10 +62,11 @@ std::string top_down_svg(const EpisodeTrace& t) {
     grow(o.robot.x, o.robot.y);
     grow(o.ball.x, o.ball.y);
   }
+  if (t.outcome) grow(t.outcome->rest_position.x, t.outcome->rest_position.y);
   v.x0 -= kMargin; v.y0 -= kMargin; v.x1 += kMargin; v.y1 += kMargin;
   std::ostringstream out;
   const double w = (v.x1 - v.x0) * kScale, h = (v.y1 - v.y0) * kScale;
-  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(w) << "' height='" << num(h + 30)
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(w) << "' height='" << num(h + 48)
       << "'>\n<rect width='100%' height='100%' fill='#2e7d32'/>\n";
   // Field lines: the goal line (x = 0), the side lines, the penalty mark at 1.3 m.
   out << "<line x1='" << num(v.px(0)) << "' y1='0' x2='" << num(v.px(0)) << "' y2='" << num(h)
@@ -67,10 +84,7 @@ std::string top_down_svg(const EpisodeTrace& t) {
     out << "<circle cx='" << num(v.px(0)) << "' cy='" << num(v.py(y)) << "' r='" << num(0.05 * kScale)
         << "' fill='white'/>\n";
   }
-  // Robot path and footprints (a foot is drawn where it stood still).
-  out << "<polyline fill='none' stroke='#1565c0' stroke-width='2' points='";
-  for (const Observation& o : t.samples) out << num(v.px(o.robot.x)) << "," << num(v.py(o.robot.y)) << " ";
-  out << "'/>\n";
+  // Footprints (a foot is drawn where it stood still), then the robot's path above them.
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const Observation &a = t.samples[i - 1], &b = t.samples[i];
     if (b.phase_time < a.phase_time) {  // a new phase: both feet are on the ground
@@ -78,20 +92,48 @@ std::string top_down_svg(const EpisodeTrace& t) {
       footprint(out, v, b.right_foot, "#ff9800");
     }
   }
-  // Ball path and rest position.
+  out << "<polyline fill='none' stroke='#1565c0' stroke-width='3' points='";
+  for (const Observation& o : t.samples) out << num(v.px(o.robot.x)) << "," << num(v.py(o.robot.y)) << " ";
+  out << "'/>\n";
+  if (!t.samples.empty()) {  // the start pose: an arrow along the robot's heading
+    const Pose2& r = t.samples.front().robot;
+    const double c = std::cos(r.theta), s = std::sin(r.theta), L = 0.15, W = 0.06;
+    out << "<polygon fill='#1565c0' stroke='white' points='" << num(v.px(r.x + L * c)) << ","
+        << num(v.py(r.y + L * s)) << " " << num(v.px(r.x - W * s)) << "," << num(v.py(r.y + W * c))
+        << " " << num(v.px(r.x + W * s)) << "," << num(v.py(r.y - W * c)) << "'/>\n";
+  }
+  // Ball path, through the touch, to where it came to rest.
   out << "<polyline fill='none' stroke='white' stroke-dasharray='6,4' stroke-width='2' points='";
   for (const Observation& o : t.samples) out << num(v.px(o.ball.x)) << "," << num(v.py(o.ball.y)) << " ";
+  if (t.outcome) out << num(v.px(t.outcome->rest_position.x)) << "," << num(v.py(t.outcome->rest_position.y));
   out << "'/>\n";
-  if (!t.samples.empty()) {
-    const Observation& first = t.samples.front();
-    const Observation& last = t.samples.back();
-    out << "<circle cx='" << num(v.px(first.ball.x)) << "' cy='" << num(v.py(first.ball.y)) << "' r='"
-        << num(0.05 * kScale) << "' fill='none' stroke='white' stroke-dasharray='3,3'/>\n";
-    out << "<circle cx='" << num(v.px(last.ball.x)) << "' cy='" << num(v.py(last.ball.y)) << "' r='"
-        << num(0.05 * kScale) << "' fill='white' stroke='black'/>\n";
+  auto ball = [&](const Vec3d& at, const char* style) {
+    out << "<circle cx='" << num(v.px(at.x)) << "' cy='" << num(v.py(at.y)) << "' r='"
+        << num(0.05 * kScale) << "' " << style << "/>\n";
+  };
+  if (!t.samples.empty()) ball(t.samples.front().ball, "fill='none' stroke='white' stroke-dasharray='3,3'");
+  if (t.outcome) {
+    const Vec3d& p = t.outcome->touch_position;  // the touch: a red cross
+    const double d = 0.03 * kScale;
+    out << "<path d='M" << num(v.px(p.x) - d) << "," << num(v.py(p.y) - d) << " l" << num(2 * d) << ","
+        << num(2 * d) << " m0," << num(-2 * d) << " l" << num(-2 * d) << "," << num(2 * d)
+        << "' stroke='#e53935' stroke-width='3'/>\n";
+    ball(t.outcome->rest_position, "fill='white' stroke='black'");
+  } else if (!t.samples.empty()) {
+    ball(t.samples.back().ball, "fill='white' stroke='black'");
   }
-  out << "<text x='8' y='" << num(h + 20) << "' font-family='sans-serif' font-size='14' fill='white'>"
-      << t.title << " (yellow: left foot, orange: right foot, dashed: ball path)</text>\n</svg>\n";
+  // Scale bar: half a metre, bottom right.
+  const double bar = 0.5 * kScale, bx = w - bar - 12, by = h - 14;
+  out << "<line x1='" << num(bx) << "' y1='" << num(by) << "' x2='" << num(bx + bar) << "' y2='" << num(by)
+      << "' stroke='white' stroke-width='4'/>\n<text x='" << num(bx + bar / 2) << "' y='" << num(by - 8)
+      << "' font-family='sans-serif' font-size='13' fill='white' text-anchor='middle'>0.5 m</text>\n";
+  out << "<rect y='" << num(h) << "' width='100%' height='48' fill='#1b5e20'/>\n";
+  out << "<text x='8' y='" << num(h + 19) << "' font-family='sans-serif' font-size='14' fill='white'>"
+      << xml(t.title) << "</text>\n";
+  out << "<text x='8' y='" << num(h + 39) << "' font-family='sans-serif' font-size='13' fill='white'>"
+      << xml(t.caption.empty() ? "" : t.caption + ". ")
+      << "Arrow: start pose; blue: robot path; yellow/orange: left/right footprints; dashed: ball "
+         "path; red cross: touch</text>\n</svg>\n";
   return out.str();
 }
 

@@ -1,4 +1,5 @@
-// The top-down picture holds the goal, a footprint per foot and phase, and the ball's path.
+// The top-down picture holds the goal, a footprint per foot and phase, the start pose, the
+// ball's path to where it came to rest, the touch, a caption and a scale bar; text is escaped.
 #include "fsrl/sim/top_down_svg.h"
 
 #include <gmock/gmock.h>
@@ -28,7 +29,40 @@ TEST(TopDownSvgTest, DrawsTheEpisode) {
   EXPECT_EQ(count(svg, "<rect x="), 2 * 5 + 1);  // both feet at 5 phase starts, and the goal
   EXPECT_EQ(count(svg, "<polyline"), 2);         // robot path and ball path
   EXPECT_GE(count(svg, "<circle"), 4);           // posts, penalty mark, ball
+  EXPECT_EQ(count(svg, "<polygon"), 1);          // the start pose
+  EXPECT_THAT(svg, testing::HasSubstr(">0.5 m</text>"));
   EXPECT_GT(trace.samples.size(), 6u * 50);      // a sample every 5 ms
+}
+
+TEST(TopDownSvgTest, TheBallRollsToWhereItStopped) {
+  World world;
+  EpisodeTrace trace;
+  world.set_trace([&](const Observation& o) { trace.samples.push_back(o); });
+  trace.samples.push_back(world.reset({{2.5, 0.05, M_PI}, 1.5, 0.0, 0.0, 0.0}));
+  bool touched = false;
+  for (int i = 0; i < 60 && !touched; ++i) touched = world.step({0.12, 0, 0}).events.touched;
+  ASSERT_TRUE(touched);
+  trace.outcome = world.outcome();
+  trace.title = "kick <b>&</b> 'roll'";
+  trace.caption = "Goal";
+  const std::string svg = top_down_svg(trace);
+  // The ball's path ends at the rest position, far beyond the last sample (the glide has none).
+  const Vec3d rest = trace.outcome->rest_position;
+  EXPECT_GT(std::hypot(rest.x - trace.samples.back().ball.x, rest.y - trace.samples.back().ball.y), 0.5);
+  const std::size_t ball_path = svg.find("stroke-dasharray='6,4'");
+  ASSERT_NE(ball_path, std::string::npos);
+  const std::string path = svg.substr(ball_path, svg.find("/>", ball_path) - ball_path);
+  // Every sample, then the rest (one comma more: the dash pattern).
+  EXPECT_EQ(count(path, ","), trace.samples.size() + 2);
+  // The rest, drawn last, lies left of (towards the goal from) every sampled position.
+  const std::string last = path.substr(path.rfind(' ') + 1);
+  const double last_x = std::stod(last.substr(0, last.find(',')));
+  const std::string first = path.substr(path.find("points='") + 8);
+  EXPECT_LT(last_x, std::stod(first.substr(0, first.find(','))) - 0.5 * 400);
+  EXPECT_EQ(count(svg, "stroke='#e53935'"), 1);  // the touch
+  EXPECT_THAT(svg, testing::HasSubstr("kick &lt;b&gt;&amp;&lt;/b&gt; &apos;roll&apos;"));
+  EXPECT_THAT(svg, testing::Not(testing::HasSubstr("<b>")));
+  EXPECT_THAT(svg, testing::HasSubstr(">Goal. Arrow: start pose"));
 }
 
 }  // namespace

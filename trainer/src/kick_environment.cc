@@ -1,5 +1,6 @@
 // The in-walk kick environment: the Simbody world of sim/ behind the scenario's tables.
 #include <cmath>
+#include <cstdio>
 #include <deque>
 
 #include "fsrl/sim/world.h"
@@ -50,6 +51,17 @@ std::string KickEnvironment::picture(const std::string& title) const {
   if (recorded_.samples.empty()) return {};
   sim::EpisodeTrace t = recorded_;
   t.title = title;
+  t.goal_width = kGoalWidth;
+  if (metrics_.touched) {
+    t.outcome = outcome_;
+    char caption[160];
+    std::snprintf(caption, sizeof caption, "%s: rolled %.2f m; DistanceError %.3f, AngleError %.3f",
+                  metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
+                  metrics_.angle_error);
+    t.caption = caption;
+  } else {
+    t.caption = "No touch";
+  }
   return sim::top_down_svg(t);
 }
 

@@ -1,8 +1,10 @@
 #pragma once
 /// @file
-/// A top-down picture of an episode as SVG: the field near the action, the goal, the robot's
-/// path, every footprint where a foot landed, the ball's path and where it stopped.
+/// A top-down picture of an episode as SVG: the field near the action, the goal, every footprint
+/// where a foot landed, the robot's start pose and its path above the footprints, the ball's path
+/// through the touch to where it stopped, a caption and a scale bar.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,9 +17,15 @@ struct EpisodeTrace {
   FieldParams field;
   double goal_width = 1.5;
   std::string title;
+  /// The ball's first touch and where it came to rest (World::outcome). The roll between the last
+  /// sample and the rest is drawn straight: after the touch the world's fast path glides the ball
+  /// along a line without samples.
+  std::optional<Outcome> outcome;
+  std::string caption;  ///< a second line under the title (e.g. "goal, DistanceError 0.08")
 };
 
-/// The SVG document. Footprints are drawn where a foot's pose stays put between samples.
+/// The SVG document. Footprints are drawn where a foot's pose stays put between samples. Text is
+/// escaped for XML.
 std::string top_down_svg(const EpisodeTrace& trace);
 
 }  // namespace fsrl::sim
