@@ -19,6 +19,7 @@ target_link_libraries(fsrl_learning PUBLIC fsrl::runtime PRIVATE fsrl_warnings)
 add_library(fsrl_environments STATIC
   src/kick_environment.cc
   src/kick_metrics.cc
+  src/kick_oracle.cc
   src/mountain_car_3d.cc)
 target_link_libraries(fsrl_environments PUBLIC fsrl_learning fsrl_sim PRIVATE fsrl_warnings)
 

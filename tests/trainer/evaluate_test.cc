@@ -1,10 +1,11 @@
-// Evaluation through the runtime (fsrl/trainer/evaluate.h): greedy and seeded, pictures, and a
-// model of another state space refused.
+// Evaluation through the runtime (fsrl/trainer/evaluate.h): greedy and seeded, pictures, a
+// model of another state space refused, and the oracle's search.
 #include "fsrl/trainer/evaluate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "fsrl/error.h"
@@ -49,6 +50,30 @@ TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
   e.random_policy = true;
   e.svg.clear();
   EXPECT_EQ(evaluate(e).rows.size(), 3u);
+}
+
+// The oracle kicks from every start, is seeded, draws its pick, and is refused for an environment
+// that has none. (Its candidates: kick_oracle_test.cc.)
+TEST(EvaluateTest, TheOracleCountsItsBestCandidatePerStart) {
+  test::TempDir dir;
+  EvaluationOptions e;
+  e.scenario = kKick;
+  e.episodes = 2;
+  e.seed = 4;
+  e.oracle = true;
+  e.svg = dir.file("oracle.svg");
+  const EvaluationResult r = evaluate(e);
+  ASSERT_EQ(r.rows.size(), 2u);
+  const auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(r.metrics.begin(), r.metrics.end(), name) - r.metrics.begin());
+  };
+  EXPECT_EQ(r.mean[col("touched")], 1.0);
+  EXPECT_THAT(test::read_file(e.svg), HasSubstr("oracle, episode 1"));
+  EXPECT_EQ(evaluate(e).rows, r.rows);  // seeded
+  // The mountain car has no oracle.
+  e.scenario = kScripts + "/mountain_car_3d.lua";
+  e.svg.clear();
+  EXPECT_THAT([&] { evaluate(e); }, testing::ThrowsMessage<fsrl::Error>(HasSubstr("'mountain_car_3d' has no oracle")));
 }
 
 }  // namespace

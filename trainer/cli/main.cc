@@ -51,20 +51,20 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
   };
   if (json) {
     nlohmann::json j;
-    j["model"] = o.random_policy ? "random policy" : o.model;
+    j["model"] = o.random_policy ? "random policy" : o.oracle ? "oracle" : o.model;
     j["scenario"] = o.scenario;
     j["episodes"] = o.episodes;
     j["seed"] = o.seed;
     for (std::size_t i = 0; i < r.metrics.size(); ++i) {
       j["metrics"][r.metrics[i]] = {{"mean", r.mean[i]}, {"standard_error", r.standard_error[i]}};
     }
-    if (!o.random_policy) j["decision_ns"] = {{"median", r.decide_ns_median}, {"p99", r.decide_ns_p99}};
+    if (!o.random_policy && !o.oracle) j["decision_ns"] = {{"median", r.decide_ns_median}, {"p99", r.decide_ns_p99}};
     std::cout << j.dump(2) << "\n";
     return 0;
   }
   std::printf("%s, %d %sepisodes from the random starts of %s (seed %llu)\n\n",
-              o.random_policy ? "a uniformly random policy" : o.model.c_str(), o.episodes,
-              o.random_policy ? "" : "greedy ", o.scenario.c_str(),
+              o.random_policy ? "a uniformly random policy" : o.oracle ? "the oracle (best candidate per start)" : o.model.c_str(),
+              o.episodes, o.random_policy || o.oracle ? "" : "greedy ", o.scenario.c_str(),
               static_cast<unsigned long long>(o.seed));
   const std::pair<const char*, const char*> names[] = {
       {"distance_error", "DistanceError"}, {"angle_error", "AngleError"}, {"goal", "goal rate"},
@@ -76,7 +76,7 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
     const auto k = static_cast<std::size_t>(i);
     std::printf("  %-14s %10.3f +- %.3f\n", label, r.mean[k], r.standard_error[k]);
   }
-  if (!o.random_policy) {
+  if (!o.random_policy && !o.oracle) {
     std::printf("  %-14s %10.0f ns median, %.0f ns p99 (runtime decide: features, Q-values, argmax)\n",
                 "decision", r.decide_ns_median, r.decide_ns_p99);
   }
@@ -123,7 +123,10 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features")->required()->check(CLI::ExistingFile);
   evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
-  evaluate_cmd->add_flag("--random", eval.random_policy, "a uniformly random policy instead of a model");
+  auto* random_flag = evaluate_cmd->add_flag("--random", eval.random_policy, "a uniformly random policy instead of a model");
+  evaluate_cmd->add_flag("--oracle", eval.oracle,
+                         "the environment's oracle instead of a model: a controller that knows the world, "
+                         "every candidate from every start, the best counted (the ceiling)")->excludes(random_flag);
   evaluate_cmd->add_option("--svg", eval.svg, "draw the first episode with a touch top-down (kick)");
   evaluate_cmd->add_flag("--json", json, "JSON instead of a table");
 
@@ -151,8 +154,8 @@ int main(int argc, char** argv) {
   try {
     if (*train) return cmd_train(scenario, run, quiet, !no_plot);
     if (*evaluate_cmd) {
-      if (eval.model.empty() && !eval.random_policy) {
-        std::fprintf(stderr, "evaluate: give a model file or --random\n");
+      if (eval.model.empty() == !(eval.random_policy || eval.oracle)) {
+        std::fprintf(stderr, "evaluate: give a model file, --random or --oracle (one of them)\n");
         return 2;
       }
       return cmd_evaluate(eval, json);

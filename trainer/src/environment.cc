@@ -2,6 +2,7 @@
 
 #include <map>
 #include "fsrl/error.h"
+#include "fsrl/trainer/episode.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -12,6 +13,8 @@ std::map<std::string, EnvironmentFactory>& registry() {
 }
 
 }  // namespace
+
+std::unique_ptr<Chooser> Environment::oracle(int, const std::vector<CommandRange>&) const { return nullptr; }
 
 bool register_environment(const std::string& name, EnvironmentFactory factory) {
   if (!registry().emplace(name, std::move(factory)).second) {

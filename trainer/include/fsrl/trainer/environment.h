@@ -17,6 +17,13 @@
 
 namespace fsrl::trainer {
 
+class Chooser;  // episode.h
+
+/// The range of one command, in SI units.
+struct CommandRange {
+  double min = 0, max = 0;
+};
+
 /// One command the environment takes, and the units an agent may declare for it.
 struct OutputSpec {
   std::string name;                                    ///< e.g. "vx"
@@ -60,6 +67,15 @@ class Environment {
   /// what makes it so, for the picture's title ("with a touch").
   virtual bool notable() const { return false; }
   virtual const char* notable_name() const { return "notable"; }
+
+  /// Oracles, for environments that have a controller which knows their world (the kick:
+  /// kick_oracle.h): candidate `index` of its search, deciding within `ranges` (SI, outputs()
+  /// order), reading this environment, which must outlive it; nullptr past the last candidate
+  /// or if there is none. evaluate's oracle tries every candidate from every start.
+  virtual std::unique_ptr<Chooser> oracle(int index, const std::vector<CommandRange>& ranges) const;
+  /// The metric that is 1 for an episode that succeeded (the kick: "goal"), "" if none: the
+  /// oracle's search prefers success, then the lowest sum of the score metrics.
+  virtual std::string success_metric() const { return {}; }
 };
 
 /// Builds an environment; `decision_period` 0 means the environment's own decision timing.

@@ -3,7 +3,7 @@
 /// Evaluating a model file the way a robot runs it: the runtime loads and validates it
 /// (Policy::load, plugin from the plugin path) and decides greedily (fsrl::decide); the trainer
 /// only supplies the world and the scenario's starts and features. Or a uniformly random policy
-/// over the scenario's actions, as the baseline.
+/// over the scenario's actions, as the baseline; or the environment's oracle, as the ceiling.
 /// Thread safety: none needed; one call runs one evaluation.
 
 #include <cstdint>
@@ -20,6 +20,10 @@ struct EvaluationOptions {
   int episodes = 100;
   std::uint64_t seed = 1;
   bool random_policy = false;
+  /// The environment's oracle instead of a model (Environment::oracle): from every start each
+  /// candidate runs, and the best counts (success first, then the lowest score metrics), within
+  /// the scenario's command ranges. @throws Error if the environment has none.
+  bool oracle = false;
   SandboxLimits limits;   ///< of the scenario's sandbox
   std::string svg;        ///< the kick only: draw the first episode with a touch (or, if none
                           ///< touches, the first) here; empty: no picture

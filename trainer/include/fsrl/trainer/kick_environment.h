@@ -45,6 +45,9 @@ class KickEnvironment final : public Environment {
   std::string picture(const std::string& title) const override;
   bool notable() const override { return metrics_.touched; }
   const char* notable_name() const override { return "with a touch"; }
+  /// The scripted controller of kick_oracle.h, candidate `index`.
+  std::unique_ptr<Chooser> oracle(int index, const std::vector<CommandRange>& ranges) const override;
+  std::string success_metric() const override { return "goal"; }
 
   /// Starts an episode from a checked start (what reset() does after reading the record).
   void start_reset(const sim::EpisodeStart& start);

@@ -1,0 +1,4 @@
+local kick = import "inwalk_kick"
+kick.K = 500
+kick.psi0 = 100
+kick.alpha0 = 7
