@@ -13,7 +13,9 @@ namespace {
 
 // One continuous dimension with 3 cores on [0, 2] and a triangular kernel of width 2 spacings:
 // a state on a core activates that core alone with value 1.
-LearningProblem tiny(bool centralized = false, bool accumulating = false) {
+using Traces = LearningParams::Traces;
+
+LearningProblem tiny(bool centralized = false, Traces traces = Traces::kReplacing) {
   LearningProblem s;
   s.state = {{"x", "", StateDim::Kind::kContinuous, 0, 2, 3}};
   s.basis = {"triangular", 0.5, 2.0, true};
@@ -23,7 +25,7 @@ LearningProblem tiny(bool centralized = false, bool accumulating = false) {
   s.learning.gamma = 0.9;
   s.learning.lambda = 0.5;
   s.learning.trace_cutoff = 0.1;
-  s.learning.accumulating = accumulating;
+  s.learning.traces = traces;
   return s;
 }
 
@@ -82,7 +84,7 @@ TEST(LearnerTest, OneUpdateByHand) {
 
 TEST(LearnerTest, ReplacingAndAccumulatingTraces) {
   for (const bool accumulating : {false, true}) {
-    Learner l(tiny(false, accumulating), triangular());
+    Learner l(tiny(false, accumulating ? Traces::kAccumulating : Traces::kReplacing), triangular());
     auto s = l.make_step();
     l.evaluate(std::vector<double>{0.0}, s);
     s.actions = {0, 0};
@@ -95,6 +97,40 @@ TEST(LearnerTest, ReplacingAndAccumulatingTraces) {
     const float e = accumulating ? 1.45f : 1.0f;
     EXPECT_NEAR(l.weights()[0], w1 + 0.5f * delta * e, 1e-6) << accumulating;
   }
+}
+
+// True online Sarsa(lambda) (van Seijen et al. 2016, Algorithm 2) by hand: alpha 0.5, gamma 0.9,
+// lambda 0.5, a state that activates core 0 alone (x = 1), the same state twice.
+TEST(LearnerTest, TrueOnlineByHand) {
+  Learner l(tiny(false, Traces::kTrueOnline), triangular());
+  auto s = l.make_step();
+  l.evaluate(std::vector<double>{0.0}, s);
+  s.actions = {0, 0};
+  l.begin_episode();
+  // Q = 0, Q' = 0, delta = 1; e = 0 + (1 - 0) x = 1; w += 0.5 (1 + 0 - 0) 1 - 0 = 0.5.
+  l.update(s, 1.0, &s);
+  EXPECT_FLOAT_EQ(l.weights()[0], 0.5f);
+  EXPECT_FLOAT_EQ(l.weights()[2], 0.5f);  // agent b, its action 0: the same reward and features
+  l.evaluate(std::vector<double>{0.0}, s);
+  // Q = 0.5, Q' = 0.5, Q_old = 0 (the last Q'); delta = 1 + 0.9 * 0.5 - 0.5 = 0.95;
+  // e.x = 1: e = 0.45 * 1 + (1 - 0.5 * 0.45 * 1) * 1 = 1.225;
+  // w = 0.5 + 0.5 (0.95 + 0.5 - 0) 1.225 - 0.5 (0.5 - 0) 1 = 1.138125.
+  l.update(s, 1.0, &s);
+  EXPECT_FLOAT_EQ(l.weights()[0], 1.138125f);
+  EXPECT_FLOAT_EQ(l.weights()[2], 1.138125f);
+  l.evaluate(std::vector<double>{0.0}, s);
+  // A terminal: Q = 1.138125, Q' = 0, Q_old = 0.5; delta = 1 - 1.138125 = -0.138125;
+  // e = 0.45 * 1.225 + (1 - 0.225 * 1.225) = 1.275625;
+  // w += 0.5 (-0.138125 + 1.138125 - 0.5) 1.275625 - 0.5 (1.138125 - 0.5).
+  l.update(s, 1.0, nullptr);
+  const double expected = 1.138125 + 0.5 * 0.5 * 1.275625 - 0.5 * 0.638125;
+  EXPECT_NEAR(l.weights()[0], expected, 1e-6);
+  // A new episode starts with Q_old = 0 and no traces: the first update is plain Sarsa's.
+  l.begin_episode();
+  const float w = l.weights()[0];
+  l.evaluate(std::vector<double>{0.0}, s);
+  l.update(s, 0.0, nullptr);  // delta = -w; e = 1; w += 0.5 (-w + w - 0) - 0.5 (w - 0)
+  EXPECT_NEAR(l.weights()[0], w - 0.5f * w, 1e-6);
 }
 
 TEST(LearnerTest, EpsilonGreedy) {

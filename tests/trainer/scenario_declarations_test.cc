@@ -51,6 +51,19 @@ TEST_F(ScenarioTest, BadDeclarationsAreRefused) {
               HasSubstr("s.lua:1: scenario: decision period must be in (0, 60] s"));
 }
 
+TEST_F(ScenarioTest, TracesAreNamed) {
+  using Traces = LearningParams::Traces;
+  const auto traces = [&](const char* name) {
+    return Scenario::load(write(std::string(kValid) + "learning { traces = \"" + name + "\" }\n"))->spec().learning.traces;
+  };
+  EXPECT_EQ(traces("replacing"), Traces::kReplacing);
+  EXPECT_EQ(traces("accumulating"), Traces::kAccumulating);
+  EXPECT_EQ(traces("true_online"), Traces::kTrueOnline);
+  EXPECT_EQ(Scenario::load(write(kValid))->spec().learning.traces, Traces::kReplacing);
+  EXPECT_THAT(load_error(std::string(kValid) + "learning { traces = \"dutch\" }\n"),
+              HasSubstr("traces must be \"replacing\", \"accumulating\" or \"true_online\""));
+}
+
 TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
   EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
   EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),

@@ -107,6 +107,7 @@ void Learner::begin_episode() {
   for (Agent& a : agents_) {
     for (const auto& t : a.traces) a.slot[t.key] = -1;
     a.traces.clear();
+    a.q_old = 0;
   }
 }
 
@@ -114,18 +115,30 @@ void Learner::update(const Step& s, double reward, const Step* next) {
   accumulate_q(s.features, weights_.data(), row_stride_, q_scratch_.data());  // current weights
   const auto decay = static_cast<float>(params_.gamma * params_.lambda);
   const auto cutoff = static_cast<float>(params_.trace_cutoff);
+  const bool true_online = params_.traces == LearningParams::Traces::kTrueOnline;
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     Agent& a = agents_[k];
     const auto action = static_cast<std::size_t>(s.actions[k]);
-    double delta = reward - static_cast<double>(q_scratch_[a.offset + action]);
-    if (next) {
-      delta += params_.gamma *
-               static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]);
-    }
+    const double q = static_cast<double>(q_scratch_[a.offset + action]);
+    const double q_next =
+        next ? static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]) : 0.0;
+    double delta = reward - q;
+    if (next) delta += params_.gamma * q_next;
     if (!std::isfinite(delta)) {
       throw Error("learning diverged: the TD error of agent '" + a.layout.name +
                                "' is not finite (learning rate too large?)");
     }
+    // True online: e.x with the traces before their decay.
+    double e_dot_x = 0;
+    if (true_online) {
+      for (std::size_t j = 0; j < s.features.count; ++j) {
+        const float phi = s.features.value[j];
+        if (phi <= 0.0f) continue;
+        const std::int32_t slot = a.slot[static_cast<std::uint32_t>(s.features.index[j] * a.count + action)];
+        if (slot >= 0) e_dot_x += static_cast<double>(a.traces[static_cast<std::size_t>(slot)].value * phi);
+      }
+    }
+    const auto dutch = static_cast<float>(1.0 - params_.alpha * params_.gamma * params_.lambda * e_dot_x);
     // Decay, dropping what falls below the cut-off.
     for (std::size_t i = 0; i < a.traces.size();) {
       a.traces[i].value *= decay;
@@ -144,18 +157,28 @@ void Learner::update(const Step& s, double reward, const Step* next) {
       if (phi <= 0.0f) continue;
       const auto key = static_cast<std::uint32_t>(s.features.index[j] * a.count + action);
       std::int32_t& slot = a.slot[key];
+      const float add = true_online ? dutch * phi : phi;
       if (slot < 0) {
         slot = static_cast<std::int32_t>(a.traces.size());
-        a.traces.push_back({key, phi});
+        a.traces.push_back({key, add});
       } else {
         float& e = a.traces[static_cast<std::size_t>(slot)].value;
-        e = params_.accumulating ? e + phi : std::max(e, phi);
+        e = params_.traces == LearningParams::Traces::kReplacing ? std::max(e, phi) : e + add;
       }
     }
-    const auto step = static_cast<float>(params_.alpha * delta);
+    const auto step = static_cast<float>(params_.alpha * (true_online ? delta + q - a.q_old : delta));
     for (const auto& t : a.traces) {
       const std::size_t f = t.key / a.count, act = t.key % a.count;
       weights_[f * row_stride_ + a.offset + act] += step * t.value;
+    }
+    if (true_online) {
+      const auto correction = static_cast<float>(params_.alpha * (q - a.q_old));
+      for (std::size_t j = 0; j < s.features.count; ++j) {
+        const float phi = s.features.value[j];
+        if (phi <= 0.0f) continue;
+        weights_[s.features.index[j] * row_stride_ + a.offset + action] -= correction * phi;
+      }
+      a.q_old = q_next;
     }
   }
 }

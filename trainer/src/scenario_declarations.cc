@@ -246,10 +246,15 @@ int decl_learning(lua_State* L) {
     p.trace_cutoff = t.number("trace_cutoff", p.trace_cutoff);
     if (t.has("episodes")) p.episodes = t.integer("episodes", 1);
     const std::string traces = t.string("traces", "replacing");
-    if (traces != "replacing" && traces != "accumulating") {
-      throw ScriptError("learning: traces must be \"replacing\" or \"accumulating\"");
+    if (traces == "replacing") {
+      p.traces = LearningParams::Traces::kReplacing;
+    } else if (traces == "accumulating") {
+      p.traces = LearningParams::Traces::kAccumulating;
+    } else if (traces == "true_online") {
+      p.traces = LearningParams::Traces::kTrueOnline;
+    } else {
+      throw ScriptError("learning: traces must be \"replacing\", \"accumulating\" or \"true_online\"");
     }
-    p.accumulating = traces == "accumulating";
     auto in01 = [](double v, const char* name, bool closed) {
       if (!(v > 0 && (closed ? v <= 1 : v < 1))) {
         throw ScriptError(std::string("learning: ") + name + " must be in (0, 1" +

@@ -34,7 +34,10 @@ struct LearningParams {
   double gamma = 0.99;
   double lambda = 0.9;
   double decay = 15;            ///< epsilon = exp(-decay * episode / episodes)
-  bool accumulating = false;    ///< traces: replacing (default) or accumulating
+  /// Eligibility traces (sarsa.h): replacing (the default), accumulating, or the dutch traces of
+  /// true online Sarsa(lambda) (van Seijen et al., JMLR 17(145), 2016).
+  enum class Traces { kReplacing, kAccumulating, kTrueOnline };
+  Traces traces = Traces::kReplacing;
   double trace_cutoff = 1e-3;   ///< traces below this are dropped (kept sparse)
   std::int64_t episodes = 1500;
 };

@@ -14,7 +14,11 @@
 ///   delta_k = r + gamma Q_k(s', a'_k) - Q_k(s, a_k)   (no bootstrap at a terminal)
 ///   e_k <- gamma lambda e_k; e_k(f, a_k) <- max(e_k, phi_f) or e_k + phi_f for active f
 ///   w_k <- w_k + alpha delta_k e_k
-/// with Q_k(s, a_k) recomputed with the current weights.
+/// with Q_k(s, a_k) recomputed with the current weights. True online Sarsa(lambda) (van Seijen
+/// et al., JMLR 2016, Algorithm 2), as an option, with x the active features of (s, a_k):
+///   e_k <- gamma lambda e_k + (1 - alpha gamma lambda e_k.x) x       (dutch traces)
+///   w_k <- w_k + alpha (delta_k + Q - Q_old) e_k - alpha (Q - Q_old) x
+///   Q_old <- Q_k(s', a'_k) (0 at a terminal, and at an episode's start)
 ///
 /// Thread safety: one Learner per trial. Not real-time (the trainer's).
 
@@ -86,6 +90,7 @@ class Learner {
     };
     std::vector<Trace> traces;
     std::vector<std::int32_t> slot;        // key -> index in traces, -1 if none
+    double q_old = 0;                      // true online: Q(s', a') of the last update
   };
   BasisSpec basis_;
   std::vector<StateDim> state_;

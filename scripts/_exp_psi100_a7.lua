@@ -1,4 +1,0 @@
-local kick = import "inwalk_kick"
-kick.K = 500
-kick.psi0 = 100
-kick.alpha0 = 7
