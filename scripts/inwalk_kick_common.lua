@@ -1,6 +1,7 @@
--- Shared by the in-walk kick scenarios (inwalk_kick.lua, inwalk_kick_base.lua): the geometry of
--- the ball-pushing state, the paper's reward (equation 5), the episode start of section 5.1 and
--- the termination rules. Loaded with import "inwalk_kick_common".
+-- Shared by the in-walk kick scenarios (inwalk_kick.lua, inwalk_kick_sharp.lua,
+-- inwalk_kick_base.lua): the geometry of the ball-pushing state, the paper's reward (equation 5),
+-- the episode start of section 5.1, the termination rules, and the paper's proposed model as one
+-- declaration (M.proposed). Loaded with import "inwalk_kick_common".
 --
 -- Units: the world speaks metres and radians; the state speaks millimetres and degrees.
 
@@ -47,13 +48,119 @@ end
 -- From the robot's centre (the proposed model).
 function M.centre(obs)
   local r = obs.robot
-  return M.geometry(r.x, r.y, r.theta, obs.ball, obs.target)
+  -- Declares the paper's proposed model (section 4.2, Table 1) and defines its functions: rho,
+-- gamma and phi seen from the robot's centre, phaseType, one decision per gait half-step, three
+-- agents (vx, vy, vtheta) learning in parallel with the same reward (equation 5, with this
+-- module's K, psi0 and alpha0 at the time of each reward). `options.name` names the scenario;
+-- its other keys replace Table 2's learning parameters (e.g. episodes, traces).
+function M.proposed(options)
+  scenario {
+    name = options.name,
+    environment = "inwalk_kick",
+    decision = "half_step",
+  }
+
+  basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
+
+  local l = { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }  -- Table 2
+  for key, value in pairs(options) do
+    if key ~= "name" then l[key] = value end
+  end
+  learning(l)
+
+  state {
+    continuous { name = "rho",   unit = "mm",  min = 0,   max = 800, cores = 15 },
+    continuous { name = "gamma", unit = "deg", min = -70, max = 70,  cores = 11 },
+    continuous { name = "phi",   unit = "deg", min = -90, max = 90,  cores = 13 },
+    discrete   { name = "phaseType", values = 2 },
+  }
+
+  agents {
+    decomposition = "decentralized",
+    agent { name = "vx",     unit = "mm/s",  min = 0,   max = 120, count = 16 },
+    agent { name = "vy",     unit = "mm/s",  min = -70, max = 70,  count = 15 },
+    agent { name = "vtheta", unit = "deg/s", min = -30, max = 30,  count = 17 },
+  }
+
+  function reset(rng, world)
+    return M.reset(rng, world)
+  end
+
+  function features(obs)
+    local rho, gamma, phi = M.centre(obs)
+    return { rho, gamma, phi, obs.phase_type }
+  end
+
+  function reward(obs, event)
+    local rho, gamma, phi = M.centre(obs)
+    return M.reward(rho, gamma, phi, event)
+  end
+
+  function terminal(obs, event)
+    return M.terminal(event)
+  end
+end
+
+return M.geometry(r.x, r.y, r.theta, obs.ball, obs.target)
 end
 
 -- Equation 5. On a touch the world gives psi_error [m] and alpha_error [rad].
 function M.reward(rho, gamma, phi, event)
   if event.touched then
-    return M.K * math.exp(-event.psi_error * 1000 / M.psi0) * math.exp(-event.alpha_error * deg / M.alpha0)
+    -- Declares the paper's proposed model (section 4.2, Table 1) and defines its functions: rho,
+-- gamma and phi seen from the robot's centre, phaseType, one decision per gait half-step, three
+-- agents (vx, vy, vtheta) learning in parallel with the same reward (equation 5, with this
+-- module's K, psi0 and alpha0 at the time of each reward). `options.name` names the scenario;
+-- its other keys replace Table 2's learning parameters (e.g. episodes, traces).
+function M.proposed(options)
+  scenario {
+    name = options.name,
+    environment = "inwalk_kick",
+    decision = "half_step",
+  }
+
+  basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
+
+  local l = { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }  -- Table 2
+  for key, value in pairs(options) do
+    if key ~= "name" then l[key] = value end
+  end
+  learning(l)
+
+  state {
+    continuous { name = "rho",   unit = "mm",  min = 0,   max = 800, cores = 15 },
+    continuous { name = "gamma", unit = "deg", min = -70, max = 70,  cores = 11 },
+    continuous { name = "phi",   unit = "deg", min = -90, max = 90,  cores = 13 },
+    discrete   { name = "phaseType", values = 2 },
+  }
+
+  agents {
+    decomposition = "decentralized",
+    agent { name = "vx",     unit = "mm/s",  min = 0,   max = 120, count = 16 },
+    agent { name = "vy",     unit = "mm/s",  min = -70, max = 70,  count = 15 },
+    agent { name = "vtheta", unit = "deg/s", min = -30, max = 30,  count = 17 },
+  }
+
+  function reset(rng, world)
+    return M.reset(rng, world)
+  end
+
+  function features(obs)
+    local rho, gamma, phi = M.centre(obs)
+    return { rho, gamma, phi, obs.phase_type }
+  end
+
+  function reward(obs, event)
+    local rho, gamma, phi = M.centre(obs)
+    return M.reward(rho, gamma, phi, event)
+  end
+
+  function terminal(obs, event)
+    return M.terminal(event)
+  end
+end
+
+return M.K * math.exp(-event.psi_error * 1000 / M.psi0) * math.exp(-event.alpha_error * deg / M.alpha0)
   end
   return -(rho / M.rho_max + math.abs(phi) / M.phi_max + math.abs(gamma) / M.gamma_max)
 end
@@ -65,6 +172,59 @@ end
 function M.terminal(event)
   return event.touched or event.timeout or event.robot_off_field or event.ball_off_field
       or event.stepped_on_ball
+end
+
+-- Declares the paper's proposed model (section 4.2, Table 1) and defines its functions: rho,
+-- gamma and phi seen from the robot's centre, phaseType, one decision per gait half-step, three
+-- agents (vx, vy, vtheta) learning in parallel with the same reward (equation 5, with this
+-- module's K, psi0 and alpha0 at the time of each reward). `options.name` names the scenario;
+-- its other keys replace Table 2's learning parameters (e.g. episodes, traces).
+function M.proposed(options)
+  scenario {
+    name = options.name,
+    environment = "inwalk_kick",
+    decision = "half_step",
+  }
+
+  basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
+
+  local l = { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }  -- Table 2
+  for key, value in pairs(options) do
+    if key ~= "name" then l[key] = value end
+  end
+  learning(l)
+
+  state {
+    continuous { name = "rho",   unit = "mm",  min = 0,   max = 800, cores = 15 },
+    continuous { name = "gamma", unit = "deg", min = -70, max = 70,  cores = 11 },
+    continuous { name = "phi",   unit = "deg", min = -90, max = 90,  cores = 13 },
+    discrete   { name = "phaseType", values = 2 },
+  }
+
+  agents {
+    decomposition = "decentralized",
+    agent { name = "vx",     unit = "mm/s",  min = 0,   max = 120, count = 16 },
+    agent { name = "vy",     unit = "mm/s",  min = -70, max = 70,  count = 15 },
+    agent { name = "vtheta", unit = "deg/s", min = -30, max = 30,  count = 17 },
+  }
+
+  function reset(rng, world)
+    return M.reset(rng, world)
+  end
+
+  function features(obs)
+    local rho, gamma, phi = M.centre(obs)
+    return { rho, gamma, phi, obs.phase_type }
+  end
+
+  function reward(obs, event)
+    local rho, gamma, phi = M.centre(obs)
+    return M.reward(rho, gamma, phi, event)
+  end
+
+  function terminal(obs, event)
+    return M.terminal(event)
+  end
 end
 
 return M

@@ -8,14 +8,13 @@
 namespace fsrl::sim {
 namespace {
 
-constexpr double kScale = 400.0;  // pixels per metre
 constexpr double kMargin = 0.3;   // metres around the action
 
+// x to the right (the goal at x = 0 on the left), y up.
 struct View {
-  double x0, y0, x1, y1;
-  // World x (towards the goal at x = 0) is drawn leftwards... keep x to the right, y up.
-  double px(double x) const { return (x - x0) * kScale; }
-  double py(double y) const { return (y1 - y) * kScale; }
+  double x0, y0, x1, y1, scale;
+  double px(double x) const { return (x - x0) * scale; }
+  double py(double y) const { return (y1 - y) * scale; }
 };
 
 std::string num(double v) {
@@ -26,64 +25,59 @@ std::string num(double v) {
 
 void footprint(std::ostringstream& out, const View& v, const Pose2& p, const char* colour) {
   const double deg = -p.theta * 180.0 / M_PI;  // SVG y points down
-  out << "<rect x='" << num(v.px(p.x) - 0.075 * kScale) << "' y='" << num(v.py(p.y) - 0.0375 * kScale)
-      << "' width='" << num(0.15 * kScale) << "' height='" << num(0.075 * kScale)
+  out << "<rect x='" << num(v.px(p.x) - 0.075 * v.scale) << "' y='" << num(v.py(p.y) - 0.0375 * v.scale)
+      << "' width='" << num(0.15 * v.scale) << "' height='" << num(0.075 * v.scale)
       << "' fill='none' stroke='" << colour << "' stroke-width='1.5' transform='rotate(" << num(deg)
       << " " << num(v.px(p.x)) << " " << num(v.py(p.y)) << ")'/>\n";
 }
 
-// Text as XML character data.
-std::string xml(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '\'': out += "&apos;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
-std::string top_down_svg(const EpisodeTrace& t) {
-  View v{1e9, 1e9, -1e9, -1e9};
-  auto grow = [&](double x, double y) {
-    v.x0 = std::min(v.x0, x); v.y0 = std::min(v.y0, y);
-    v.x1 = std::max(v.x1, x); v.y1 = std::max(v.y1, y);
-  };
-  grow(0.0, -t.goal_width / 2 - 0.1);
-  grow(0.0, t.goal_width / 2 + 0.1);
-  for (const Observation& o : t.samples) {
-    grow(o.robot.x, o.robot.y);
-    grow(o.ball.x, o.ball.y);
-  }
-  if (t.outcome) grow(t.outcome->rest_position.x, t.outcome->rest_position.y);
-  v.x0 -= kMargin; v.y0 -= kMargin; v.x1 += kMargin; v.y1 += kMargin;
-  std::ostringstream out;
-  const double w = (v.x1 - v.x0) * kScale, h = (v.y1 - v.y0) * kScale;
-  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(w) << "' height='" << num(h + 48)
-      << "'>\n<rect width='100%' height='100%' fill='#2e7d32'/>\n";
-  // Field lines: the goal line (x = 0), the side lines, the penalty mark at 1.3 m.
+// Field lines near the goal: the goal line (x = 0), the side lines, the penalty mark at 1.3 m,
+// the goal's posts and net; `h` and `w` the drawing's size in pixels.
+void draw_field(std::ostringstream& out, const View& v, double h, double w, const FieldParams& field,
+                double goal_width) {
   out << "<line x1='" << num(v.px(0)) << "' y1='0' x2='" << num(v.px(0)) << "' y2='" << num(h)
       << "' stroke='white' stroke-width='3'/>\n";
-  for (const double y : {-t.field.width / 2, t.field.width / 2}) {
+  for (const double y : {-field.width / 2, field.width / 2}) {
     out << "<line x1='0' y1='" << num(v.py(y)) << "' x2='" << num(w) << "' y2='" << num(v.py(y))
         << "' stroke='white' stroke-width='3'/>\n";
   }
   out << "<circle cx='" << num(v.px(1.3)) << "' cy='" << num(v.py(0)) << "' r='4' fill='white'/>\n";
   // Goal: posts and net behind the line.
-  out << "<rect x='" << num(v.px(-0.5)) << "' y='" << num(v.py(t.goal_width / 2)) << "' width='"
-      << num(0.5 * kScale) << "' height='" << num(t.goal_width * kScale)
+  out << "<rect x='" << num(v.px(-0.5)) << "' y='" << num(v.py(goal_width / 2)) << "' width='"
+      << num(0.5 * v.scale) << "' height='" << num(goal_width * v.scale)
       << "' fill='#cccccc' fill-opacity='0.4' stroke='white'/>\n";
-  for (const double y : {-t.goal_width / 2 - 0.05, t.goal_width / 2 + 0.05}) {
-    out << "<circle cx='" << num(v.px(0)) << "' cy='" << num(v.py(y)) << "' r='" << num(0.05 * kScale)
+  for (const double y : {-goal_width / 2 - 0.05, goal_width / 2 + 0.05}) {
+    out << "<circle cx='" << num(v.px(0)) << "' cy='" << num(v.py(y)) << "' r='" << num(0.05 * v.scale)
         << "' fill='white'/>\n";
   }
+}
+
+}  // namespace
+
+std::string top_down_svg(const EpisodeTrace& t) {
+  View v{1e9, 1e9, -1e9, -1e9, t.scale};
+  auto grow = [&](double x, double y) {
+    v.x0 = std::min(v.x0, x); v.y0 = std::min(v.y0, y);
+    v.x1 = std::max(v.x1, x); v.y1 = std::max(v.y1, y);
+  };
+  if (t.frame) {
+    v.x0 = (*t.frame)[0], v.y0 = (*t.frame)[1], v.x1 = (*t.frame)[2], v.y1 = (*t.frame)[3];
+  } else {
+    grow(0.0, -t.goal_width / 2 - 0.1);
+    grow(0.0, t.goal_width / 2 + 0.1);
+    for (const Observation& o : t.samples) {
+      grow(o.robot.x, o.robot.y);
+      grow(o.ball.x, o.ball.y);
+    }
+    if (t.outcome) grow(t.outcome->rest_position.x, t.outcome->rest_position.y);
+    v.x0 -= kMargin; v.y0 -= kMargin; v.x1 += kMargin; v.y1 += kMargin;
+  }
+  std::ostringstream out;
+  const double w = (v.x1 - v.x0) * v.scale, h = (v.y1 - v.y0) * v.scale;
+  const double text = t.legend ? 48 : 36;  // the caption strip
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(w) << "' height='" << num(h + text)
+      << "'>\n<rect width='100%' height='100%' fill='#2e7d32'/>\n";
+  draw_field(out, v, h, w, t.field, t.goal_width);
   // Footprints (a foot is drawn where it stood still), then the robot's path above them.
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const Observation &a = t.samples[i - 1], &b = t.samples[i];
@@ -109,12 +103,12 @@ std::string top_down_svg(const EpisodeTrace& t) {
   out << "'/>\n";
   auto ball = [&](const Vec3d& at, const char* style) {
     out << "<circle cx='" << num(v.px(at.x)) << "' cy='" << num(v.py(at.y)) << "' r='"
-        << num(0.05 * kScale) << "' " << style << "/>\n";
+        << num(0.05 * v.scale) << "' " << style << "/>\n";
   };
   if (!t.samples.empty()) ball(t.samples.front().ball, "fill='none' stroke='white' stroke-dasharray='3,3'");
   if (t.outcome) {
     const Vec3d& p = t.outcome->touch_position;  // the touch: a red cross
-    const double d = 0.03 * kScale;
+    const double d = 0.03 * v.scale;
     out << "<path d='M" << num(v.px(p.x) - d) << "," << num(v.py(p.y) - d) << " l" << num(2 * d) << ","
         << num(2 * d) << " m0," << num(-2 * d) << " l" << num(-2 * d) << "," << num(2 * d)
         << "' stroke='#e53935' stroke-width='3'/>\n";
@@ -123,18 +117,64 @@ std::string top_down_svg(const EpisodeTrace& t) {
     ball(t.samples.back().ball, "fill='white' stroke='black'");
   }
   // Scale bar: half a metre, bottom right.
-  const double bar = 0.5 * kScale, bx = w - bar - 12, by = h - 14;
+  const double bar = 0.5 * v.scale, bx = w - bar - 12, by = h - 14;
   out << "<line x1='" << num(bx) << "' y1='" << num(by) << "' x2='" << num(bx + bar) << "' y2='" << num(by)
       << "' stroke='white' stroke-width='4'/>\n<text x='" << num(bx + bar / 2) << "' y='" << num(by - 8)
       << "' font-family='sans-serif' font-size='13' fill='white' text-anchor='middle'>0.5 m</text>\n";
+  out << "<rect y='" << num(h) << "' width='100%' height='" << num(text) << "' fill='#1b5e20'/>\n";
+  const char* const big = t.legend ? "14" : "12";
+  const char* const small = t.legend ? "13" : "12";
+  out << "<text x='8' y='" << num(h + (t.legend ? 19 : 15)) << "' font-family='sans-serif' font-size='" << big << "' fill='white'>"
+      << xml_text(t.title) << "</text>\n";
+  out << "<text x='8' y='" << num(h + (t.legend ? 39 : 31)) << "' font-family='sans-serif' font-size='" << small << "' fill='white'>"
+      << xml_text(t.caption.empty() ? "" : t.caption + (t.legend ? ". " : ""))
+      << (t.legend ? "Arrow: start pose; blue: robot path; yellow/orange: left/right footprints; "
+                     "dashed: ball path; red cross: touch"
+                   : "")
+      << "</text>\n</svg>\n";
+  return out.str();
+}
+
+std::string start_map_svg(const StartMap& m) {
+  const View v{m.frame[0], m.frame[1], m.frame[2], m.frame[3], m.scale};
+  const double w = (v.x1 - v.x0) * v.scale, h = (v.y1 - v.y0) * v.scale;
+  std::ostringstream out;
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << num(w) << "' height='" << num(h + 48)
+      << "'>\n<rect width='100%' height='100%' fill='#2e7d32'/>\n";
+  draw_field(out, v, h, w, m.field, m.goal_width);
+  out << "<circle cx='" << num(v.px(m.ball.x)) << "' cy='" << num(v.py(m.ball.y)) << "' r='"
+      << num(0.05 * v.scale) << "' fill='white' stroke='black'/>\n";
+  static const char* const kColours[] = {"#e53935", "#ff9800", "#ffffff"};
+  int counts[3] = {0, 0, 0};
+  for (const StartMap::Point& p : m.points) {
+    const int k = std::clamp(p.outcome, 0, 2);
+    ++counts[k];
+    out << "<circle cx='" << num(v.px(p.x)) << "' cy='" << num(v.py(p.y)) << "' r='5' fill='"
+        << kColours[k] << "' stroke='black' stroke-width='0.5'/>\n";
+  }
   out << "<rect y='" << num(h) << "' width='100%' height='48' fill='#1b5e20'/>\n";
   out << "<text x='8' y='" << num(h + 19) << "' font-family='sans-serif' font-size='14' fill='white'>"
-      << xml(t.title) << "</text>\n";
+      << xml_text(m.title) << "</text>\n";
   out << "<text x='8' y='" << num(h + 39) << "' font-family='sans-serif' font-size='13' fill='white'>"
-      << xml(t.caption.empty() ? "" : t.caption + ". ")
-      << "Arrow: start pose; blue: robot path; yellow/orange: left/right footprints; dashed: ball "
-         "path; red cross: touch</text>\n</svg>\n";
+      << "Where each episode started: white " << xml_text(m.names[2]) << " (" << counts[2] << "), orange "
+      << xml_text(m.names[1]) << " (" << counts[1] << "), red " << xml_text(m.names[0]) << " (" << counts[0]
+      << ")</text>\n</svg>\n";
   return out.str();
+}
+
+std::string xml_text(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '\'': out += "&apos;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
 }
 
 }  // namespace fsrl::sim

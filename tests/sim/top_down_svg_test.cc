@@ -65,5 +65,37 @@ TEST(TopDownSvgTest, TheBallRollsToWhereItStopped) {
   EXPECT_THAT(svg, testing::HasSubstr(">Goal. Arrow: start pose"));
 }
 
+TEST(TopDownSvgTest, AFixedFrameDrawsEveryEpisodeAtTheSameSize) {
+  World world;
+  EpisodeTrace a, b;
+  for (EpisodeTrace* t : {&a, &b}) {
+    t->frame = std::array<double, 4>{-0.5, -1.2, 2.7, 1.2};
+    t->scale = 100;
+    t->legend = false;
+  }
+  a.samples.push_back(world.reset({{2.5, 0.0, M_PI}, 1.5, 0.0, 0.0, 0.0}));
+  b.samples.push_back(world.reset({{1.6, 0.9, -M_PI / 2}, 1.5, 0.0, 0.0, 0.0}));
+  const std::string sa = top_down_svg(a), sb = top_down_svg(b);
+  EXPECT_THAT(sa, testing::StartsWith("<svg xmlns='http://www.w3.org/2000/svg' width='320.0' height='276.0'>"));
+  EXPECT_EQ(sa.substr(0, sa.find('\n')), sb.substr(0, sb.find('\n')));
+  EXPECT_THAT(sa, testing::Not(testing::HasSubstr("Arrow: start pose")));  // no legend
+}
+
+TEST(TopDownSvgTest, TheStartMapColoursEveryStartByItsOutcome) {
+  StartMap m;
+  m.points = {{2.5, 0, 2}, {2.0, 0.8, 1}, {2.0, -0.8, 0}, {1.6, 0.9, 2}};
+  m.ball = {1.5, 0, 0.05};
+  m.frame = {-0.5, -1.2, 2.7, 1.2};
+  m.title = "starts & <outcomes>";
+  m.names = {"no touch", "touch", "goal"};
+  const std::string svg = start_map_svg(m);
+  EXPECT_EQ(count(svg, "r='5' fill='#ffffff'"), 2u);
+  EXPECT_EQ(count(svg, "r='5' fill='#ff9800'"), 1u);
+  EXPECT_EQ(count(svg, "r='5' fill='#e53935'"), 1u);
+  EXPECT_THAT(svg, testing::HasSubstr("white goal (2), orange touch (1), red no touch (1)"));
+  EXPECT_THAT(svg, testing::HasSubstr("starts &amp; &lt;outcomes&gt;"));
+  EXPECT_EQ(xml_text("a'b\"c"), "a&apos;b&quot;c");
+}
+
 }  // namespace
 }  // namespace fsrl::sim

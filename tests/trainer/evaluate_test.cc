@@ -50,6 +50,20 @@ TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
   e.random_policy = true;
   e.svg.clear();
   EXPECT_EQ(evaluate(e).rows.size(), 3u);
+  // A gallery: the first two episodes as thumbnails, then the map of all three starts.
+  e.scenario = kKick;
+  e.gallery = dir.file("gallery.svg");
+  e.gallery_episodes = 2;
+  evaluate(e);
+  const std::string gallery = test::read_file(e.gallery);
+  EXPECT_THAT(gallery, HasSubstr("random policy, 3 episodes of inwalk_kick (seed 1)"));
+  std::size_t nested = 0;
+  for (std::size_t p = gallery.find("<svg x='"); p != std::string::npos; p = gallery.find("<svg x='", p + 1)) ++nested;
+  EXPECT_EQ(nested, 3u);
+  EXPECT_THAT(gallery, HasSubstr(">episode 2</text>"));
+  EXPECT_THAT(gallery, HasSubstr("where the 3 episodes started"));
+  e.scenario = kScripts + "/mountain_car_3d.lua";
+  EXPECT_THAT([&] { evaluate(e); }, testing::ThrowsMessage<fsrl::Error>(HasSubstr("draws no episodes: no gallery")));
 }
 
 // The oracle kicks from every start, is seeded, draws its pick, and is refused for an environment

@@ -123,10 +123,20 @@ TEST(KickEnvironmentTest, RecordsAPictureOfTheEpisode) {
   const std::string svg = env.picture("straight walk");
   EXPECT_THAT(svg, HasSubstr("<svg"));
   EXPECT_THAT(svg, HasSubstr("straight walk"));
-  // A new episode starts a new picture.
+  // The episode's start and outcome for the map of starts: a touch, no goal or a goal.
+  const auto mark = env.start_mark();
+  EXPECT_EQ(mark.x, 2.5);
+  EXPECT_EQ(mark.y, 0.05);
+  EXPECT_EQ(mark.outcome, env.kick().goal ? 2 : 1);
+  const std::string thumb = env.thumbnail("episode 1");
+  // A new episode starts a new picture; thumbnails keep their size.
   env.reset(start);
   env.step(std::vector<double>{0, 0, 0});
   EXPECT_LT(env.picture("one step").size(), svg.size());
+  const std::string other = env.thumbnail("episode 2");
+  EXPECT_EQ(thumb.substr(0, thumb.find('\n')), other.substr(0, other.find('\n')));
+  EXPECT_EQ(env.start_mark().outcome, 0);  // not touched yet
+  EXPECT_THAT(env.start_map({mark, env.start_mark()}, "two"), HasSubstr("white goal ("));
 }
 
 TEST(KickEnvironmentTest, RefusesBadStartsAndKeepsTheEpisodeItHad) {

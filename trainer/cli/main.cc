@@ -81,6 +81,7 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
                 "decision", r.decide_ns_median, r.decide_ns_p99);
   }
   if (!o.svg.empty()) std::printf("\npicture of the first episode with a touch: %s\n", o.svg.c_str());
+  if (!o.gallery.empty()) std::printf("gallery of the first episodes and the map of starts: %s\n", o.gallery.c_str());
   return 0;
 }
 
@@ -123,6 +124,9 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features")->required()->check(CLI::ExistingFile);
   evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
+  evaluate_cmd->add_option("--gallery", eval.gallery,
+                           "draw the first 12 episodes side by side at one scale and a map of where every "
+                           "episode started and how it went (SVG); the same --seed gives every model the same starts");
   auto* random_flag = evaluate_cmd->add_flag("--random", eval.random_policy, "a uniformly random policy instead of a model");
   evaluate_cmd->add_flag("--oracle", eval.oracle,
                          "the environment's oracle instead of a model: a controller that knows the world, "

@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
+#include "fsrl/sim/top_down_svg.h"
 #include "fsrl/trainer/choosers.h"
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/episode.h"
@@ -50,6 +54,45 @@ bool better(const Environment& env, const std::vector<std::string>& names,
   double a = 0, b = 0;
   for (const auto& m : score) a += row[at(m)], b += than[at(m)];
   return a < b;
+}
+
+// The width and height attributes of an SVG document's root.
+std::pair<double, double> svg_size(const std::string& svg) {
+  auto attribute = [&](const char* name) {
+    const std::size_t at = svg.find(name);
+    return at == std::string::npos ? 0.0 : std::atof(svg.c_str() + at + std::strlen(name));
+  };
+  return {attribute(" width='"), attribute(" height='")};
+}
+
+// One SVG: a title, the thumbnails in rows of four, the map below. Each part keeps its own
+// document (nested svg elements placed with x and y).
+std::string gallery_svg(const std::string& title, const std::vector<std::string>& thumbnails,
+                        const std::string& map) {
+  constexpr int kColumns = 4;
+  constexpr double kGap = 6, kTop = 30;
+  const auto [tw, th] = thumbnails.empty() ? std::pair<double, double>{0, 0} : svg_size(thumbnails.front());
+  const auto [mw, mh] = svg_size(map);
+  const auto rows = static_cast<double>((thumbnails.size() + kColumns - 1) / kColumns);
+  const double width = std::max(kColumns * (tw + kGap) + kGap, mw + 2 * kGap);
+  const double map_y = kTop + rows * (th + kGap) + kGap;
+  std::ostringstream out;
+  out << "<svg xmlns='http://www.w3.org/2000/svg' width='" << width << "' height='" << map_y + mh + kGap
+      << "'>\n<rect width='100%' height='100%' fill='#103d12'/>\n"
+      << "<text x='" << kGap << "' y='20' font-family='sans-serif' font-size='16' fill='white'>"
+      << sim::xml_text(title) << "</text>\n";
+  auto place = [&](const std::string& svg, double x, double y) {
+    const std::string root = "<svg xmlns='http://www.w3.org/2000/svg'";
+    if (svg.compare(0, root.size(), root) != 0) return;
+    out << "<svg x='" << x << "' y='" << y << "'" << svg.substr(root.size());
+  };
+  for (std::size_t i = 0; i < thumbnails.size(); ++i) {
+    place(thumbnails[i], kGap + static_cast<double>(i % kColumns) * (tw + kGap),
+          kTop + static_cast<double>(i / kColumns) * (th + kGap));
+  }
+  place(map, kGap, map_y);
+  out << "</svg>\n";
+  return out.str();
 }
 
 }  // namespace
@@ -96,6 +139,12 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   const bool want_picture = !o.svg.empty() && env->can_draw();
   std::string picture;
   bool drawn_notable = false;
+  const bool want_gallery = !o.gallery.empty();
+  if (want_gallery && !env->can_draw()) {
+    throw Error("the environment '" + spec.environment + "' draws no episodes: no gallery");
+  }
+  std::vector<std::string> thumbnails;
+  std::vector<Environment::StartMark> marks;
   // One episode from `rng` with `c`: its row (return, decisions, metrics).
   auto run = [&](Chooser& c, Rng& rng) {
     const EpisodeResult e = run_episode(*scenario, *env, c, rng, spec.state.size());
@@ -107,6 +156,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   };
   for (int ep = 0; ep < o.episodes; ++ep) {
     const bool draw = want_picture && !drawn_notable;
+    const bool thumb = want_gallery && ep < o.gallery_episodes;
     std::vector<double> row;
     if (o.oracle) {
       // Every candidate from the same start; the best one's row, and its picture.
@@ -124,15 +174,17 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
           row = std::move(candidate_row);
         }
       }
-      if (draw) {
-        env->set_recording(true);
+      if (draw || thumb || want_gallery) {  // the pick again, for its picture and start
+        env->set_recording(draw || thumb);
         Rng rng = start;
         run(*env->oracle(best, ranges), rng);
       }
     } else {
-      env->set_recording(draw);
+      env->set_recording(draw || thumb);
       row = run(*chooser, start_rng);
     }
+    if (thumb) thumbnails.push_back(env->thumbnail("episode " + std::to_string(ep + 1)));
+    if (want_gallery) marks.push_back(env->start_mark());
     if (draw) {
       drawn_notable = env->notable();
       if (ep == 0 || drawn_notable) {
@@ -159,6 +211,14 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
     std::ofstream out(o.svg);
     out << picture;
     if (!out) throw Error(o.svg + ": cannot write the picture");
+  }
+  if (want_gallery) {
+    std::ofstream out(o.gallery);
+    out << gallery_svg(who + ", " + std::to_string(o.episodes) + " episodes of " + spec.name +
+                           " (seed " + std::to_string(o.seed) + ")",
+                       thumbnails, env->start_map(marks, "where the " + std::to_string(marks.size()) +
+                                                             " episodes started, and how they went"));
+    if (!out) throw Error(o.gallery + ": cannot write the gallery");
   }
   return r;
 }

@@ -1,6 +1,7 @@
 // The in-walk kick environment: the Simbody world of sim/ behind the scenario's tables.
 #include <cmath>
 #include <cstdio>
+#include <array>
 #include <deque>
 
 #include "fsrl/sim/world.h"
@@ -47,8 +48,13 @@ void KickEnvironment::set_recording(bool on) {
   install_trace();
 }
 
-std::string KickEnvironment::picture(const std::string& title) const {
-  if (recorded_.samples.empty()) return {};
+namespace {
+
+constexpr std::array<double, 4> kThumbnailFrame = {-0.5, -1.2, 2.7, 1.2};
+
+}  // namespace
+
+sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title) const {
   sim::EpisodeTrace t = recorded_;
   t.title = title;
   t.goal_width = kGoalWidth;
@@ -62,7 +68,38 @@ std::string KickEnvironment::picture(const std::string& title) const {
   } else {
     t.caption = "No touch";
   }
+  return t;
+}
+
+std::string KickEnvironment::picture(const std::string& title) const {
+  if (recorded_.samples.empty()) return {};
+  return sim::top_down_svg(trace_of_last(title));
+}
+
+std::string KickEnvironment::thumbnail(const std::string& title) const {
+  if (recorded_.samples.empty()) return {};
+  sim::EpisodeTrace t = trace_of_last(title);
+  t.frame = kThumbnailFrame;
+  t.scale = 100;
+  t.legend = false;
   return sim::top_down_svg(t);
+}
+
+Environment::StartMark KickEnvironment::start_mark() const {
+  return {start_.robot.x, start_.robot.y, metrics_.goal ? 2 : metrics_.touched ? 1 : 0};
+}
+
+std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, const std::string& title) const {
+  sim::StartMap m;
+  for (const StartMark& k : marks) m.points.push_back({k.x, k.y, k.outcome});
+  m.ball = ball_start_;
+  m.frame = kThumbnailFrame;
+  m.scale = 150;
+  m.field = world_.params().field;
+  m.goal_width = kGoalWidth;
+  m.title = title;
+  m.names = {"no touch", "touched, no goal", "goal"};
+  return sim::start_map_svg(m);
 }
 
 void KickEnvironment::install_trace() {

@@ -67,6 +67,19 @@ class Environment {
   /// what makes it so, for the picture's title ("with a touch").
   virtual bool notable() const { return false; }
   virtual const char* notable_name() const { return "notable"; }
+  /// Galleries (evaluate --gallery): the last recorded episode as a thumbnail, every episode in
+  /// the same frame and scale so that episodes and models compare at a glance; "" if none.
+  virtual std::string thumbnail(const std::string& /*title*/) const { return {}; }
+  /// Where the episode that just ended started, in the pictures' frame, and how it went.
+  struct StartMark {
+    double x = 0, y = 0;
+    int outcome = 0;  ///< 0 failed, 1 notable, 2 succeeded
+  };
+  virtual StartMark start_mark() const { return {}; }
+  /// A map of where episodes started and how they went, as SVG; "" if the environment draws none.
+  virtual std::string start_map(const std::vector<StartMark>& /*marks*/, const std::string& /*title*/) const {
+    return {};
+  }
 
   /// Oracles, for environments that have a controller which knows their world (the kick:
   /// kick_oracle.h): candidate `index` of its search, deciding within `ranges` (SI, outputs()

@@ -27,6 +27,11 @@ struct EvaluationOptions {
   SandboxLimits limits;   ///< of the scenario's sandbox
   std::string svg;        ///< the kick only: draw the first episode with a touch (or, if none
                           ///< touches, the first) here; empty: no picture
+  /// A gallery here (SVG): the first `gallery_episodes` episodes side by side at the same scale,
+  /// then a map of where every episode started and how it went; empty: none. The same seed
+  /// gives the same starts for every model. @throws Error if the environment cannot draw.
+  std::string gallery;
+  int gallery_episodes = 12;
 };
 
 struct EvaluationResult {

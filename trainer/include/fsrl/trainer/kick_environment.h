@@ -45,6 +45,12 @@ class KickEnvironment final : public Environment {
   std::string picture(const std::string& title) const override;
   bool notable() const override { return metrics_.touched; }
   const char* notable_name() const override { return "with a touch"; }
+  /// Thumbnails: the field from behind the goal to past the starts (x -0.5 to 2.7 m, y -1.2 to
+  /// 1.2 m) at 100 pixels per metre; the start map: the robot's start, white for a goal, orange
+  /// for a touch without one, red for no touch.
+  std::string thumbnail(const std::string& title) const override;
+  StartMark start_mark() const override;
+  std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const override;
   /// The scripted controller of kick_oracle.h, candidate `index`.
   std::unique_ptr<Chooser> oracle(int index, const std::vector<CommandRange>& ranges) const override;
   std::string success_metric() const override { return "goal"; }
@@ -57,6 +63,7 @@ class KickEnvironment final : public Environment {
 
  private:
   static bool terminal_event(const sim::Events& e);
+  sim::EpisodeTrace trace_of_last(const std::string& title) const;
   void install_trace();
   bool recording_ = false;
   sim::EpisodeTrace recorded_;
