@@ -128,7 +128,7 @@ set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 # library, so a dependency on Lua fails to compile or link here.
 add_executable(fsrl_learning_tests trainer/choosers_test.cc trainer/environment_test.cc
                trainer/episode_test.cc trainer/kick_environment_test.cc trainer/kick_metrics_test.cc
-               trainer/kick_oracle_test.cc
+               trainer/kick_oracle_test.cc trainer/parallel_test.cc
                trainer/mountain_car_3d_test.cc trainer/record_test.cc trainer/rng_test.cc
                trainer/sarsa_test.cc)
 target_link_libraries(fsrl_learning_tests PRIVATE fsrl_learning

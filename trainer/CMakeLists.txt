@@ -10,6 +10,7 @@ add_library(fsrl_learning STATIC
   src/choosers.cc
   src/environment.cc
   src/episode.cc
+  src/parallel.cc
   src/record.cc
   src/rng.cc
   src/sarsa.cc)
@@ -53,10 +54,10 @@ target_link_libraries(fsrl_train_cli PRIVATE fsrl_trainer CLI11::CLI11 nlohmann_
                       fsrl_warnings)
 target_compile_definitions(fsrl_train_cli PRIVATE
   FSRL_SOURCE_SCRIPTS="${PROJECT_SOURCE_DIR}/scripts"
-  FSRL_SOURCE_PLOT="${CMAKE_CURRENT_SOURCE_DIR}/plot_curves.py")
+  FSRL_SOURCE_PLOTS="${CMAKE_CURRENT_SOURCE_DIR}")
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scripts)
-install(PROGRAMS plot_curves.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
+install(PROGRAMS plot_curves.py plot_reliability.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
 
 if(FSRL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Learning curves of fsrl training runs as a PNG: mean and standard error over trials per
-episode (smoothed by a moving average), one panel per metric, one line per run.
+episode (smoothed by a moving average), one panel per metric, one line per run; on the kick's
+error panels, each run's bar (half of its first 100 episodes' mean) dotted.
 
 usage: plot_curves.py -o OUT.png [--title T] [--window N] LABEL=curves.h5 [LABEL=curves.h5 ...]
 """
@@ -55,8 +56,14 @@ def main():
             mean = y.mean(axis=0)
             se = y.std(axis=0, ddof=1) / np.sqrt(y.shape[0]) if y.shape[0] > 1 else 0 * mean
             x = np.arange(mean.size) + (a.window if y.shape[-1] != data[col].shape[-1] else 1)
-            ax.plot(x, mean, label=f"{label} ({y.shape[0]} trials)")
+            line, = ax.plot(x, mean, label=f"{label} ({y.shape[0]} trials)")
             ax.fill_between(x, mean - se, mean + se, alpha=0.25)
+            if col in ("distance_error", "angle_error") and data[col].shape[-1] >= 100:
+                # The bar "it must really learn": half of the first 100 episodes' mean.
+                bar = 0.5 * np.asarray(data[col], dtype=float)[:, :100].mean()
+                ax.axhline(bar, color=line.get_color(), linestyle=":", linewidth=1)
+                ax.text(x[-1], bar, " half of the first 100", color=line.get_color(), fontsize=7,
+                        va="bottom", ha="right")
         ax.set_xlabel("episode")
         ax.set_ylabel(PANELS[col])
         ax.grid(alpha=0.3)

@@ -1,8 +1,9 @@
 // fsrl-train's exit codes: Ctrl-C checkpoints and exits 130, a broken script exits 3 naming the
-// file and line, a usage error exits 2.
+// file and line, a usage error exits 2; the trials' threads.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -45,6 +46,18 @@ TEST(TrainCliTest, BrokenScriptExits3NamingFileAndLine) {
   const auto usage = test::run_command(std::string(FSRL_TRAIN_CLI) + " train 2>&1");
   EXPECT_EQ(usage.exit_code, 2);
   EXPECT_THAT(usage.output, HasSubstr("scenario is required"));
+}
+
+// Without -j the trials run on one thread per core (at most one per trial); -j sets it.
+TEST(TrainCliTest, TrialsRunOnTheCoresUnlessToldOtherwise) {
+  test::TempDir dir;
+  const std::string train = std::string(FSRL_TRAIN_CLI) + " train " + kKick + " --episodes 2 --trials 64 --validate 0 -q --no-plot -o ";
+  const auto cores = std::max(1u, std::min(64u, std::thread::hardware_concurrency()));
+  const auto by_default = test::run_command(train + dir.file("a") + " 2>&1");
+  ASSERT_EQ(by_default.exit_code, 0) << by_default.output;
+  EXPECT_THAT(by_default.output, HasSubstr(" on " + std::to_string(cores) + (cores == 1 ? " thread\n" : " threads\n")));
+  const auto one = test::run_command(train + dir.file("b") + " -j 1 2>&1");
+  EXPECT_THAT(one.output, HasSubstr(" on 1 thread\n"));
 }
 
 }  // namespace

@@ -34,7 +34,8 @@ TEST(BestTrialTest, RanksByTheEnvironmentsScoreMetrics) {
 }
 
 // With validation, model.h5 is the trial whose model does best greedily on the validation
-// starts, as evaluate() measures it independently.
+// starts, as evaluate() measures it independently: the most goals, then the lowest
+// DistanceError + AngleError.
 TEST(ValidationTest, PicksTheTrialThatScoresBestOnValidationStarts) {
   test::TempDir dir;
   RunOptions o;
@@ -66,7 +67,13 @@ TEST(ValidationTest, PicksTheTrialThatScoresBestOnValidationStarts) {
     ASSERT_EQ(r.validation_headline[static_cast<std::size_t>(t)].size(), 3u);  // DE, AE, goal
     EXPECT_EQ(r.validation_headline[static_cast<std::size_t>(t)][2], mean("goal"));
   }
-  const int best = static_cast<int>(std::min_element(scores.begin(), scores.end()) - scores.begin());
+  // The most goals first, then the lowest score.
+  int best = 0;
+  for (int t = 1; t < 3; ++t) {
+    const double g = r.validation_headline[static_cast<std::size_t>(t)][2];
+    const double gb = r.validation_headline[static_cast<std::size_t>(best)][2];
+    if (g > gb || (g == gb && scores[static_cast<std::size_t>(t)] < scores[static_cast<std::size_t>(best)])) best = t;
+  }
   EXPECT_EQ(r.best_trial, best);
   EXPECT_EQ(test::read_file(dir.file("model.h5")), test::read_file(dir.file("trial-0" + std::to_string(best + 1) + ".h5")));
 }

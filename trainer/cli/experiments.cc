@@ -1,10 +1,15 @@
 #include "experiments.h"
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <vector>
 
+#include "fsrl/trainer/evaluate.h"
+#include "fsrl/trainer/parallel.h"
 #include "training_ui.h"
 
 namespace fsrl::trainer::cli {
@@ -26,9 +31,97 @@ std::vector<Condition> conditions(const std::string& name) {
     }
     return c;
   }
+  if (name == "kick-reliability") {
+    return {{"k500", "K = 500 (the previous default)", "inwalk_kick_k500.lua", ""},
+            {"sharp", "sharpened touch reward (the default)", "inwalk_kick_sharp.lua", ""}};
+  }
   return {{"drl", "D-RL (2 agents x 3 actions)", "mountain_car_3d.lua", ""},
           {"crl5", "C-RL (5 joint actions)", "mountain_car_3d_crl5.lua", ""},
           {"crl9", "C-RL (9 joint actions)", "mountain_car_3d_crl9.lua", ""}};
+}
+
+// The q-quantile of `v` (linear between order statistics, as numpy's default).
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double at = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(at);
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (at - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// The held-out metrics of an evaluation: goal rate, DistanceError, AngleError.
+std::array<double, 3> held_out_metrics(const EvaluationResult& r) {
+  std::array<double, 3> out{};
+  const char* names[] = {"goal", "distance_error", "angle_error"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto at = std::find(r.metrics.begin(), r.metrics.end(), names[i]);
+    out[i] = r.mean[static_cast<std::size_t>(at - r.metrics.begin())];
+  }
+  return out;
+}
+
+// kick-reliability: every trial's model of every condition on the held-out starts, the
+// oracle's ceiling on the same starts, the distributions over trials.
+void reliability(const ExperimentOptions& o, const std::vector<Condition>& conditions) {
+  namespace fs = std::filesystem;
+  std::ofstream csv(fs::path(o.out) / "reliability.csv"), md(fs::path(o.out) / "reliability.md");
+  csv << "condition,trial,seed,goal,distance_error,angle_error\n";
+  md << "Held-out starts: evaluate --seed " << o.held_out_seed << " -n " << o.held_out_episodes
+     << ", greedy through the runtime; over trials: median [10th, 90th percentile].\n\n"
+     << "| condition | trials | goal rate | DistanceError | AngleError |\n|---|---|---|---|---|\n";
+  char buf[256];
+  for (const Condition& c : conditions) {
+    const fs::path folder = fs::path(o.out) / c.slug;
+    std::vector<std::array<double, 3>> rows(static_cast<std::size_t>(o.trials));
+    std::printf("\n=== %s: %d trials on %d held-out starts\n", c.label.c_str(), o.trials, o.held_out_episodes);
+    std::fflush(stdout);
+    parallel_for(o.trials, o.jobs > 0 ? o.jobs : static_cast<int>(std::thread::hardware_concurrency()), [&](int t) {
+      EvaluationOptions e;
+      char name[32];
+      std::snprintf(name, sizeof name, "trial-%02d.h5", t + 1);
+      e.model = (folder / name).string();
+      e.scenario = (fs::path(o.scripts) / c.script).string();
+      e.episodes = o.held_out_episodes;
+      e.seed = o.held_out_seed;
+      rows[static_cast<std::size_t>(t)] = held_out_metrics(evaluate(e));
+    });
+    std::array<std::vector<double>, 3> columns;
+    for (std::size_t t = 0; t < rows.size(); ++t) {
+      std::snprintf(buf, sizeof buf, "%s,%zu,%llu,%.4f,%.4f,%.4f\n", c.slug.c_str(), t + 1,
+                    static_cast<unsigned long long>(o.seed + t), rows[t][0], rows[t][1], rows[t][2]);
+      csv << buf;
+      for (std::size_t k = 0; k < 3; ++k) columns[k].push_back(rows[t][k]);
+    }
+    md << "| " << c.label << " | " << rows.size() << " |";
+    for (const auto& col : columns) {
+      std::snprintf(buf, sizeof buf, " %.3f [%.3f, %.3f] |", quantile(col, 0.5), quantile(col, 0.1), quantile(col, 0.9));
+      md << buf;
+    }
+    md << "\n";
+  }
+  // The ceiling: the oracle on the same starts (the starts do not depend on the condition).
+  std::printf("\n=== the oracle on the same %d starts\n", o.held_out_episodes);
+  std::fflush(stdout);
+  EvaluationOptions e;
+  e.scenario = (fs::path(o.scripts) / conditions.back().script).string();
+  e.episodes = o.held_out_episodes;
+  e.seed = o.held_out_seed;
+  e.oracle = true;
+  const auto oracle = held_out_metrics(evaluate(e));
+  std::snprintf(buf, sizeof buf, "oracle,0,0,%.4f,%.4f,%.4f\n", oracle[0], oracle[1], oracle[2]);
+  csv << buf;
+  std::snprintf(buf, sizeof buf, "| the oracle (evaluate --oracle) | | %.3f | %.3f | %.3f |\n", oracle[0], oracle[1], oracle[2]);
+  md << buf;
+  csv.close();
+  md.close();
+  std::printf("\n%s/reliability.md:\n", o.out.c_str());
+  std::ifstream in(fs::path(o.out) / "reliability.md");
+  std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
+  const std::string png = (fs::path(o.out) / "reliability.png").string();
+  if (run_plot_script("plot_reliability.py", {"--title", "kick-reliability: held-out goal rate per trial", "-o", png,
+                                               (fs::path(o.out) / "reliability.csv").string()})) {
+    std::printf("plot: %s\n", png.c_str());
+  }
 }
 
 }  // namespace
@@ -42,6 +135,7 @@ bool run_experiment(const ExperimentOptions& o) {
     std::printf("\n=== %s: %s, %d trials\n", o.name.c_str(), c.label.c_str(), o.trials);
     std::fflush(stdout);
     RunOptions run;
+    run.validation_episodes = 0;  // the curves are the result; model.h5 is not used
     run.scenario = (fs::path(o.scripts) / c.script).string();
     run.out = (fs::path(o.out) / c.slug).string();
     run.trials = o.trials;
@@ -99,6 +193,7 @@ bool run_experiment(const ExperimentOptions& o) {
   std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
   const std::string png = (fs::path(o.out) / "figure.png").string();
   if (plot_curves(plotted, png, o.name)) std::printf("plot: %s\n", png.c_str());
+  if (o.name == "kick-reliability") reliability(o, conditions(o.name));
   return true;
 }
 

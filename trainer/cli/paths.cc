@@ -37,14 +37,13 @@ std::string default_scripts_dir() {
   return shared_file("scripts", FSRL_SOURCE_SCRIPTS);
 }
 
-bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
-                 const std::string& png, const std::string& title) {
-  const std::string script = shared_file("plot_curves.py", FSRL_SOURCE_PLOT);
+bool run_plot_script(const std::string& name, const std::vector<std::string>& args) {
+  const std::string script = shared_file(name, std::string(FSRL_SOURCE_PLOTS) + "/" + name);
   // Debian's interpreter has python3-matplotlib and python3-h5py; a python3 earlier on PATH
   // (a virtual environment) may not.
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::string cmd = python + " " + quote(script) + " --title " + quote(title) + " -o " + quote(png);
-  for (const auto& [label, path] : runs) cmd += " " + quote(label + "=" + path);
+  std::string cmd = python + " " + quote(script);
+  for (const auto& arg : args) cmd += " " + quote(arg);
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
     std::fprintf(stderr, "warning: no plot (%s exited with %d; needs python3 with matplotlib and h5py)\n",
@@ -52,6 +51,13 @@ bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
     return false;
   }
   return true;
+}
+
+bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,
+                 const std::string& png, const std::string& title) {
+  std::vector<std::string> args = {"--title", title, "-o", png};
+  for (const auto& [label, path] : runs) args.push_back(label + "=" + path);
+  return run_plot_script("plot_curves.py", args);
 }
 
 }  // namespace fsrl::trainer::cli

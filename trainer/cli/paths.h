@@ -11,6 +11,10 @@ namespace fsrl::trainer::cli {
 /// program, or the source tree's scripts/ (a build tree: edits need no rebuild).
 std::string default_scripts_dir();
 
+/// Runs the plotting script `name` (trainer/NAME, or the installed share/fsrl/NAME) with
+/// `args` under Debian's python3. Prints why and returns false if it cannot.
+bool run_plot_script(const std::string& name, const std::vector<std::string>& args);
+
 /// Draws mean and standard error over trials of each (label, curves.h5) into `png` with
 /// trainer/plot_curves.py (matplotlib). Prints why and returns false if it cannot.
 bool plot_curves(const std::vector<std::pair<std::string, std::string>>& runs,

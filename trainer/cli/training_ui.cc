@@ -116,10 +116,10 @@ void print_run_summary(const RunResult& r, const std::string& out) {
   }
   if (total > 0 && decisions > 0) {
     std::printf("\ntime in trials: %.1f s (simulation %.0f %%, Lua %.0f %%, learning %.0f %%, other %.0f %%); "
-                "%.2f us Lua and %.2f us learning per decision; wall %.1f s\n",
+                "%.2f us Lua and %.2f us learning per decision; wall %.1f s on %d thread%s\n",
                 total, 100 * sim / total, 100 * lua / total, 100 * learn / total,
                 100 * (total - sim - lua - learn) / total, 1e6 * lua / static_cast<double>(decisions),
-                1e6 * learn / static_cast<double>(decisions), r.seconds);
+                1e6 * learn / static_cast<double>(decisions), r.seconds, r.threads, r.threads == 1 ? "" : "s");
   }
   std::printf("wrote %s/model.h5, trial-*.h5, curves.h5\n", out.c_str());
 }

@@ -1,18 +1,14 @@
 #include "fsrl/trainer/training_run.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
-#include <functional>
-#include <mutex>
-#include <thread>
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/trainer/evaluate.h"
+#include "fsrl/trainer/parallel.h"
 
 namespace fsrl::trainer {
 
@@ -25,30 +21,6 @@ std::string trial_name(int t, const char* suffix) {
   return name;
 }
 
-// Runs body(0) ... body(n - 1) on up to `jobs` threads; after the first exception no new index
-// starts, and that exception is rethrown once all threads have stopped.
-void parallel_for(int n, int jobs, const std::function<void(int)>& body) {
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex mutex;
-  auto work = [&] {
-    for (int i = next++; i < n && !failed; i = next++) {
-      try {
-        body(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < std::max(1, std::min(jobs, n)); ++j) pool.emplace_back(work);
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
-}
-
 // Evaluates every trial's model greedily on the validation starts and picks the best.
 void validate(const RunOptions& o, RunResult& result) {
   namespace fs = std::filesystem;
@@ -56,6 +28,7 @@ void validate(const RunOptions& o, RunResult& result) {
   const std::size_t trials = result.trials.size();
   result.validation_score.assign(trials, 0);
   result.validation_headline.assign(trials, {});
+  std::vector<double> success(trials, 0.0);
   parallel_for(static_cast<int>(trials), o.jobs, [&](int t) {
     EvaluationOptions e;
     e.model = (fs::path(o.out) / trial_name(t, ".h5")).string();
@@ -76,9 +49,17 @@ void validate(const RunOptions& o, RunResult& result) {
     for (const auto& m : c.headline_metrics) headline.push_back(mean(m));
     result.validation_score[static_cast<std::size_t>(t)] = score;
     result.validation_headline[static_cast<std::size_t>(t)] = std::move(headline);
+    success[static_cast<std::size_t>(t)] = c.success_metric.empty() ? 0.0 : mean(c.success_metric);
   });
-  const auto best = std::min_element(result.validation_score.begin(), result.validation_score.end());
-  result.best_trial = static_cast<int>(best - result.validation_score.begin());
+  // The highest success rate, then the lowest score (the first of equals).
+  int best = 0;
+  for (std::size_t t = 1; t < trials; ++t) {
+    const auto b = static_cast<std::size_t>(best);
+    if (success[t] > success[b] || (success[t] == success[b] && result.validation_score[t] < result.validation_score[b])) {
+      best = static_cast<int>(t);
+    }
+  }
+  result.best_trial = best;
 }
 
 }  // namespace
@@ -113,6 +94,7 @@ RunResult run_training(const RunOptions& o) {
   fs::create_directories(fs::path(o.out) / "checkpoints");
   RunResult result;
   result.trials.resize(static_cast<std::size_t>(o.trials));
+  result.threads = std::max(1, std::min(o.jobs, o.trials));
   parallel_for(o.trials, o.jobs, [&](int t) {
     TrialOptions to;
     to.scenario = o.scenario;
@@ -143,6 +125,7 @@ RunResult run_training(const RunOptions& o) {
   c.columns = result.trials.front().columns;
   c.score_metrics = result.trials.front().score_metrics;
   c.headline_metrics = result.trials.front().headline_metrics;
+  c.success_metric = result.trials.front().success_metric;
   for (int t = 0; t < o.trials; ++t) {
     const TrialResult& tr = result.trials[static_cast<std::size_t>(t)];
     c.seeds.push_back(o.seed + static_cast<std::uint64_t>(t));

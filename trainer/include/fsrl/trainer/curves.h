@@ -19,6 +19,7 @@ struct Curves {
   std::vector<std::vector<std::vector<double>>> trials;
   /// The environment's ranking and headline metrics (in memory only: not in curves.h5).
   std::vector<std::string> score_metrics, headline_metrics;
+  std::string success_metric;  ///< in memory only, as the two above
 
   /// Index of `column`, or -1.
   int column(const std::string& name) const;

@@ -4,9 +4,11 @@
 /// seed (seed + trial index) and checkpoint, and the run's outputs in one folder:
 ///   trial-01.h5 ...   the model of each trial (the runtime's format)
 ///   model.h5          the best trial's model: with validation (the default of the command
-///                     line), the trial whose model scores best greedily through the runtime on
+///                     line), the trial whose model does best greedily through the runtime on
 ///                     validation starts (seeded apart from training and from held-out
-///                     evaluations); without, best_trial on the training curves
+///                     evaluations): the highest rate of the environment's success metric (the
+///                     kick: goals), then the lowest sum of its score metrics; without,
+///                     best_trial on the training curves
 ///   curves.h5         every trial's learning curves (curves.h)
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
 /// Outputs are written atomically once every trial is complete.
@@ -60,6 +62,7 @@ struct RunResult {
   std::vector<std::vector<double>> validation_headline;
   std::vector<TrialResult> trials;
   double seconds = 0;
+  int threads = 1;             ///< the trials ran on this many threads
 };
 
 /// @throws what run_trial throws (the first error of any trial, after the others stopped).
