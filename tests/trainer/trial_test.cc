@@ -148,13 +148,16 @@ TEST(TrialTest, ResumeRefusesAChangedScenario) {
 TEST(TrialTest, ScriptErrorStopsTheRunWithNothingHalfWritten) {
   test::TempDir dir;
   fs::copy_file(kScripts + "/inwalk_kick_common.lua", dir.file("inwalk_kick_common.lua"));
-  std::string text = test::read_file(kKick);
-  // Fails in the fourth episode's reward.
-  const std::string from = "function reward(obs, event)\n";
-  text.replace(text.find(from), from.size(),
-               "local calls = 0\nfunction reward(obs, event)\n  if obs.time == obs.phase_time then calls = calls + 1 end\n"
-               "  if calls == 4 then error('reward broke') end\n");
-  std::ofstream(dir.file("kick.lua")) << text;
+  // The proposed model, whose reward fails in the fourth episode.
+  std::ofstream(dir.file("kick.lua")) << R"(local kick = import "inwalk_kick_common"
+kick.proposed { name = "broken" }
+local calls, paper_reward = 0, reward
+function reward(obs, event)
+  if obs.time == obs.phase_time then calls = calls + 1 end
+  if calls == 4 then error('reward broke') end
+  return paper_reward(obs, event)
+end
+)";
   RunOptions o;
   o.scenario = dir.file("kick.lua");
   o.out = dir.file("out");
