@@ -35,9 +35,10 @@ TEST(ParallelTest, RunsEveryIndexOnceOnSeveralThreads) {
 }
 
 TEST(ParallelTest, TheFirstErrorStopsNewWorkAndIsRethrown) {
-  std::atomic<int> started{0};
+  // One thread: the indices after the failing one never start.
+  int started = 0;
   try {
-    parallel_for(1000, 2, [&](int i) {
+    parallel_for(1000, 1, [&](int i) {
       ++started;
       if (i == 5) throw std::runtime_error("job 5 failed");
     });
@@ -45,7 +46,17 @@ TEST(ParallelTest, TheFirstErrorStopsNewWorkAndIsRethrown) {
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "job 5 failed");
   }
-  EXPECT_LT(started.load(), 1000);  // the rest never started
+  EXPECT_EQ(started, 6);
+  // Several threads: the error still reaches the caller, after every thread has stopped.
+  std::atomic<int> running{0};
+  EXPECT_THROW(parallel_for(100, 4,
+                            [&](int i) {
+                              ++running;
+                              if (i == 0) throw std::logic_error("job 0 failed");
+                              --running;
+                            }),
+               std::logic_error);
+  EXPECT_EQ(running.load(), 1);  // only the failed job did not finish: none is still running
 }
 
 }  // namespace
