@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
@@ -78,16 +79,32 @@ TEST(EvaluateTest, TheOracleCountsItsBestCandidatePerStart) {
   e.svg = dir.file("oracle.svg");
   const EvaluationResult r = evaluate(e);
   ASSERT_EQ(r.rows.size(), 2u);
-  const auto col = [&](const char* name) {
-    return static_cast<std::size_t>(std::find(r.metrics.begin(), r.metrics.end(), name) - r.metrics.begin());
-  };
-  EXPECT_EQ(r.mean[col("touched")], 1.0);
+  EXPECT_EQ(r.mean_of("touched"), 1.0);
+  EXPECT_THAT([&] { r.mean_of("steps"); }, testing::ThrowsMessage<fsrl::Error>(HasSubstr("no metric 'steps'")));
   EXPECT_THAT(test::read_file(e.svg), HasSubstr("oracle, episode 1"));
   EXPECT_EQ(evaluate(e).rows, r.rows);  // seeded
   // The mountain car has no oracle.
   e.scenario = kScripts + "/mountain_car_3d.lua";
   e.svg.clear();
   EXPECT_THAT([&] { evaluate(e); }, testing::ThrowsMessage<fsrl::Error>(HasSubstr("'mountain_car_3d' has no oracle")));
+}
+
+// One ranking for the oracle's search and the validation pick: success, then the score metrics'
+// sum, or the return when there are none.
+TEST(EvaluateTest, RanksBySuccessThenScoreOrReturn) {
+  const std::map<std::string, double> goal = {{"goal", 1}, {"distance_error", 0.3}, {"angle_error", 0.3}, {"return", 5}};
+  const std::map<std::string, double> close = {{"goal", 0}, {"distance_error", 0.1}, {"angle_error", 0.1}, {"return", 9}};
+  const auto kick = [](const std::map<std::string, double>& m) {
+    return rank_of("goal", {"distance_error", "angle_error"}, [&](const std::string& k) { return m.at(k); });
+  };
+  EXPECT_TRUE(outranks(kick(goal), kick(close)));  // a goal beats smaller errors
+  EXPECT_FALSE(outranks(kick(close), kick(goal)));
+  EXPECT_FALSE(outranks(kick(goal), kick(goal)));  // equals do not
+  EXPECT_DOUBLE_EQ(kick(close).score, 0.2);
+  const auto by_return = [](const std::map<std::string, double>& m) {
+    return rank_of("", {}, [&](const std::string& k) { return m.at(k); });
+  };
+  EXPECT_TRUE(outranks(by_return(close), by_return(goal)));  // the higher return
 }
 
 }  // namespace

@@ -58,10 +58,8 @@ TEST(ValidationTest, PicksTheTrialThatScoresBestOnValidationStarts) {
     e.episodes = 6;
     e.seed = 5;
     const EvaluationResult ev = evaluate(e);
-    // Score: DistanceError + AngleError, the kick's score metrics (metrics: return, decisions, ...).
-    const auto mean = [&](const char* name) {
-      return ev.mean[static_cast<std::size_t>(std::find(ev.metrics.begin(), ev.metrics.end(), name) - ev.metrics.begin())];
-    };
+    // Score: DistanceError + AngleError, the kick's score metrics.
+    const auto mean = [&](const char* name) { return ev.mean_of(name); };
     scores.push_back(mean("distance_error") + mean("angle_error"));
     EXPECT_EQ(r.validation_score[static_cast<std::size_t>(t)], scores.back()) << "trial " << t + 1;
     ASSERT_EQ(r.validation_headline[static_cast<std::size_t>(t)].size(), 3u);  // DE, AE, goal

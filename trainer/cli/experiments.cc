@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <thread>
 #include <vector>
 
 #include "fsrl/trainer/evaluate.h"
@@ -51,13 +50,7 @@ double quantile(std::vector<double> v, double q) {
 
 // The held-out metrics of an evaluation: goal rate, DistanceError, AngleError.
 std::array<double, 3> held_out_metrics(const EvaluationResult& r) {
-  std::array<double, 3> out{};
-  const char* names[] = {"goal", "distance_error", "angle_error"};
-  for (std::size_t i = 0; i < 3; ++i) {
-    const auto at = std::find(r.metrics.begin(), r.metrics.end(), names[i]);
-    out[i] = r.mean[static_cast<std::size_t>(at - r.metrics.begin())];
-  }
-  return out;
+  return {r.mean_of("goal"), r.mean_of("distance_error"), r.mean_of("angle_error")};
 }
 
 // kick-reliability: every trial's model of every condition on the held-out starts, the
@@ -75,7 +68,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
     std::vector<std::array<double, 3>> rows(static_cast<std::size_t>(o.trials));
     std::printf("\n=== %s: %d trials on %d held-out starts\n", c.label.c_str(), o.trials, o.held_out_episodes);
     std::fflush(stdout);
-    parallel_for(o.trials, o.jobs > 0 ? o.jobs : static_cast<int>(std::thread::hardware_concurrency()), [&](int t) {
+    parallel_for(o.trials, o.jobs, [&](int t) {
       EvaluationOptions e;
       char name[32];
       std::snprintf(name, sizeof name, "trial-%02d.h5", t + 1);

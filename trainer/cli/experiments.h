@@ -20,7 +20,7 @@ struct ExperimentOptions {
   std::string scripts = default_scripts_dir();
   int trials = 15;
   std::int64_t episodes = 0;  ///< 0: the scenarios'
-  int jobs = 0;
+  int jobs = 0;  ///< threads for trials and evaluations (the command line: the cores)
   std::uint64_t seed = 1;
   bool resume = false, quiet = false;
   /// kick-reliability: the held-out starts every trial's model is evaluated on.

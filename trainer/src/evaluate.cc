@@ -40,22 +40,6 @@ std::vector<CommandRange> command_ranges(const Environment& env, const ScenarioS
   return ranges;
 }
 
-// True if `row` is better than `than` for the oracle's search: success first, then the lower
-// sum of the score metrics (or the higher return).
-bool better(const Environment& env, const std::vector<std::string>& names,
-            const std::vector<double>& row, const std::vector<double>& than) {
-  auto at = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
-  };
-  const std::string success = env.success_metric();
-  if (!success.empty() && row[at(success)] != than[at(success)]) return row[at(success)] > than[at(success)];
-  const auto score = env.score_metrics();
-  if (score.empty()) return row[0] > than[0];
-  double a = 0, b = 0;
-  for (const auto& m : score) a += row[at(m)], b += than[at(m)];
-  return a < b;
-}
-
 // The width and height attributes of an SVG document's root.
 std::pair<double, double> svg_size(const std::string& svg) {
   auto attribute = [&](const char* name) {
@@ -96,6 +80,25 @@ std::string gallery_svg(const std::string& title, const std::vector<std::string>
 }
 
 }  // namespace
+
+double EvaluationResult::mean_of(const std::string& name) const {
+  const auto at = std::find(metrics.begin(), metrics.end(), name);
+  if (at == metrics.end()) throw Error("the evaluation has no metric '" + name + "'");
+  return mean[static_cast<std::size_t>(at - metrics.begin())];
+}
+
+Rank rank_of(const std::string& success_metric, const std::vector<std::string>& score_metrics,
+             const std::function<double(const std::string&)>& value) {
+  Rank r;
+  if (!success_metric.empty()) r.success = value(success_metric);
+  for (const auto& m : score_metrics) r.score += value(m);
+  if (score_metrics.empty()) r.score = -value("return");
+  return r;
+}
+
+bool outranks(const Rank& a, const Rank& b) {
+  return a.success > b.success || (a.success == b.success && a.score < b.score);
+}
 
 EvaluationResult evaluate(const EvaluationOptions& o) {
   auto scenario = Scenario::load(o.scenario, o.limits);
@@ -162,6 +165,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
       // Every candidate from the same start; the best one's row, and its picture.
       const Rng start = start_rng;
       int best = -1;
+      Rank best_rank;
       env->set_recording(false);
       for (int i = 0;; ++i) {
         const auto candidate = env->oracle(i, ranges);
@@ -169,7 +173,11 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
         Rng rng = start;
         std::vector<double> candidate_row = run(*candidate, rng);
         start_rng = rng;
-        if (best < 0 || better(*env, r.metrics, candidate_row, row)) {
+        const Rank candidate_rank = rank_of(env->success_metric(), env->score_metrics(), [&](const std::string& name) {
+          return candidate_row[static_cast<std::size_t>(std::find(r.metrics.begin(), r.metrics.end(), name) - r.metrics.begin())];
+        });
+        if (best < 0 || outranks(candidate_rank, best_rank)) {
+          best_rank = candidate_rank;
           best = i;
           row = std::move(candidate_row);
         }

@@ -9,7 +9,7 @@
 
 namespace fsrl::trainer {
 
-void parallel_for(int n, int jobs, const std::function<void(int)>& body) {
+int parallel_for(int n, int jobs, const std::function<void(int)>& body) {
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -25,10 +25,12 @@ void parallel_for(int n, int jobs, const std::function<void(int)>& body) {
       }
     }
   };
+  const int threads = std::max(1, std::min(jobs, n));
   std::vector<std::thread> pool;
-  for (int j = 0; j < std::max(1, std::min(jobs, n)); ++j) pool.emplace_back(work);
+  for (int j = 0; j < threads; ++j) pool.emplace_back(work);
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
+  return threads;
 }
 
 }  // namespace fsrl::trainer

@@ -28,7 +28,7 @@ void validate(const RunOptions& o, RunResult& result) {
   const std::size_t trials = result.trials.size();
   result.validation_score.assign(trials, 0);
   result.validation_headline.assign(trials, {});
-  std::vector<double> success(trials, 0.0);
+  std::vector<Rank> ranks(trials);
   parallel_for(static_cast<int>(trials), o.jobs, [&](int t) {
     EvaluationOptions e;
     e.model = (fs::path(o.out) / trial_name(t, ".h5")).string();
@@ -37,27 +37,14 @@ void validate(const RunOptions& o, RunResult& result) {
     e.seed = o.validation_seed;
     e.limits = o.limits;
     const EvaluationResult r = evaluate(e);
-    auto mean = [&](const std::string& name) {
-      const auto at = std::find(r.metrics.begin(), r.metrics.end(), name);
-      if (at == r.metrics.end()) throw Error("validation: the evaluation has no metric '" + name + "'");
-      return r.mean[static_cast<std::size_t>(at - r.metrics.begin())];
-    };
-    double score = 0;
-    for (const auto& m : c.score_metrics) score += mean(m);
-    if (c.score_metrics.empty()) score = -mean("return");
-    std::vector<double> headline;
-    for (const auto& m : c.headline_metrics) headline.push_back(mean(m));
-    result.validation_score[static_cast<std::size_t>(t)] = score;
-    result.validation_headline[static_cast<std::size_t>(t)] = std::move(headline);
-    success[static_cast<std::size_t>(t)] = c.success_metric.empty() ? 0.0 : mean(c.success_metric);
+    const auto i = static_cast<std::size_t>(t);
+    ranks[i] = rank_of(c.success_metric, c.score_metrics, [&](const std::string& m) { return r.mean_of(m); });
+    result.validation_score[i] = ranks[i].score;
+    for (const auto& m : c.headline_metrics) result.validation_headline[i].push_back(r.mean_of(m));
   });
-  // The highest success rate, then the lowest score (the first of equals).
-  int best = 0;
+  int best = 0;  // the first of equals
   for (std::size_t t = 1; t < trials; ++t) {
-    const auto b = static_cast<std::size_t>(best);
-    if (success[t] > success[b] || (success[t] == success[b] && result.validation_score[t] < result.validation_score[b])) {
-      best = static_cast<int>(t);
-    }
+    if (outranks(ranks[t], ranks[static_cast<std::size_t>(best)])) best = static_cast<int>(t);
   }
   result.best_trial = best;
 }
@@ -94,8 +81,7 @@ RunResult run_training(const RunOptions& o) {
   fs::create_directories(fs::path(o.out) / "checkpoints");
   RunResult result;
   result.trials.resize(static_cast<std::size_t>(o.trials));
-  result.threads = std::max(1, std::min(o.jobs, o.trials));
-  parallel_for(o.trials, o.jobs, [&](int t) {
+  result.threads = parallel_for(o.trials, o.jobs, [&](int t) {
     TrialOptions to;
     to.scenario = o.scenario;
     to.seed = o.seed + static_cast<std::uint64_t>(t);

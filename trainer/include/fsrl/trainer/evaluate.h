@@ -7,6 +7,7 @@
 /// Thread safety: none needed; one call runs one evaluation.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,22 @@ struct EvaluationResult {
   double decide_ns_median = 0;  ///< runtime decision latency (features + Q + argmax)
   double decide_ns_p99 = 0;
   std::int64_t decisions = 0;
+  /// The mean of metric `name`. @throws Error if there is no such metric.
+  double mean_of(const std::string& name) const;
 };
+
+/// How results are ranked, by the oracle's search over candidates and by train's validation
+/// over trials: a higher value of the environment's success metric first (if it names one), then
+/// a lower sum of its score metrics, or, if it names none, a higher return.
+struct Rank {
+  double success = 0;
+  double score = 0;  ///< lower is better
+};
+/// The rank of a result whose metrics `value` gives by name.
+Rank rank_of(const std::string& success_metric, const std::vector<std::string>& score_metrics,
+             const std::function<double(const std::string&)>& value);
+/// True if `a` ranks above `b` (equals do not).
+bool outranks(const Rank& a, const Rank& b);
 
 /// @throws Error (model, plugin), ScriptError (scenario).
 EvaluationResult evaluate(const EvaluationOptions& options);
