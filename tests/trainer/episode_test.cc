@@ -36,8 +36,9 @@ class CountdownTask final : public Task {
     log_.push_back("features");
     s[0] = obs_.get("left");
   }
-  double reward() override {
-    log_.push_back("reward");
+  double reward(std::span<double> per_agent) override {
+    log_.push_back("reward " + std::to_string(per_agent.size()));
+    std::fill(per_agent.begin(), per_agent.end(), 10);
     return 10;
   }
   bool terminal() override {
@@ -50,22 +51,31 @@ class CountdownTask final : public Task {
   Record obs_;
 };
 
-// Pushes 1 every time, logging what it is told.
+// Pushes 1 every time, logging what it is told; it learns with `rewards` agents and wants the
+// state at `wanted` endings.
 class OneChooser final : public Chooser {
  public:
-  explicit OneChooser(std::vector<std::string>& log) : log_(log) {}
+  explicit OneChooser(std::vector<std::string>& log, std::size_t rewards = 1, Ending wanted = Ending::kNone)
+      : log_(log), rewards_(rewards), wanted_(wanted) {}
+  std::size_t num_rewards() const override { return rewards_; }
+  bool wants_state(Ending e) const override { return e == wanted_; }
   void begin(std::span<const double> s, std::span<double> c) override {
     log_.push_back("begin " + std::to_string(static_cast<int>(s[0])));
     c[0] = 1;
   }
-  void next(double r, std::span<const double> s, bool terminal, std::span<double> c) override {
-    log_.push_back(terminal ? "next terminal" : "next " + std::to_string(static_cast<int>(s[0])));
-    EXPECT_EQ(r, 10);
+  void next(std::span<const double> r, std::span<const double> s, Ending e, std::span<double> c) override {
+    const char* ending = e == Ending::kTerminal ? "terminal" : e == Ending::kStepCap ? "cap" : "";
+    log_.push_back(e == Ending::kNone ? "next " + std::to_string(static_cast<int>(s[0]))
+                                      : std::string("next ") + ending);
+    EXPECT_EQ(r.size(), rewards_);
+    for (double v : r) EXPECT_EQ(v, 10);
     c[0] = 1;
   }
 
  private:
   std::vector<std::string>& log_;
+  std::size_t rewards_;
+  Ending wanted_;
 };
 
 TEST(EpisodeTest, CallsTaskEnvironmentAndChooserInTheDocumentedOrder) {
@@ -82,8 +92,8 @@ TEST(EpisodeTest, CallsTaskEnvironmentAndChooserInTheDocumentedOrder) {
   const EpisodeResult r = run_episode(task, env, chooser, rng, 1, hooks);
   EXPECT_EQ(r.decisions, 2);
   EXPECT_EQ(r.ret, 20);
-  EXPECT_THAT(log, ElementsAre("reset", "observe", "features", "begin 2", "step 1", "observe", "reward",
-                               "terminal", "features", "next 1", "step 1", "observe", "reward", "terminal",
+  EXPECT_THAT(log, ElementsAre("reset", "observe", "features", "begin 2", "step 1", "observe", "reward 1",
+                               "terminal", "features", "next 1", "step 1", "observe", "reward 1", "terminal",
                                "next terminal"));
   EXPECT_THAT(seen, ElementsAre(2, 1));  // every state decided on, not the terminal one
   EXPECT_GE(times.task, 0);
@@ -98,7 +108,22 @@ TEST(EpisodeTest, TheEnvironmentCanEndAnEpisode) {
   Rng rng(1);
   const EpisodeResult r = run_episode(task, env, chooser, rng, 1);
   EXPECT_EQ(r.decisions, 1);
-  EXPECT_EQ(log.back(), "next terminal");
+  EXPECT_EQ(log.back(), "next cap");  // the step cap, not the task's terminal
+}
+
+TEST(EpisodeTest, FeaturesAtAnEndingOnlyForAChooserThatBootstrapsThere) {
+  for (const Ending wanted : {Ending::kTerminal, Ending::kStepCap}) {
+    std::vector<std::string> log;
+    Countdown env(log, wanted == Ending::kStepCap ? 1 : 100);
+    CountdownTask task(log);
+    OneChooser chooser(log, 3, wanted);  // three agents, three rewards
+    Rng rng(1);
+    run_episode(task, env, chooser, rng, 1);
+    const auto last = log.end() - 3;
+    EXPECT_THAT(std::vector<std::string>(last, log.end()),
+                ElementsAre("terminal", "features", wanted == Ending::kTerminal ? "next terminal" : "next cap"));
+    EXPECT_EQ(std::count(log.begin(), log.end(), "reward 3"), wanted == Ending::kStepCap ? 1 : 2);
+  }
 }
 
 // No Lua anywhere: a C++ task, the built-in Mountain Car, Sarsa(lambda) through run_episode.

@@ -46,7 +46,7 @@ std::vector<std::vector<double>> kick(KickEnvironment& env, const KickOraclePara
   for (int i = 0; i < 800 && !env.ended(); ++i) {
     given.push_back(command);
     env.step(command);
-    oracle.next(0, {}, env.ended(), command);
+    oracle.next(std::array<double, 1>{0}, {}, env.ended() ? Ending::kStepCap : Ending::kNone, command);
   }
   return given;
 }

@@ -244,7 +244,8 @@ class Generator {
         const double command[] = {1.0, -1.0};
         env.step(command);
         s->observe(env);
-        s->reward();
+        double reward[1];
+        s->reward(reward);
         if (s->terminal()) break;
         s->features(state);
       }

@@ -99,7 +99,8 @@ agents {
         const double command[] = {1.0, 0.0};
         env.step(command);
         s->observe(env);
-        s->reward();
+        double reward[1];
+        s->reward(reward);
         s->terminal();
         s->features(state);
       }

@@ -1,6 +1,7 @@
 #pragma once
 // The 3-D Mountain Car task of scripts/mountain_car_common.lua written in C++ (a Task without
 // Lua): the published start, the four state variables, -1 per step until the goal.
+#include <algorithm>
 #include <cmath>
 
 #include "fsrl/trainer/problem.h"
@@ -30,7 +31,10 @@ class MountainCarTask final : public Task {
     s[2] = obs_.get("y");
     s[3] = obs_.get("vy");
   }
-  double reward() override { return -1; }
+  double reward(std::span<double> per_agent) override {
+    std::fill(per_agent.begin(), per_agent.end(), -1.0);
+    return -1;
+  }
   bool terminal() override { return event_.get("goal") != 0; }
 
  private:

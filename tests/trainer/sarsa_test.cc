@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "test_util.h"
@@ -30,6 +31,9 @@ LearningProblem tiny(bool centralized = false, Traces traces = Traces::kReplacin
 }
 
 std::shared_ptr<const BasisPlugin> triangular() { return test::build_plugin("triangular"); }
+
+// The same reward for both agents of tiny().
+std::array<double, 2> both(double r) { return {r, r}; }
 
 TEST(LearnerTest, DecentralizedLayoutAndCommands) {
   Learner l(tiny(), triangular());
@@ -62,21 +66,21 @@ TEST(LearnerTest, OneUpdateByHand) {
   l.weights()[1 * 16 + 0] = 4.0f;  // Q_a(core 1, action 0) = 4
   l.evaluate(std::vector<double>{1.0}, n);
   l.begin_episode();
-  l.update(s, -1.0, &n);
+  l.update(s, both(-1.0), &n);
   // agent a: delta = -1 + 0.9 * 4 - 0 = 2.6; w(core 0, action 1) += 0.5 * 2.6 * 1
   EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 1.3f);
   // agent b: delta = -1 + 0.9 * 0 = -1; w(core 0, action 2 of b at offset 2) += -0.5
   EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 2 + 2], -0.5f);
   EXPECT_EQ(l.trace_size(), 2u);
   // A terminal update from n: traces decay by 0.45 (kept above the cut-off 0.1), n's added.
-  l.update(n, 1.0, nullptr);
+  l.update(n, both(1.0), nullptr);
   EXPECT_EQ(l.trace_size(), 4u);
   // agent a: Q(n, 0) = 4, delta = 1 - 4 = -3: w(core 1, 0) = 4 - 1.5; w(core 0, 1) -= 1.5 * 0.45
   EXPECT_FLOAT_EQ(l.weights()[1 * 16 + 0], 2.5f);
   EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 1.3f - 0.5f * 3.0f * 0.45f);
   // Two more decays (0.45^3 < 0.1) drop the first step's traces.
-  l.update(n, 0.0, nullptr);
-  l.update(n, 0.0, nullptr);
+  l.update(n, both(0.0), nullptr);
+  l.update(n, both(0.0), nullptr);
   EXPECT_EQ(l.trace_size(), 2u);
   l.begin_episode();
   EXPECT_EQ(l.trace_size(), 0u);
@@ -89,10 +93,10 @@ TEST(LearnerTest, ReplacingAndAccumulatingTraces) {
     l.evaluate(std::vector<double>{0.0}, s);
     s.actions = {0, 0};
     l.begin_episode();
-    l.update(s, 1.0, &s);  // trace 1
+    l.update(s, both(1.0), &s);  // trace 1
     const float w1 = l.weights()[0];
     l.evaluate(std::vector<double>{0.0}, s);  // the next state's Q with the new weights
-    l.update(s, 1.0, &s);  // trace 0.45 + 1 (accumulating) or max(0.45, 1) = 1 (replacing)
+    l.update(s, both(1.0), &s);  // trace 0.45 + 1 (accumulating) or max(0.45, 1) = 1 (replacing)
     const float delta = 1.0f + 0.9f * w1 - w1;
     const float e = accumulating ? 1.45f : 1.0f;
     EXPECT_NEAR(l.weights()[0], w1 + 0.5f * delta * e, 1e-6) << accumulating;
@@ -108,28 +112,28 @@ TEST(LearnerTest, TrueOnlineByHand) {
   s.actions = {0, 0};
   l.begin_episode();
   // Q = 0, Q' = 0, delta = 1; e = 0 + (1 - 0) x = 1; w += 0.5 (1 + 0 - 0) 1 - 0 = 0.5.
-  l.update(s, 1.0, &s);
+  l.update(s, both(1.0), &s);
   EXPECT_FLOAT_EQ(l.weights()[0], 0.5f);
   EXPECT_FLOAT_EQ(l.weights()[2], 0.5f);  // agent b, its action 0: the same reward and features
   l.evaluate(std::vector<double>{0.0}, s);
   // Q = 0.5, Q' = 0.5, Q_old = 0 (the last Q'); delta = 1 + 0.9 * 0.5 - 0.5 = 0.95;
   // e.x = 1: e = 0.45 * 1 + (1 - 0.5 * 0.45 * 1) * 1 = 1.225;
   // w = 0.5 + 0.5 (0.95 + 0.5 - 0) 1.225 - 0.5 (0.5 - 0) 1 = 1.138125.
-  l.update(s, 1.0, &s);
+  l.update(s, both(1.0), &s);
   EXPECT_FLOAT_EQ(l.weights()[0], 1.138125f);
   EXPECT_FLOAT_EQ(l.weights()[2], 1.138125f);
   l.evaluate(std::vector<double>{0.0}, s);
   // A terminal: Q = 1.138125, Q' = 0, Q_old = 0.5; delta = 1 - 1.138125 = -0.138125;
   // e = 0.45 * 1.225 + (1 - 0.225 * 1.225) = 1.275625;
   // w += 0.5 (-0.138125 + 1.138125 - 0.5) 1.275625 - 0.5 (1.138125 - 0.5).
-  l.update(s, 1.0, nullptr);
+  l.update(s, both(1.0), nullptr);
   const double expected = 1.138125 + 0.5 * 0.5 * 1.275625 - 0.5 * 0.638125;
   EXPECT_NEAR(l.weights()[0], expected, 1e-6);
   // A new episode starts with Q_old = 0 and no traces: the first update is plain Sarsa's.
   l.begin_episode();
   const float w = l.weights()[0];
   l.evaluate(std::vector<double>{0.0}, s);
-  l.update(s, 0.0, nullptr);  // delta = -w; e = 1; w += 0.5 (-w + w - 0) - 0.5 (w - 0)
+  l.update(s, both(0.0), nullptr);  // delta = -w; e = 1; w += 0.5 (-w + w - 0) - 0.5 (w - 0)
   EXPECT_NEAR(l.weights()[0], w - 0.5f * w, 1e-6);
 }
 
@@ -151,6 +155,118 @@ TEST(LearnerTest, EpsilonGreedy) {
   EXPECT_NEAR(explored / 2000.0, 1.0 / 3, 0.05);  // uniform over b's three actions
 }
 
+// One reward per agent: each agent's TD error uses its own.
+TEST(LearnerTest, PerAgentRewardsByHand) {
+  Learner l(tiny(), triangular());
+  auto s = l.make_step();
+  l.evaluate(std::vector<double>{0.0}, s);  // core 0 alone
+  s.actions = {1, 2};
+  l.begin_episode();
+  l.update(s, std::array<double, 2>{-1.0, 3.0}, nullptr);
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 0.5f * -1.0f);     // agent a: alpha * r_a * 1
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 2 + 2], 0.5f * 3.0f);  // agent b: alpha * r_b * 1
+  try {
+    l.update(s, std::array<double, 1>{1.0}, nullptr);
+    ADD_FAILURE() << "one reward for two agents was taken";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "the update got 1 rewards for 2 agents");
+  }
+}
+
+// Random greedy ties: one of the tied actions, each about as often, never another; a draw only
+// where actions tie; greedy() keeps the runtime's lowest-index rule.
+TEST(LearnerTest, RandomGreedyTies) {
+  LearningProblem p = tiny();
+  p.learning.random_greedy_ties = true;
+  Learner l(p, triangular());
+  auto s = l.make_step();
+  l.weights()[0 * 16 + 1] = 1.0f;      // agent a: action 1 alone is best
+  l.weights()[0 * 16 + 2 + 1] = 2.0f;  // agent b: actions 1 and 2 tie, 0 is worse
+  l.weights()[0 * 16 + 2 + 2] = 2.0f;
+  l.evaluate(std::vector<double>{0.0}, s);
+  Rng rng(5);
+  int picked[3] = {0, 0, 0};
+  for (int i = 0; i < 4000; ++i) {
+    l.choose(s, 0.0, rng);
+    EXPECT_EQ(s.actions[0], 1);
+    ++picked[s.actions[1]];
+  }
+  EXPECT_EQ(picked[0], 0);
+  EXPECT_NEAR(picked[1] / 4000.0, 0.5, 0.04);
+  EXPECT_EQ(picked[1] + picked[2], 4000);
+  l.greedy(s);
+  EXPECT_EQ(s.actions, (std::vector<std::int32_t>{1, 1}));
+  // Without a tie the option draws exactly what the default does (one coin per agent).
+  l.weights()[0 * 16 + 2 + 2] = 3.0f;
+  l.evaluate(std::vector<double>{0.0}, s);
+  Learner lowest(tiny(), triangular());
+  lowest.weights() = l.weights();
+  auto t = lowest.make_step();
+  lowest.evaluate(std::vector<double>{0.0}, t);
+  Rng a(9), b(9);
+  for (int i = 0; i < 50; ++i) {
+    l.choose(s, 0.3, a);
+    lowest.choose(t, 0.3, b);
+    ASSERT_EQ(s.actions, t.actions);
+  }
+  EXPECT_EQ(a.uniform(), b.uniform());
+}
+
+// Unnormalised trace features (the prototypes' UpdateSARSA.m): Q from the normalised features,
+// the traces and so the step from the kernel values before the division.
+TEST(LearnerTest, UnnormalisedTraceFeaturesByHand) {
+  LearningProblem p = tiny(false, Traces::kAccumulating);
+  p.basis = {"epanechnikov", 0.5, 3.0, true};
+  p.learning.trace_features = LearningParams::TraceFeatures::kUnnormalised;
+  const auto plugin = test::build_plugin("epanechnikov");
+  Learner l(p, plugin);
+  BasisSpec raw_basis = p.basis;
+  raw_basis.normalised = false;
+  FeatureMap raw_map(p.state, raw_basis, plugin);
+  SparseFeatures raw = raw_map.make_buffers();
+  const std::vector<double> x = {0.3};
+  ASSERT_EQ(raw_map.compute(x, raw), DecideStatus::kOk);
+  auto s = l.make_step();
+  l.evaluate(x, s);
+  ASSERT_EQ(s.features.count, raw.count);
+  double sum = 0, raw_sum = 0;
+  for (std::size_t j = 0; j < raw.count; ++j) {
+    ASSERT_EQ(s.features.index[j], raw.index[j]);
+    sum += s.features.value[j];
+    raw_sum += raw.value[j];
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-6);          // Q sees the normalised features
+  ASSERT_GT(std::abs(raw_sum - 1.0), 0.05);  // a kernel whose values do not sum to 1 here
+  s.actions = {0, 0};
+  l.begin_episode();
+  l.update(s, both(1.0), nullptr);  // Q = 0, delta = 1: w_f += alpha * 1 * raw_f
+  for (std::size_t j = 0; j < raw.count; ++j) {
+    EXPECT_FLOAT_EQ(l.weights()[raw.index[j] * 16 + 0], 0.5f * raw.value[j]) << j;
+  }
+  LearningParams& q = p.learning;
+  q.traces = Traces::kTrueOnline;
+  try {
+    Learner bad(p, plugin);
+    ADD_FAILURE() << "unnormalised dutch traces were accepted";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("do not go with true online traces"));
+  }
+}
+
+TEST(LearnerTest, ExplorationSchedules) {
+  LearningParams p;  // the paper's: exp(-15 episode / episodes) from 1
+  EXPECT_DOUBLE_EQ(exploration_rate(p, 0, 100), 1.0);
+  EXPECT_DOUBLE_EQ(exploration_rate(p, 10, 100), std::exp(-1.5));
+  p.epsilon = 0.5;
+  EXPECT_DOUBLE_EQ(exploration_rate(p, 10, 100), 0.5 * std::exp(-1.5));
+  p.exploration = LearningParams::Exploration::kGeometric;  // the prototypes': 0.06 x 0.99^episode
+  p.epsilon = 0.06;
+  p.epsilon_factor = 0.99;
+  EXPECT_DOUBLE_EQ(exploration_rate(p, 0, 300), 0.06);
+  EXPECT_DOUBLE_EQ(exploration_rate(p, 2, 300), 0.06 * 0.99 * 0.99);
+  EXPECT_NEAR(exploration_rate(p, 299, 300), 0.06 * std::pow(0.99, 299), 1e-15);
+}
+
 TEST(LearnerTest, DivergenceIsAnError) {
   Learner l(tiny(), triangular());
   auto s = l.make_step();
@@ -158,7 +274,7 @@ TEST(LearnerTest, DivergenceIsAnError) {
   l.begin_episode();
   l.weights()[0] = INFINITY;
   l.evaluate(std::vector<double>{0.0}, s);
-  EXPECT_THROW(l.update(s, 0.0, &s), fsrl::Error);
+  EXPECT_THROW(l.update(s, both(0.0), &s), fsrl::Error);
 }
 
 }  // namespace

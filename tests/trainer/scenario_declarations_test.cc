@@ -64,6 +64,45 @@ TEST_F(ScenarioTest, TracesAreNamed) {
               HasSubstr("traces must be \"replacing\", \"accumulating\" or \"true_online\""));
 }
 
+// The prototypes' settings (LearningParams): parsed, and every wrong combination refused.
+TEST_F(ScenarioTest, ThePrototypesLearningOptions) {
+  const auto learning = [&](const std::string& body) {
+    return Scenario::load(write(std::string(kValid) + "learning { " + body + " }\n"))->spec().learning;
+  };
+  const LearningParams defaults = Scenario::load(write(kValid))->spec().learning;
+  EXPECT_EQ(defaults.exploration, LearningParams::Exploration::kExponential);
+  EXPECT_EQ(defaults.epsilon, 1.0);
+  EXPECT_EQ(defaults.trace_features, LearningParams::TraceFeatures::kAsQ);
+  EXPECT_FALSE(defaults.bootstrap_at_terminal);
+  EXPECT_FALSE(defaults.bootstrap_at_cap);
+  EXPECT_FALSE(defaults.random_greedy_ties);
+  const LearningParams p = learning(
+      "epsilon = 0.06, epsilon_factor = 0.99, traces = \"accumulating\", trace_features = \"unnormalised\", "
+      "bootstrap_at_terminal = true, bootstrap_at_cap = true, greedy_ties = \"random\"");
+  EXPECT_EQ(p.exploration, LearningParams::Exploration::kGeometric);
+  EXPECT_EQ(p.epsilon, 0.06);
+  EXPECT_EQ(p.epsilon_factor, 0.99);
+  EXPECT_EQ(p.trace_features, LearningParams::TraceFeatures::kUnnormalised);
+  EXPECT_TRUE(p.bootstrap_at_terminal);
+  EXPECT_TRUE(p.bootstrap_at_cap);
+  EXPECT_TRUE(p.random_greedy_ties);
+  EXPECT_EQ(learning("epsilon = 0.5, decay = 5").exploration, LearningParams::Exploration::kExponential);
+  const auto error = [&](const std::string& body) {
+    return load_error(std::string(kValid) + "learning { " + body + " }\n");
+  };
+  EXPECT_THAT(error("decay = 5, epsilon_factor = 0.99"), HasSubstr("are two schedules: give one"));
+  EXPECT_THAT(error("epsilon_factor = 1.5"), HasSubstr("epsilon_factor must be in (0, 1]"));
+  EXPECT_THAT(error("epsilon_factor = 0"), HasSubstr("epsilon_factor must be in (0, 1]"));
+  EXPECT_THAT(error("epsilon = -0.1"), HasSubstr("epsilon must be in [0, 1]"));
+  EXPECT_THAT(error("epsilon = 0/0"), HasSubstr("'epsilon' must be finite"));
+  EXPECT_THAT(error("greedy_ties = \"first\""), HasSubstr("greedy_ties must be \"lowest\" or \"random\""));
+  EXPECT_THAT(error("trace_features = \"raw\""), HasSubstr("trace_features must be \"as_q\" or \"unnormalised\""));
+  EXPECT_THAT(error("traces = \"true_online\", trace_features = \"unnormalised\""),
+              HasSubstr("does not go with traces = \"true_online\""));
+  EXPECT_THAT(error("bootstrap_at_cap = 1"), HasSubstr("bootstrap_at_cap"));
+  EXPECT_THAT(error("epsilon_factor = \"0.99\""), HasSubstr("epsilon_factor"));
+}
+
 TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
   EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
   EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),

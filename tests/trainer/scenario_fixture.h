@@ -66,7 +66,8 @@ class ScenarioTest : public ::testing::Test {
       s->observe(env);
       std::vector<double> state(s->spec().state.size());
       s->features(state);
-      s->reward();
+      double reward[1];
+      s->reward(reward);
       s->terminal();
     } catch (const ScriptError& e) {
       return e.what();

@@ -22,6 +22,7 @@
 namespace fsrl::trainer {
 namespace {
 
+using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
 
@@ -83,7 +84,9 @@ TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
   EXPECT_NEAR(state[0], 1000, 1e-9);  // rho [mm]
   EXPECT_NEAR(state[1], 0, 1e-9);     // gamma
   EXPECT_NEAR(state[2], 0, 1e-9);     // phi
-  EXPECT_NEAR(s->reward(), -1000.0 / 800, 1e-12);
+  double reward[1];
+  EXPECT_NEAR(s->reward(reward), -1000.0 / 800, 1e-12);
+  EXPECT_EQ(reward[0], s->reward(reward));
   EXPECT_FALSE(s->terminal());
   // Rotated 30 degrees to the left: the ball is 30 degrees to the right.
   env.start_reset({{2.5, 0, M_PI + M_PI / 6}, 1.5, 0, 0, 0});
@@ -176,6 +179,57 @@ TEST_F(ScenarioTest, BadReturnValuesOfEveryKind) {
   EXPECT_THAT(reset("ball = { x = 1.5, y = 0 }, spin = 1"), HasSubstr("spin: unknown key"));
   EXPECT_THAT(reset("ball = 3"), HasSubstr("ball: expected a table, got number"));
   EXPECT_THAT(reset("ball = { x = 100, y = 0 }"), HasSubstr("reset returned a start the environment refuses"));
+}
+
+// reward may return one number per agent, keyed by the agents' names (decentralized only).
+TEST_F(ScenarioTest, RewardsPerAgent) {
+  const std::string per_agent = replaced("function reward(obs, event) return -1 end",
+                                         "function reward(obs, event) return { vx = -1, vy = 0.5, vtheta = 2 } end");
+  auto s = Scenario::load(write(per_agent));
+  KickEnvironment env(0);
+  s->bind(env);
+  Rng rng(1);
+  s->reset(rng, env);
+  s->observe(env);
+  double three[3], one[1];
+  EXPECT_DOUBLE_EQ(s->reward(three), 0.5);  // the return's share: the agents' mean
+  EXPECT_THAT(three, ElementsAre(-1, 0.5, 2));  // the environment's output order vx, vy, vtheta
+  EXPECT_DOUBLE_EQ(s->reward(one), 0.5);
+  EXPECT_EQ(one[0], 0.5);
+  double two[2];
+  EXPECT_THROW(s->reward(two), UsageError);
+  // One number fills every agent's.
+  auto shared = Scenario::load(write(kValid));
+  shared->bind(env);
+  shared->reset(rng, env);
+  shared->observe(env);
+  EXPECT_DOUBLE_EQ(shared->reward(three), -1);
+  EXPECT_THAT(three, ElementsAre(-1, -1, -1));
+  // Wrong tables, hostile ones included: named by function, agent and what came back.
+  const auto error = [&](const std::string& body) {
+    return call_error(replaced("function reward(obs, event) return -1 end", "function reward(obs, event) " + body + " end"));
+  };
+  EXPECT_THAT(error("return { vx = -1, vy = 0 }"),
+              HasSubstr("returned a table of 2 entries, expected one number per agent (vx, vy, vtheta)"));
+  EXPECT_THAT(error("return { vx = -1, vy = 0, vtheta = 1, extra = 1 }"),
+              HasSubstr("returned a table of more than 3 entries"));
+  EXPECT_THAT(error("local t = {} for i = 1, 100000 do t[i] = i end return t"),
+              HasSubstr("returned a table of more than 3 entries"));
+  EXPECT_THAT(error("return { vx = -1, vy = 0, vz = 1 }"), HasSubstr("returned a table without agent 'vtheta'"));
+  EXPECT_THAT(error("return { -1, 0, 1 }"), HasSubstr("returned a table without agent 'vx'"));
+  EXPECT_THAT(error("return { vx = -1, vy = 'x', vtheta = 1 }"),
+              HasSubstr("returned for agent 'vy' a string, expected a number"));
+  EXPECT_THAT(error("return { vx = -1, vy = 0/0, vtheta = 1 }"), HasSubstr("returned for agent 'vy' "));
+  EXPECT_THAT(error("return { vx = -1, vy = 1e300, vtheta = 1 }"), HasSubstr("magnitude at most 1e9"));
+  // A metatable cannot supply agents: the table is read rawly, its __index never runs.
+  EXPECT_THAT(error("return setmetatable({ a = 1, b = 2, c = 3 }, { __index = function() return 0 end })"),
+              HasSubstr("returned a table without agent 'vx'"));
+  // A centralized scenario has one agent: a table is refused.
+  const std::string centralized = replaced("agents {", "agents {\n  decomposition = \"centralized\",");
+  const std::string shared_reward = "function reward(obs, event) return -1 end";
+  std::string text = centralized;
+  text.replace(text.find(shared_reward), shared_reward.size(), "function reward(obs, event) return { joint = 1 } end");
+  EXPECT_THAT(call_error(text), HasSubstr("returned a table, but a centralized scenario has one agent"));
 }
 
 TEST_F(ScenarioTest, CentralizedJointActions) {

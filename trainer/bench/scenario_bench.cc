@@ -22,11 +22,11 @@ void lua_decision(benchmark::State& st, const char* script) {
   const std::vector<double> walk = {0.08, 0.0, 0.1};
   for (int i = 0; i < 6; ++i) env.step(walk);  // mid-approach, a real observation
   std::vector<double> state(scenario->spec().state.size());
-  double sink = 0;
+  double sink = 0, reward[1];
   for (auto _ : st) {
     scenario->observe(env);
     scenario->features(state);
-    sink += scenario->reward();
+    sink += scenario->reward(reward);
     sink += scenario->terminal() ? 1 : 0;
   }
   benchmark::DoNotOptimize(sink);

@@ -14,15 +14,22 @@ void SarsaChooser::begin(std::span<const double> state, std::span<double> comman
   learner_.command(cur_, command);
 }
 
-void SarsaChooser::next(double reward, std::span<const double> state, bool terminal,
+bool SarsaChooser::wants_state(Ending ending) const {
+  const LearningParams& p = learner_.params();
+  return (ending == Ending::kTerminal && p.bootstrap_at_terminal) ||
+         (ending == Ending::kStepCap && p.bootstrap_at_cap);
+}
+
+void SarsaChooser::next(std::span<const double> rewards, std::span<const double> state, Ending ending,
                         std::span<double> command) {
-  if (terminal) {
-    learner_.update(cur_, reward, nullptr);
+  if (ending != Ending::kNone && !wants_state(ending)) {
+    learner_.update(cur_, rewards, nullptr);
     return;
   }
   learner_.evaluate(state, next_);
   learner_.choose(next_, epsilon_, explore_);
-  learner_.update(cur_, reward, &next_);
+  learner_.update(cur_, rewards, &next_);
+  if (ending != Ending::kNone) return;
   std::swap(cur_, next_);
   learner_.command(cur_, command);
 }
@@ -64,8 +71,9 @@ void PolicyChooser::begin(std::span<const double> state, std::span<double> comma
   decide_into(state, command);
 }
 
-void PolicyChooser::next(double, std::span<const double> state, bool terminal, std::span<double> command) {
-  if (!terminal) decide_into(state, command);
+void PolicyChooser::next(std::span<const double>, std::span<const double> state, Ending ending,
+                         std::span<double> command) {
+  if (ending == Ending::kNone) decide_into(state, command);
 }
 
 void RandomChooser::begin(std::span<const double>, std::span<double> command) {
@@ -75,8 +83,9 @@ void RandomChooser::begin(std::span<const double>, std::span<double> command) {
   }
 }
 
-void RandomChooser::next(double, std::span<const double> state, bool terminal, std::span<double> command) {
-  if (!terminal) begin(state, command);
+void RandomChooser::next(std::span<const double>, std::span<const double> state, Ending ending,
+                         std::span<double> command) {
+  if (ending == Ending::kNone) begin(state, command);
 }
 
 }  // namespace fsrl::trainer

@@ -23,7 +23,7 @@ void timed(double* acc, F&& f) {
 EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& start_rng,
                           std::size_t num_dims, const EpisodeHooks& hooks) {
   EpisodeTimes* t = hooks.times;
-  std::vector<double> state(num_dims), command(env.outputs().size());
+  std::vector<double> state(num_dims), command(env.outputs().size()), rewards(chooser.num_rewards());
   timed(t ? &t->task : nullptr, [&] {
     task.reset(start_rng, env);
     task.observe(env);
@@ -36,16 +36,16 @@ EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& s
     ++result.decisions;
     timed(t ? &t->environment : nullptr, [&] { env.step(command); });
     double r = 0;
-    bool done = false;
+    Ending ending = Ending::kNone;
     timed(t ? &t->task : nullptr, [&] {
       task.observe(env);
-      r = task.reward();
-      done = task.terminal() || env.ended();
-      if (!done) task.features(state);
+      r = task.reward(rewards);
+      ending = task.terminal() ? Ending::kTerminal : env.ended() ? Ending::kStepCap : Ending::kNone;
+      if (ending == Ending::kNone || chooser.wants_state(ending)) task.features(state);
     });
     result.ret += r;
-    timed(t ? &t->chooser : nullptr, [&] { chooser.next(r, state, done, command); });
-    if (done) return result;
+    timed(t ? &t->chooser : nullptr, [&] { chooser.next(rewards, state, ending, command); });
+    if (ending != Ending::kNone) return result;
     if (hooks.on_state) hooks.on_state(state);
   }
 }

@@ -43,8 +43,9 @@ void KickOracle::begin(std::span<const double>, std::span<double> command) {
   decide(command);
 }
 
-void KickOracle::next(double, std::span<const double>, bool terminal, std::span<double> command) {
-  if (!terminal) decide(command);
+void KickOracle::next(std::span<const double>, std::span<const double>, Ending ending,
+                      std::span<double> command) {
+  if (ending == Ending::kNone) decide(command);
 }
 
 void KickOracle::decide(std::span<double> command) {

@@ -7,9 +7,28 @@
 
 namespace fsrl::trainer {
 
+double exploration_rate(const LearningParams& p, std::int64_t episode, std::int64_t episodes) {
+  const auto e = static_cast<double>(episode);
+  if (p.exploration == LearningParams::Exploration::kGeometric) {
+    return p.epsilon * std::pow(p.epsilon_factor, e);
+  }
+  return p.epsilon * std::exp(-p.decay * e / static_cast<double>(episodes));
+}
+
 Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin> plugin)
-    : basis_(spec.basis), state_(spec.state), map_(spec.state, spec.basis, std::move(plugin)),
+    : basis_(spec.basis), state_(spec.state), map_(spec.state, spec.basis, plugin),
       outputs_(spec.actions.size()), params_(spec.learning) {
+  if (params_.trace_features == LearningParams::TraceFeatures::kUnnormalised) {
+    if (params_.traces == LearningParams::Traces::kTrueOnline) {
+      throw Error("unnormalised trace features do not go with true online traces (their dutch "
+                  "traces assume the features Q sees)");
+    }
+    if (basis_.normalised) {
+      BasisSpec raw = basis_;
+      raw.normalised = false;
+      unnormalised_map_ = std::make_unique<FeatureMap>(spec.state, raw, std::move(plugin));
+    }
+  }
   if (spec.centralized) {
     Agent a;
     a.layout.name = "joint";
@@ -68,6 +87,7 @@ Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin>
 Learner::Step Learner::make_step() const {
   Step s;
   s.features = map_.make_buffers();
+  if (unnormalised_map_) s.unnormalised = unnormalised_map_->make_buffers();
   s.q.assign(row_stride_, 0.0f);
   s.actions.assign(agents_.size(), 0);
   return s;
@@ -79,16 +99,39 @@ void Learner::evaluate(std::span<const double> state, Step& step) const {
     throw Error(std::string("the runtime refuses the state: ") + to_string(status));
   }
   accumulate_q(step.features, weights_.data(), row_stride_, step.q.data());
+  // The same windows in the same order: only the values differ.
+  if (unnormalised_map_) unnormalised_map_->compute(state, step.unnormalised);
 }
 
 void Learner::choose(Step& step, double epsilon, Rng& rng) const {
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     const Agent& a = agents_[k];
+    const float* q = step.q.data() + a.offset;
     if (rng.uniform() < epsilon) {
       step.actions[k] = static_cast<std::int32_t>(rng.below(a.count));
-    } else {
-      step.actions[k] = static_cast<std::int32_t>(greedy_action(step.q.data() + a.offset, a.count));
+      continue;
     }
+    std::size_t best = greedy_action(q, a.count);
+    if (params_.random_greedy_ties) {
+      std::size_t ties = 0;
+      for (std::size_t i = best; i < a.count; ++i) ties += q[i] == q[best] ? 1 : 0;
+      if (ties > 1) {
+        for (std::size_t pick = rng.below(ties), i = best;; ++i) {
+          if (q[i] == q[best] && pick-- == 0) {
+            best = i;
+            break;
+          }
+        }
+      }
+    }
+    step.actions[k] = static_cast<std::int32_t>(best);
+  }
+}
+
+void Learner::greedy(Step& step) const {
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    const Agent& a = agents_[k];
+    step.actions[k] = static_cast<std::int32_t>(greedy_action(step.q.data() + a.offset, a.count));
   }
 }
 
@@ -111,8 +154,14 @@ void Learner::begin_episode() {
   }
 }
 
-void Learner::update(const Step& s, double reward, const Step* next) {
+void Learner::update(const Step& s, std::span<const double> rewards, const Step* next) {
+  if (rewards.size() != agents_.size()) {
+    throw Error("the update got " + std::to_string(rewards.size()) + " rewards for " +
+                std::to_string(agents_.size()) + " agents");
+  }
   accumulate_q(s.features, weights_.data(), row_stride_, q_scratch_.data());  // current weights
+  // What the traces add: the features as Q sees them, or before normalising.
+  const float* trace_phi = unnormalised_map_ ? s.unnormalised.value.data() : s.features.value.data();
   const auto decay = static_cast<float>(params_.gamma * params_.lambda);
   const auto cutoff = static_cast<float>(params_.trace_cutoff);
   const bool true_online = params_.traces == LearningParams::Traces::kTrueOnline;
@@ -122,7 +171,7 @@ void Learner::update(const Step& s, double reward, const Step* next) {
     const double q = static_cast<double>(q_scratch_[a.offset + action]);
     const double q_next =
         next ? static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]) : 0.0;
-    double delta = reward - q;
+    double delta = rewards[k] - q;
     if (next) delta += params_.gamma * q_next;
     if (!std::isfinite(delta)) {
       throw Error("learning diverged: the TD error of agent '" + a.layout.name +
@@ -153,7 +202,7 @@ void Learner::update(const Step& s, double reward, const Step* next) {
     }
     // The active features of (s, a).
     for (std::size_t j = 0; j < s.features.count; ++j) {
-      const float phi = s.features.value[j];
+      const float phi = trace_phi[j];
       if (phi <= 0.0f) continue;
       const auto key = static_cast<std::uint32_t>(s.features.index[j] * a.count + action);
       std::int32_t& slot = a.slot[key];

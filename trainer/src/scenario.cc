@@ -2,6 +2,7 @@
 
 #include <lua.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -302,23 +303,79 @@ void Scenario::features(std::span<double> state) {
   lua_settop(L, top);
 }
 
-double Scenario::reward() {
+double Scenario::reward(std::span<double> per_agent) {
+  const std::size_t agents = spec_.centralized ? 1 : spec_.actions.size();
+  if (per_agent.size() != 1 && per_agent.size() != agents) {
+    throw UsageError("Scenario::reward: room for " + std::to_string(per_agent.size()) +
+                     " rewards; the scenario has " + std::to_string(agents) + " agents");
+  }
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
   lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
   lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
   call_function(reward_, "reward", 2);
-  const bool number = lua_type(L, -1) == LUA_TNUMBER;
-  const double r = lua_tonumber(L, -1);
-  const std::string got = luaL_typename(L, -1);
-  lua_settop(L, top);
-  if (!number) throw ScriptError(where(reward_, "reward") + " returned a " + got + ", expected a number");
-  if (!std::isfinite(r) || std::abs(r) > 1e9) {
-    throw ScriptError(where(reward_, "reward") + " returned " + std::to_string(r) +
-                      ", expected a finite number of magnitude at most 1e9");
+  const std::string here = where(reward_, "reward");
+  auto checked = [&](const std::string& what) {
+    const double r = lua_tonumber(L, -1);
+    if (lua_type(L, -1) != LUA_TNUMBER) {
+      const std::string got = luaL_typename(L, -1);
+      lua_settop(L, top);
+      throw ScriptError(here + " returned " + what + "a " + got + ", expected a number");
+    }
+    if (!std::isfinite(r) || std::abs(r) > 1e9) {
+      lua_settop(L, top);
+      throw ScriptError(here + " returned " + what + std::to_string(r) +
+                        ", expected a finite number of magnitude at most 1e9");
+    }
+    return r;
+  };
+  if (lua_type(L, -1) != LUA_TTABLE) {  // one reward for all agents
+    const double r = checked("");
+    lua_settop(L, top);
+    std::fill(per_agent.begin(), per_agent.end(), r);
+    return r;
   }
-  return r;
+  // One reward per agent, keyed by the agents' names: exactly those keys (read rawly).
+  if (spec_.centralized) {
+    lua_settop(L, top);
+    throw ScriptError(here + " returned a table, but a centralized scenario has one agent: "
+                      "return a number");
+  }
+  std::size_t entries = 0;
+  lua_pushnil(L);
+  while (lua_next(L, -2) != 0 && ++entries <= agents) lua_pop(L, 1);
+  if (entries != agents) {
+    lua_settop(L, top);
+    const std::string count = entries > agents ? "more than " + std::to_string(agents)
+                                               : std::to_string(entries);
+    throw ScriptError(here + " returned a table of " + count +
+                      " entries, expected one number per agent (" + agent_names() + ")");
+  }
+  double sum = 0;
+  for (std::size_t k = 0; k < agents; ++k) {
+    const std::string& name = spec_.actions[k].name;
+    lua_pushlstring(L, name.data(), name.size());
+    if (lua_rawget(L, -2) == LUA_TNIL) {
+      lua_settop(L, top);
+      throw ScriptError(here + " returned a table without agent '" + name +
+                        "', expected one number per agent (" + agent_names() + ")");
+    }
+    const double r = checked("for agent '" + name + "' ");
+    lua_pop(L, 1);
+    if (per_agent.size() == agents) per_agent[k] = r;
+    sum += r;
+  }
+  lua_settop(L, top);
+  const double mean = sum / static_cast<double>(agents);
+  if (per_agent.size() != agents) per_agent[0] = mean;
+  return mean;
+}
+
+std::string Scenario::agent_names() const {
+  std::string names;
+  for (const auto& a : spec_.actions) names += (names.empty() ? "" : ", ") + a.name;
+  return names;
 }
 
 bool Scenario::terminal() {

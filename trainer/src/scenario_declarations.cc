@@ -236,13 +236,40 @@ int decl_learning(lua_State* L) {
   return declaration(L, [L](int line) {
     auto& d = decl_of(L);
     DeclTable t(L, "learning",
-                {"alpha", "gamma", "lambda", "decay", "traces", "trace_cutoff", "episodes"});
+                {"alpha", "gamma", "lambda", "epsilon", "decay", "epsilon_factor", "traces",
+                 "trace_features", "trace_cutoff", "bootstrap_at_terminal", "bootstrap_at_cap",
+                 "greedy_ties", "episodes"});
     d.once("learning", line);
     LearningParams& p = d.spec->learning;
     p.alpha = t.number("alpha", p.alpha);
     p.gamma = t.number("gamma", p.gamma);
     p.lambda = t.number("lambda", p.lambda);
+    p.epsilon = t.number("epsilon", p.epsilon);
+    if (t.has("epsilon_factor")) {
+      if (t.has("decay")) {
+        throw ScriptError("learning: decay (epsilon * exp(-decay * episode / episodes)) and "
+                          "epsilon_factor (epsilon * epsilon_factor^episode) are two schedules: "
+                          "give one");
+      }
+      p.exploration = LearningParams::Exploration::kGeometric;
+      p.epsilon_factor = t.number("epsilon_factor");
+    }
     p.decay = t.number("decay", p.decay);
+    p.bootstrap_at_terminal = t.boolean("bootstrap_at_terminal", p.bootstrap_at_terminal);
+    p.bootstrap_at_cap = t.boolean("bootstrap_at_cap", p.bootstrap_at_cap);
+    const std::string ties = t.string("greedy_ties", "lowest");
+    if (ties != "lowest" && ties != "random") {
+      throw ScriptError("learning: greedy_ties must be \"lowest\" or \"random\"");
+    }
+    p.random_greedy_ties = ties == "random";
+    const std::string trace_features = t.string("trace_features", "as_q");
+    if (trace_features == "as_q") {
+      p.trace_features = LearningParams::TraceFeatures::kAsQ;
+    } else if (trace_features == "unnormalised") {
+      p.trace_features = LearningParams::TraceFeatures::kUnnormalised;
+    } else {
+      throw ScriptError("learning: trace_features must be \"as_q\" or \"unnormalised\"");
+    }
     p.trace_cutoff = t.number("trace_cutoff", p.trace_cutoff);
     if (t.has("episodes")) p.episodes = t.integer("episodes", 1);
     const std::string traces = t.string("traces", "replacing");
@@ -255,6 +282,11 @@ int decl_learning(lua_State* L) {
     } else {
       throw ScriptError("learning: traces must be \"replacing\", \"accumulating\" or \"true_online\"");
     }
+    if (p.traces == LearningParams::Traces::kTrueOnline &&
+        p.trace_features == LearningParams::TraceFeatures::kUnnormalised) {
+      throw ScriptError("learning: trace_features = \"unnormalised\" does not go with "
+                        "traces = \"true_online\" (dutch traces assume the features Q sees)");
+    }
     auto in01 = [](double v, const char* name, bool closed) {
       if (!(v > 0 && (closed ? v <= 1 : v < 1))) {
         throw ScriptError(std::string("learning: ") + name + " must be in (0, 1" +
@@ -266,6 +298,10 @@ int decl_learning(lua_State* L) {
     in01(p.lambda, "lambda", true);
     in01(p.trace_cutoff, "trace_cutoff", false);
     if (!(p.decay >= 0)) throw ScriptError("learning: decay must be >= 0");
+    if (!(p.epsilon >= 0 && p.epsilon <= 1)) throw ScriptError("learning: epsilon must be in [0, 1]");
+    if (p.exploration == LearningParams::Exploration::kGeometric) {
+      in01(p.epsilon_factor, "epsilon_factor", true);
+    }
     return 0;
   });
 }

@@ -151,8 +151,7 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
       result.seconds_total = seconds_since(t_start);
       return result;
     }
-    const double epsilon =
-        std::exp(-spec.learning.decay * static_cast<double>(ep) / static_cast<double>(episodes));
+    const double epsilon = exploration_rate(spec.learning, ep, episodes);
     chooser.set_epsilon(epsilon);
     const EpisodeResult episode = run_episode(*scenario, *env, chooser, start_rng, spec.state.size(), hooks);
     env->metrics(metrics);
@@ -172,7 +171,7 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
   Learner::Step probe = learner.make_step();
   for (const auto& s : recent) {
     learner.evaluate(s, probe);
-    learner.choose(probe, 0.0, explore_rng);  // epsilon 0: greedy, draws nothing
+    learner.greedy(probe);  // the runtime's rule, what the model decides
     model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
     // The agents' Q-values lie one after the other from the start of the fused row.
     model.golden.q_values.insert(model.golden.q_values.end(), probe.q.begin(),

@@ -17,15 +17,20 @@
 namespace fsrl::trainer {
 
 /// Learns while it decides: epsilon-greedy choices from `explore`, one Sarsa(lambda) update per
-/// step (sarsa.h).
+/// step (sarsa.h), one reward per agent. At an ending it bootstraps from the state reached
+/// (choosing its next actions, which draws from `explore`) where the learner's parameters say
+/// so (LearningParams::bootstrap_at_terminal, bootstrap_at_cap).
 class SarsaChooser final : public Chooser {
  public:
   SarsaChooser(Learner& learner, Rng& explore)
       : learner_(learner), explore_(explore), cur_(learner.make_step()), next_(learner.make_step()) {}
   /// The exploration rate of the episodes from now on.
   void set_epsilon(double epsilon) { epsilon_ = epsilon; }
+  std::size_t num_rewards() const override { return learner_.num_agents(); }
+  bool wants_state(Ending ending) const override;
   void begin(std::span<const double> state, std::span<double> command) override;
-  void next(double reward, std::span<const double> state, bool terminal, std::span<double> command) override;
+  void next(std::span<const double> rewards, std::span<const double> state, Ending ending,
+            std::span<double> command) override;
 
  private:
   Learner& learner_;
@@ -42,7 +47,8 @@ class PolicyChooser final : public Chooser {
   /// unit. @throws Error if an output or unit is unknown to `env`, or a command is not set.
   PolicyChooser(std::shared_ptr<const Policy> policy, const Environment& env);
   void begin(std::span<const double> state, std::span<double> command) override;
-  void next(double reward, std::span<const double> state, bool terminal, std::span<double> command) override;
+  void next(std::span<const double> rewards, std::span<const double> state, Ending ending,
+            std::span<double> command) override;
   /// Nanoseconds per decision, in order.
   const std::vector<double>& latencies_ns() const { return latency_; }
 
@@ -64,7 +70,8 @@ class RandomChooser final : public Chooser {
   /// `actions` in the environment's output order, their to_si factors set.
   RandomChooser(std::vector<ActionDim> actions, Rng& rng) : actions_(std::move(actions)), rng_(rng) {}
   void begin(std::span<const double> state, std::span<double> command) override;
-  void next(double reward, std::span<const double> state, bool terminal, std::span<double> command) override;
+  void next(std::span<const double> rewards, std::span<const double> state, Ending ending,
+            std::span<double> command) override;
 
  private:
   std::vector<ActionDim> actions_;

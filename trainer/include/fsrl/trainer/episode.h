@@ -6,9 +6,10 @@
 /// decide) or a RandomChooser. Per episode:
 ///
 ///     task.reset, task.observe, task.features -> state;  chooser.begin(state) -> command
-///     repeat: env.step(command); task.observe; r = task.reward;
-///             done = task.terminal or env.ended; unless done, task.features -> state;
-///             chooser.next(r, state, done) -> command;  until done
+///     repeat: env.step(command); task.observe; r = task.reward (one per agent);
+///             ending = task.terminal ? terminal : env.ended ? step cap : none;
+///             if no ending, or chooser.wants_state(ending): task.features -> state;
+///             chooser.next(r, state, ending) -> command;  until an ending
 ///
 /// Thread safety: one call per task, environment and chooser at a time. Not real-time.
 
@@ -22,16 +23,24 @@
 
 namespace fsrl::trainer {
 
+/// How a step ended its episode, if it did: the task's terminal (a goal, a fall), or the
+/// environment's step cap (a time limit: the state itself is not terminal).
+enum class Ending { kNone, kTerminal, kStepCap };
+
 /// Who decides.
 class Chooser {
  public:
   virtual ~Chooser() = default;
+  /// Rewards per step: one per learning agent (1 for a chooser that does not learn).
+  virtual std::size_t num_rewards() const { return 1; }
+  /// Whether next() needs the state reached at this ending (to bootstrap from it).
+  virtual bool wants_state(Ending) const { return false; }
   /// The first decision of an episode, for `state`: writes `command` (SI units, in the
   /// environment's output order).
   virtual void begin(std::span<const double> state, std::span<double> command) = 0;
-  /// After a step that gave `reward`: `state` is the state reached; at a terminal (`terminal`)
-  /// it is stale and no command is written.
-  virtual void next(double reward, std::span<const double> state, bool terminal,
+  /// After a step that gave `rewards` (num_rewards() values): `state` is the state reached
+  /// (stale at an ending unless wants_state(ending)); at an ending no command is written.
+  virtual void next(std::span<const double> rewards, std::span<const double> state, Ending ending,
                     std::span<double> command) = 0;
 };
 
@@ -49,7 +58,7 @@ struct EpisodeHooks {
 };
 
 struct EpisodeResult {
-  double ret = 0;  ///< the sum of the rewards
+  double ret = 0;  ///< the sum of the rewards (of their mean over agents, Task::reward)
   std::int64_t decisions = 0;
 };
 

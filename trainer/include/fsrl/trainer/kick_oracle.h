@@ -35,7 +35,7 @@ class KickOracle final : public Chooser {
   KickOracle(const KickEnvironment& env, const KickOracleParams& params,
              std::vector<CommandRange> ranges);
   void begin(std::span<const double> state, std::span<double> command) override;
-  void next(double reward, std::span<const double> state, bool terminal,
+  void next(std::span<const double> rewards, std::span<const double> state, Ending ending,
             std::span<double> command) override;
 
  private:

@@ -28,17 +28,38 @@ struct ActionDim {
   double to_si = 1;  ///< factor from `unit` to the environment's SI unit (set by bind())
 };
 
-/// Sarsa(lambda) parameters; the defaults are the paper's Table 2.
+/// Sarsa(lambda) parameters; the defaults are the paper's Table 2. The options after `traces`
+/// express the authors' MATLAB prototypes (repository dleottau/Thesis-DRL, 3D-MountainCar/);
+/// their defaults keep this trainer's own choices.
 struct LearningParams {
   double alpha = 0.1;
   double gamma = 0.99;
   double lambda = 0.9;
-  double decay = 15;            ///< epsilon = exp(-decay * episode / episodes)
+  /// Exploration per episode (exploration_rate): the paper's epsilon * exp(-decay * episode /
+  /// episodes), or the prototypes' geometric epsilon * epsilon_factor^episode.
+  enum class Exploration { kExponential, kGeometric };
+  Exploration exploration = Exploration::kExponential;
+  double epsilon = 1;           ///< at episode 0
+  double decay = 15;            ///< kExponential
+  double epsilon_factor = 0.99; ///< kGeometric: the factor per episode
   /// Eligibility traces (sarsa.h): replacing (the default), accumulating, or the dutch traces of
   /// true online Sarsa(lambda) (van Seijen et al., JMLR 17(145), 2016).
   enum class Traces { kReplacing, kAccumulating, kTrueOnline };
   Traces traces = Traces::kReplacing;
+  /// What a trace adds for an active feature: its value as Q sees it (normalised by the sum of
+  /// the features when the basis is), or the kernel product before that division (the
+  /// prototypes' UpdateSARSA.m). Not with true online traces.
+  enum class TraceFeatures { kAsQ, kUnnormalised };
+  TraceFeatures trace_features = TraceFeatures::kAsQ;
   double trace_cutoff = 1e-3;   ///< traces below this are dropped (kept sparse)
+  /// The TD target at an episode's end: at a terminal state (the task's terminal) and at the
+  /// environment's step cap, r alone, or r + gamma Q(s', a') as at any other step (the
+  /// prototypes bootstrap at both).
+  bool bootstrap_at_terminal = false;
+  bool bootstrap_at_cap = false;
+  /// Greedy ties while learning: the lowest action index (the runtime's rule, greedy_action),
+  /// or one of the tied actions uniformly at random (the prototypes' GetBestAction.m).
+  bool random_greedy_ties = false;
   std::int64_t episodes = 1500;
 };
 

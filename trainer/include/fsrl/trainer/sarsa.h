@@ -10,8 +10,10 @@
 ///
 /// Traces are sparse: per agent, a list of the (feature, action) pairs active recently, decayed
 /// by gamma * lambda each step and dropped below the cut-off; replacing (max(e, phi)) by default,
-/// accumulating (e + phi) as an option. Per step:
-///   delta_k = r + gamma Q_k(s', a'_k) - Q_k(s, a_k)   (no bootstrap at a terminal)
+/// accumulating (e + phi) as an option; phi is the feature as Q sees it, or, as an option, the
+/// kernel product before the basis's normalisation (LearningParams::trace_features). Agent k
+/// learns from its own reward r_k (all equal unless the task rewards agents apart). Per step:
+///   delta_k = r_k + gamma Q_k(s', a'_k) - Q_k(s, a_k)   (no bootstrap at an ending, by default)
 ///   e_k <- gamma lambda e_k; e_k(f, a_k) <- max(e_k, phi_f) or e_k + phi_f for active f
 ///   w_k <- w_k + alpha delta_k e_k
 /// with Q_k(s, a_k) recomputed with the current weights. True online Sarsa(lambda) (van Seijen
@@ -36,15 +38,20 @@
 
 namespace fsrl::trainer {
 
+/// The exploration rate of episode `episode` (0-based) of `episodes` (LearningParams).
+double exploration_rate(const LearningParams& p, std::int64_t episode, std::int64_t episodes);
+
 class Learner {
  public:
   /// The agents of `problem` on `plugin` (the actions' to_si factors set, as Scenario::bind
   /// does). @throws Error if the basis does not fit the plugin.
+  /// @throws Error also for unnormalised trace features with true online traces.
   Learner(const LearningProblem& problem, std::shared_ptr<const BasisPlugin> plugin);
 
   /// One decision: the state's features, every agent's Q-values, the chosen actions.
   struct Step {
     SparseFeatures features;
+    SparseFeatures unnormalised;        ///< the same features before normalising (trace option)
     std::vector<float> q;               ///< row_stride() values, agent after agent
     std::vector<std::int32_t> actions;  ///< one per agent
   };
@@ -53,17 +60,23 @@ class Learner {
   /// Features and Q-values of `state`. @throws fsrl::Error if the runtime refuses it.
   void evaluate(std::span<const double> state, Step& step) const;
   /// Epsilon-greedy per agent: each explores on its own coin; greedy ties go to the lowest index
-  /// (greedy_action, the runtime's rule).
+  /// (greedy_action, the runtime's rule), or, with LearningParams::random_greedy_ties, to one of
+  /// the tied actions drawn from `rng` (a draw only where two or more tie).
   void choose(Step& step, double epsilon, Rng& rng) const;
+  /// Greedy per agent by the runtime's rule, whatever the learning options: what a model
+  /// written from these weights decides.
+  void greedy(Step& step) const;
   /// The command of the step's actions in SI units, one value per output.
   void command(const Step& step, std::span<double> out) const;
 
   /// Clears the traces.
   void begin_episode();
-  /// The update for the transition from `s` (its features and actions) with reward `r` to
-  /// `next` (nullptr: `s` led to a terminal state).
-  void update(const Step& s, double reward, const Step* next);
+  /// The update for the transition from `s` (its features and actions) with one reward per
+  /// agent to `next` (nullptr: no bootstrap, as at a terminal state).
+  /// @throws Error if `rewards` has not one value per agent, or learning diverged.
+  void update(const Step& s, std::span<const double> rewards, const Step* next);
 
+  const LearningParams& params() const { return params_; }
   std::size_t num_agents() const { return agents_.size(); }
   std::size_t num_outputs() const { return outputs_; }
   std::size_t row_stride() const { return row_stride_; }
@@ -95,6 +108,7 @@ class Learner {
   BasisSpec basis_;
   std::vector<StateDim> state_;
   FeatureMap map_;
+  std::unique_ptr<FeatureMap> unnormalised_map_;  // set for unnormalised trace features
   std::vector<Agent> agents_;
   std::size_t outputs_ = 0;
   std::size_t row_stride_ = 0;

@@ -51,8 +51,12 @@ class Scenario final : public Task {
   void observe(const Environment& env) override;
   /// features(obs): one value per state dimension, finite, discrete ones integers in range.
   void features(std::span<double> state) override;
-  /// reward(obs, event): a finite number.
-  double reward() override;
+  /// reward(obs, event): a finite number for every agent, or (decentralized) a table of one
+  /// finite number per agent keyed by the agents' names (docs/scenario-api.md). `per_agent`
+  /// has one entry (it gets the agents' mean) or one per agent, in the learner's agent order
+  /// (the environment's outputs, as bind() orders them).
+  /// @throws ScriptError naming the function, the agent and what it returned.
+  double reward(std::span<double> per_agent) override;
   /// terminal(obs, event): a boolean.
   bool terminal() override;
 
@@ -64,6 +68,7 @@ class Scenario final : public Task {
   Scenario() = default;
   void call_function(int ref, const char* name, int nargs);
   std::string where(int ref, const char* name) const;
+  std::string agent_names() const;
   ScenarioSpec spec_;
   std::unique_ptr<Sandbox> sandbox_;
   std::unique_ptr<Declarations> decl_;

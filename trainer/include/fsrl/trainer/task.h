@@ -4,7 +4,8 @@
 /// reads the environment's observations and says what the agents see (the state features),
 /// what they get (the reward) and when an episode ends. The Lua scenario is one (scenario.h);
 /// a C++ class is another. Call order per episode (run_episode, episode.h): reset, observe,
-/// features; then per step observe, reward, terminal, and features unless it ended.
+/// features; then per step observe, reward, terminal, and features unless it ended (or it
+/// ended and the chooser bootstraps from the last state, Chooser::wants_state).
 /// Thread safety: one Task per thread. Not real-time.
 
 #include <span>
@@ -23,8 +24,10 @@ class Task {
   virtual void observe(const Environment& env) = 0;
   /// One value per state dimension, finite, discrete ones integers in range.
   virtual void features(std::span<double> state) = 0;
-  /// A finite number.
-  virtual double reward() = 0;
+  /// The reward of the step: one finite value per learning agent in `per_agent` (the same
+  /// value in each when all agents share the reward, as in the paper), and returns its share of
+  /// the episode's return (that value; the agents' mean when they differ).
+  virtual double reward(std::span<double> per_agent) = 0;
   virtual bool terminal() = 0;
 };
 
