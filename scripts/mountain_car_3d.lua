@@ -1,9 +1,10 @@
--- 3-D Mountain Car, decentralized: one agent per axis (push -1, 0, +1), full observability.
+-- 3-D Mountain Car, decentralized: one agent per axis (push -1, 0, +1), full observability, one
+-- reward per agent (the authors' DRL2 runs).
 local car = import "mountain_car_common"
 
 scenario { name = "mountain_car_3d", environment = "mountain_car_3d" }
 basis { kernel = "gaussian", sigma = 0.5 }
-learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 500 }
+learning(car.learning())
 state(car.state)
 agents {
   decomposition = "decentralized",
@@ -11,5 +12,5 @@ agents {
   agent { name = "fy", values = { -1, 0, 1 } },
 }
 
--- The four functions are the module's.
-reset, features, reward, terminal = car.reset, car.features, car.reward, car.terminal
+reset, features, terminal = car.reset, car.features, car.terminal
+reward = car.reward_per_axis

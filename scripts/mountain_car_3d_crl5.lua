@@ -1,13 +1,14 @@
--- 3-D Mountain Car, centralized over 5 joint actions: no push, or one axis pushed either way.
+-- 3-D Mountain Car, centralized over 5 joint actions: no push, or one axis pushed either way
+-- (the authors' ac5 runs).
 local car = import "mountain_car_common"
 
 scenario { name = "mountain_car_3d_crl5", environment = "mountain_car_3d" }
 basis { kernel = "gaussian", sigma = 0.5 }
-learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 500 }
+learning(car.learning())
 state(car.state)
 agents {
   decomposition = "centralized",
-  joint = { {0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1} },
+  joint = { {0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1} },
   agent { name = "fx", values = { -1, 0, 1 } },
   agent { name = "fy", values = { -1, 0, 1 } },
 }

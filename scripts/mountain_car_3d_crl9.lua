@@ -1,9 +1,10 @@
--- 3-D Mountain Car, centralized over the 9 joint actions (every pair of pushes; diagonals 0.707 per axis).
+-- 3-D Mountain Car, centralized over the 9 joint actions (every pair of pushes; the environment
+-- scales diagonals to 0.707 per axis) (the authors' DRL0 runs).
 local car = import "mountain_car_common"
 
 scenario { name = "mountain_car_3d_crl9", environment = "mountain_car_3d" }
 basis { kernel = "gaussian", sigma = 0.5 }
-learning { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 500 }
+learning(car.learning())
 state(car.state)
 agents {
   decomposition = "centralized",

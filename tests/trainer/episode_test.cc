@@ -130,19 +130,19 @@ TEST(EpisodeTest, FeaturesAtAnEndingOnlyForAChooserThatBootstrapsThere) {
 TEST(EpisodeTest, ACxxTaskLearnsTheMountainCarWithoutLua) {
   auto env = make_environment("mountain_car_3d", 0);
   tasks::MountainCarTask task;
-  Learner learner(tasks::mountain_car_problem("epanechnikov"), fsrl::test::build_plugin("epanechnikov"));
+  const LearningProblem problem = tasks::mountain_car_problem("epanechnikov");
+  Learner learner(problem, fsrl::test::build_plugin("epanechnikov"));
   Rng start(1), explore(2);
   SarsaChooser chooser(learner, explore);
   const int episodes = 100;
   std::vector<double> steps;
   for (int ep = 0; ep < episodes; ++ep) {
-    chooser.set_epsilon(std::exp(-15.0 * ep / episodes));
+    chooser.set_epsilon(exploration_rate(problem.learning, ep, episodes));
     steps.push_back(static_cast<double>(run_episode(task, *env, chooser, start, 4).decisions));
   }
   const double first = std::accumulate(steps.begin(), steps.begin() + 20, 0.0) / 20;
   const double last = std::accumulate(steps.end() - 20, steps.end(), 0.0) / 20;
-  EXPECT_EQ(first, MountainCar3D::kStepLimit);  // nobody reaches the goal at first
-  EXPECT_LT(last, 0.9 * first) << "no learning: " << first << " -> " << last << " steps";
+  EXPECT_LT(last, 0.5 * first) << "no learning: " << first << " -> " << last << " steps";
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 #pragma once
-// The 3-D Mountain Car task of scripts/mountain_car_common.lua written in C++ (a Task without
-// Lua): the published start, the four state variables, -1 per step until the goal.
-#include <algorithm>
+// The 3-D Mountain Car task of scripts/mountain_car_3d.lua written in C++ (a Task without Lua):
+// the published start, the four state variables, one reward per axis agent (-1 until its own
+// axis is past 0.5).
 #include <cmath>
 
 #include "fsrl/trainer/problem.h"
@@ -32,8 +32,15 @@ class MountainCarTask final : public Task {
     s[3] = obs_.get("vy");
   }
   double reward(std::span<double> per_agent) override {
-    std::fill(per_agent.begin(), per_agent.end(), -1.0);
-    return -1;
+    const double fx = obs_.get("x") >= 0.5 ? 0 : -1, fy = obs_.get("y") >= 0.5 ? 0 : -1;
+    const double mean = (fx + fy) / 2;
+    if (per_agent.size() == 2) {
+      per_agent[0] = fx;
+      per_agent[1] = fy;
+    } else {
+      per_agent[0] = mean;
+    }
+    return mean;
   }
   bool terminal() override { return event_.get("goal") != 0; }
 
@@ -51,10 +58,19 @@ inline LearningProblem mountain_car_problem(const std::string& kernel) {
              {"vy", "", K::kContinuous, -0.07, 0.07, 6}};
   p.basis = {kernel, 0.5, 3.0, true};
   p.actions = {{"fx", "", {-1, 0, 1}, 1.0}, {"fy", "", {-1, 0, 1}, 1.0}};
-  p.learning.alpha = 0.1;
-  p.learning.gamma = 0.99;
-  p.learning.lambda = 0.9;
-  p.learning.decay = 15;
+  LearningParams& l = p.learning;  // the authors' (scripts/mountain_car_common.lua)
+  l.alpha = 0.2;
+  l.gamma = 0.99;
+  l.lambda = 0.95;
+  l.exploration = LearningParams::Exploration::kGeometric;
+  l.epsilon = 0.06;
+  l.epsilon_factor = 0.99;
+  l.traces = LearningParams::Traces::kAccumulating;
+  l.trace_features = LearningParams::TraceFeatures::kUnnormalised;
+  l.bootstrap_at_terminal = true;
+  l.bootstrap_at_cap = true;
+  l.random_greedy_ties = true;
+  l.episodes = 300;
   return p;
 }
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <regex>
+#include <tuple>
 
 #include "fsrl/trainer/choosers.h"
 #include "fsrl/trainer/episode.h"
@@ -267,6 +268,13 @@ TEST(ScenarioTaskTest, TheLuaScenarioAndItsCxxTwinTrainAlike) {
     EXPECT_EQ(lua_problem.state[i].name, cxx_problem.state[i].name);
     EXPECT_EQ(lua_problem.state[i].count, cxx_problem.state[i].count);
   }
+  // The authors' learning settings, declared in Lua (mountain_car_common.lua) and in C++ alike.
+  const LearningParams& l = lua_problem.learning;
+  const LearningParams& c = cxx_problem.learning;
+  EXPECT_EQ(std::tie(l.alpha, l.gamma, l.lambda, l.exploration, l.epsilon, l.epsilon_factor, l.traces,
+                     l.trace_features, l.bootstrap_at_terminal, l.bootstrap_at_cap, l.random_greedy_ties, l.episodes),
+            std::tie(c.alpha, c.gamma, c.lambda, c.exploration, c.epsilon, c.epsilon_factor, c.traces,
+                     c.trace_features, c.bootstrap_at_terminal, c.bootstrap_at_cap, c.random_greedy_ties, c.episodes));
   const auto plugin = fsrl::test::build_plugin("epanechnikov");
   Learner lua_learner(lua_problem, plugin), cxx_learner(cxx_problem, plugin);
   tasks::MountainCarTask cxx_task;

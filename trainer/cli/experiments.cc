@@ -23,10 +23,12 @@ std::vector<Condition> conditions(const std::string& name) {
     return {{"proposed", "proposed model (Gaussian RBF)", "inwalk_kick.lua", "gaussian"},
             {"base", "base model (Gaussian RBF)", "inwalk_kick_base.lua", "gaussian"}};
   }
-  if (name == "figure5") {
+  if (name == "figure5" || name == "figure5-default") {
+    // The paper's scenario (K = 50), or the default one, where learning works.
+    const char* script = name == "figure5" ? "inwalk_kick.lua" : "inwalk_kick_sharp.lua";
     std::vector<Condition> c;
     for (const char* k : {"gaussian", "gaussian3sigma", "epanechnikov", "cosine", "triangular"}) {
-      c.push_back({k, k, "inwalk_kick.lua", k});
+      c.push_back({k, k, script, k});
     }
     return c;
   }
@@ -111,7 +113,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
   std::ifstream in(fs::path(o.out) / "reliability.md");
   std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
   const std::string png = (fs::path(o.out) / "reliability.png").string();
-  if (run_plot_script("plot_reliability.py", {"--title", "kick-reliability: held-out goal rate per trial", "-o", png,
+  if (run_plot_script("plot_reliability.py", {"--title", o.name + ": held-out goal rate per trial", "-o", png,
                                                (fs::path(o.out) / "reliability.csv").string()})) {
     std::printf("plot: %s\n", png.c_str());
   }
@@ -186,7 +188,8 @@ bool run_experiment(const ExperimentOptions& o) {
   std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
   const std::string png = (fs::path(o.out) / "figure.png").string();
   if (plot_curves(plotted, png, o.name)) std::printf("plot: %s\n", png.c_str());
-  if (o.name == "kick-reliability") reliability(o, conditions(o.name));
+  // Held-out goal rates: every trial's model, beside the oracle's.
+  if (o.name == "kick-reliability" || o.name == "figure5-default") reliability(o, conditions(o.name));
   return true;
 }
 

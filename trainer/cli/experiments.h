@@ -1,11 +1,13 @@
 #pragma once
 // The paper's experiments, one command each: Figure 4 (proposed vs base state model, Gaussian
-// RBF), Figure 5 (the five kernels, proposed model), and the 3-D Mountain Car validation (D-RL
-// vs C-RL with 5 and 9 joint actions); and kick-reliability (the previous default scenario, K =
-// 500, against the default, inwalk_kick_sharp.lua: every trial's model evaluated on held-out
-// starts, with the oracle's ceiling on the same starts). Each condition is a resumable training
-// run in its own folder; the results folder gets table.md, table.csv and figure.png, and for
-// kick-reliability reliability.md, reliability.csv and reliability.png.
+// RBF), Figure 5 (the five kernels, proposed model, K = 50), and the 3-D Mountain Car check
+// (D-RL vs C-RL with 5 and 9 joint actions, the authors' settings); figure5-default (Figure 5's
+// kernels on the default scenario, inwalk_kick_sharp.lua); and kick-reliability (the previous
+// default scenario, K = 500, against the default). Each condition is a resumable training run
+// in its own folder; the results folder gets table.md, table.csv and figure.png, and for
+// kick-reliability and figure5-default also every trial's model evaluated on held-out starts,
+// with the oracle's ceiling on the same starts: reliability.md, reliability.csv and
+// reliability.png.
 
 #include <cstdint>
 #include <string>
@@ -15,7 +17,7 @@
 namespace fsrl::trainer::cli {
 
 struct ExperimentOptions {
-  std::string name;  ///< figure4, figure5, mountain-car, kick-reliability
+  std::string name;  ///< figure4, figure5, figure5-default, mountain-car, kick-reliability
   std::string out;
   std::string scripts = default_scripts_dir();
   int trials = 15;
@@ -23,7 +25,7 @@ struct ExperimentOptions {
   int jobs = 0;  ///< threads for trials and evaluations (the command line: the cores)
   std::uint64_t seed = 1;
   bool resume = false, quiet = false;
-  /// kick-reliability: the held-out starts every trial's model is evaluated on.
+  /// kick-reliability, figure5-default: the held-out starts every trial's model is evaluated on.
   int held_out_episodes = 300;
   std::uint64_t held_out_seed = 7;
 };
