@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Learning curves of fsrl training runs as a PNG: mean and standard error over trials per
 episode (smoothed by a moving average), one panel per metric, one line per run; on the kick's
-error panels, each run's bar (half of its first 100 episodes' mean) dotted.
+error panels, each run's bar (half of its first 100 episodes' mean) dotted; a uniformly random
+policy's level dashed where the curves file holds it; the title names each run's scenario file
+and its summary line (e.g. the reward's K).
 
 usage: plot_curves.py -o OUT.png [--title T] [--window N] LABEL=curves.h5 [LABEL=curves.h5 ...]
 """
@@ -37,12 +39,23 @@ def main():
     p.add_argument("--window", type=int, default=50)
     p.add_argument("runs", nargs="+")
     a = p.parse_args()
-    runs = []
+    runs, scenarios, random_levels = [], [], []
     for spec in a.runs:
         label, _, path = spec.rpartition("=")
         with h5py.File(path, "r") as f:
             cols = [c.decode() if isinstance(c, bytes) else c for c in f["columns"][()]]
             runs.append((label, {c: f[c][()] for c in cols}))
+            text = lambda v: v.decode() if isinstance(v, bytes) else str(v)
+            name = text(f.attrs["scenario"])
+            summary = text(f.attrs.get("summary", ""))
+            described = f"{name} ({summary})" if summary else name
+            if described not in scenarios:
+                scenarios.append(described)
+            level = {}
+            if "random_policy" in f:
+                level = dict(zip(cols, f["random_policy"][()]))
+                level["episodes"] = int(f.attrs["random_policy_episodes"])
+            random_levels.append(level)
     first = runs[0][1]
     panels = [c for c in PANELS if c in first]
     if "distance_error" in first:
@@ -51,6 +64,14 @@ def main():
         panels = ["steps"]
     fig, axes = plt.subplots(1, len(panels), figsize=(max(9, 5.5 * len(panels)), 4), squeeze=False)
     for ax, col in zip(axes[0], panels):
+        drawn = set()
+        for level in random_levels:
+            value = level.get(col, np.nan)
+            if np.isfinite(value) and value not in drawn:
+                drawn.add(value)
+                ax.axhline(value, color="0.4", linestyle="--", linewidth=1)
+                ax.text(0, value, f" random policy ({level['episodes']} episodes)", color="0.3",
+                        fontsize=7, va="bottom", ha="left")
         for label, data in runs:
             y = smooth(np.asarray(data[col], dtype=float), a.window)
             mean = y.mean(axis=0)
@@ -68,7 +89,8 @@ def main():
         ax.set_ylabel(PANELS[col])
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)", fontsize=10)
+    fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)\n"
+                 + "; ".join(scenarios), fontsize=10)
     fig.tight_layout()
     fig.savefig(a.out, dpi=110)
 

@@ -23,9 +23,12 @@ Curves sample() {
   c.scenario = "scripts/x.lua";
   c.kernel = "cosine";
   c.label = "x";
+  c.summary = "K = 500, psi0 = 100 mm";
   c.columns = {"return", "goal"};
   c.seeds = {1, UINT64_MAX};
   c.trials = {{{1, 0}, {2, 1}, {3, 1}}, {{5, 0}, {6, 0}, {7, 1}}};
+  c.random_policy = {-1500, NAN};
+  c.random_policy_episodes = 100;
   return c;
 }
 
@@ -54,6 +57,39 @@ TEST(CurvesTest, TheFileRoundTrips) {
   EXPECT_EQ(b.columns, sample().columns);
   EXPECT_EQ(b.seeds, sample().seeds);
   EXPECT_EQ(b.trials, sample().trials);
+  EXPECT_EQ(b.summary, "K = 500, psi0 = 100 mm");
+  ASSERT_EQ(b.random_policy.size(), 2u);
+  EXPECT_EQ(b.random_policy[0], -1500);
+  EXPECT_TRUE(std::isnan(b.random_policy[1]));  // no level for this column
+  EXPECT_EQ(b.random_policy_episodes, 100);
+  // Without a random level: none is written or read.
+  Curves plain = sample();
+  plain.random_policy.clear();
+  write_curves(dir.file("plain.h5"), plain);
+  EXPECT_TRUE(read_curves(dir.file("plain.h5")).random_policy.empty());
+  // A level that does not fit the columns is not written (and the old file stays).
+  Curves bad = sample();
+  bad.random_policy = {1};
+  EXPECT_THAT([&] { write_curves(dir.file("curves.h5"), bad); },
+              testing::ThrowsMessage<Error>(HasSubstr("the random policy's level has 1 values for 2 columns")));
+  EXPECT_EQ(read_curves(dir.file("curves.h5")).random_policy_episodes, 100);
+}
+
+// Version 1 files (before the summary and the random level) are still read.
+TEST(CurvesTest, VersionOneFilesAreRead) {
+  test::TempDir dir;
+  const std::string path = dir.file("v1.h5");
+  Curves c = sample();
+  c.random_policy.clear();
+  write_curves(path, c);
+  test::edit_h5(path, [](hid_t f) {
+    test::set_int_attr(f, "schema_version", 1);
+    H5Adelete(f, "summary");
+  });
+  const Curves b = read_curves(path);
+  EXPECT_EQ(b.trials, c.trials);
+  EXPECT_EQ(b.summary, "");
+  EXPECT_TRUE(b.random_policy.empty());
 }
 
 struct Broken {
@@ -111,7 +147,14 @@ INSTANTIATE_TEST_SUITE_P(
         Broken{"columns_of_other_shapes",
                [](hid_t f) { test::replace_f64(f, "goal", std::vector<double>(4, 1.0), {2, 2}); },
                "/goal: shape differs from the other columns"},
-        Broken{"column_missing", [](hid_t f) { H5Ldelete(f, "goal", H5P_DEFAULT); }, "goal"}),
+        Broken{"column_missing", [](hid_t f) { H5Ldelete(f, "goal", H5P_DEFAULT); }, "goal"},
+        Broken{"random_level_of_other_length",
+               [](hid_t f) { test::replace_f64(f, "random_policy", std::vector<double>(3, 1.0), {3}); },
+               "/random_policy: 3 values for 2 columns"},
+        Broken{"random_level_without_episodes",
+               [](hid_t f) { test::set_int_attr(f, "random_policy_episodes", 0); },
+               "random_policy_episodes must be at least 1"},
+        Broken{"summary_missing", [](hid_t f) { H5Adelete(f, "summary"); }, "summary"}),
     [](const testing::TestParamInfo<Broken>& p) { return std::string(p.param.name); });
 
 }  // namespace

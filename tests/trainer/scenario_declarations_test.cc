@@ -64,6 +64,22 @@ TEST_F(ScenarioTest, TracesAreNamed) {
               HasSubstr("traces must be \"replacing\", \"accumulating\" or \"true_online\""));
 }
 
+// A scenario's summary line: clean text of bounded size, for titles and tables.
+TEST_F(ScenarioTest, TheSummaryLineIsCleanAndBounded) {
+  const auto with = [&](const std::string& summary) {
+    return replaced("scenario { name = \"t\",", "scenario { summary = " + summary + ", name = \"t\",");
+  };
+  EXPECT_EQ(Scenario::load(write(kValid))->spec().summary, "");
+  EXPECT_EQ(Scenario::load(write(with("\"K = 500, psi0 = 100 mm\"")))->spec().summary, "K = 500, psi0 = 100 mm");
+  EXPECT_THAT(load_error(with("\"two\\nlines\"")),
+              HasSubstr("scenario: 'summary' is not clean text: byte 3 is a control character (0x0a)"));
+  EXPECT_THAT(load_error(with("\"\\xff\"")), HasSubstr("scenario: 'summary' is not clean text: byte 0 is not valid UTF-8"));
+  EXPECT_EQ(Scenario::load(write(with("string.rep('x', 256)")))->spec().summary.size(), 256u);
+  EXPECT_THAT(load_error(with("string.rep('x', 257)")), HasSubstr("'summary' is 257 bytes long, more than the limit of 256"));
+  EXPECT_THAT(load_error(with("string.rep('x', 1 << 24)")), HasSubstr("more than the limit of 256"));
+  EXPECT_THAT(load_error(with("42")), HasSubstr("summary"));
+}
+
 // The prototypes' settings (LearningParams): parsed, and every wrong combination refused.
 TEST_F(ScenarioTest, ThePrototypesLearningOptions) {
   const auto learning = [&](const std::string& body) {

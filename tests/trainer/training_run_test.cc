@@ -1,13 +1,17 @@
 // Training runs (fsrl/trainer/training_run.h): which trial's model becomes model.h5, by the
-// training curves or by greedy episodes on validation starts.
+// training curves or by greedy episodes on validation starts; the random policy's level in the
+// curves.
 #include "fsrl/trainer/training_run.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
+#include "fsrl/trainer/curves.h"
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/evaluate.h"
+#include "fsrl/trainer/scenario.h"
 #include "scripts.h"
 #include "test_util.h"
 
@@ -74,6 +78,37 @@ TEST(ValidationTest, PicksTheTrialThatScoresBestOnValidationStarts) {
   }
   EXPECT_EQ(r.best_trial, best);
   EXPECT_EQ(test::read_file(dir.file("model.h5")), test::read_file(dir.file("trial-0" + std::to_string(best + 1) + ".h5")));
+}
+
+// curves.h5 holds a uniformly random policy's level per column, as evaluate() measures it on
+// the validation starts (epsilon has none), and the scenario's summary line.
+TEST(RandomLevelTest, TheCurvesHoldTheRandomPolicysLevel) {
+  test::TempDir dir;
+  RunOptions o;
+  o.scenario = kKick;
+  o.out = dir.path().string();
+  o.episodes = 5;
+  o.random_policy_episodes = 4;
+  o.validation_seed = 9;
+  run_training(o);
+  const Curves c = read_curves(dir.file("curves.h5"));
+  EvaluationOptions e;
+  e.scenario = kKick;
+  e.random_policy = true;
+  e.episodes = 4;
+  e.seed = 9;
+  const EvaluationResult random = evaluate(e);
+  ASSERT_EQ(c.random_policy.size(), c.columns.size());
+  EXPECT_EQ(c.random_policy_episodes, 4);
+  EXPECT_EQ(c.random_policy[static_cast<std::size_t>(c.column("goal"))], random.mean_of("goal"));
+  EXPECT_EQ(c.random_policy[static_cast<std::size_t>(c.column("return"))], random.mean_of("return"));
+  EXPECT_EQ(c.random_policy[static_cast<std::size_t>(c.column("distance_error"))], random.mean_of("distance_error"));
+  EXPECT_TRUE(std::isnan(c.random_policy[static_cast<std::size_t>(c.column("epsilon"))]));
+  EXPECT_EQ(c.summary, Scenario::load(kKick)->spec().summary);
+  o.random_policy_episodes = 0;  // none asked for: none written
+  o.out = dir.file("none");
+  run_training(o);
+  EXPECT_TRUE(read_curves(dir.file("none/curves.h5")).random_policy.empty());
 }
 
 }  // namespace

@@ -113,6 +113,9 @@ int main(int argc, char** argv) {
                     "greedy episodes per trial on validation starts to pick model.h5 by (0: by the "
                     "training curves)")->capture_default_str()->check(CLI::Range(0, 1000000));
   train->add_option("--validation-seed", run.validation_seed, "seed of the validation starts")->capture_default_str();
+  train->add_option("--random-level", run.random_policy_episodes,
+                    "episodes of a uniformly random policy on the validation starts, the curves' "
+                    "baseline (0: none)")->capture_default_str()->check(CLI::Range(0, 1000000));
   train->add_flag("--resume", run.resume, "continue from the checkpoints in the output folder");
   train->add_flag("-q,--quiet", quiet, "no progress output");
   train->add_flag("--no-plot", no_plot, "do not draw curves.png");

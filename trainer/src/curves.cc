@@ -1,5 +1,6 @@
 #include "fsrl/trainer/curves.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -43,10 +44,11 @@ double Curves::standard_error(int c, std::size_t first, std::size_t last) const 
 void write_curves(const std::string& path, const Curves& c) {
   h5::write_atomically(path, [&](hid_t file) {
     h5::write_string_attr(file, "schema", "fsrl.curves");
-    h5::write_i32_attr(file, "schema_version", 1);
+    h5::write_i32_attr(file, "schema_version", 2);
     h5::write_string_attr(file, "scenario", c.scenario);
     h5::write_string_attr(file, "kernel", c.kernel);
     h5::write_string_attr(file, "label", c.label);
+    h5::write_string_attr(file, "summary", c.summary);
     std::vector<std::string> seeds;
     for (const auto s : c.seeds) seeds.push_back(std::to_string(s));
     h5::write_strings(file, "seeds", seeds);
@@ -58,6 +60,14 @@ void write_curves(const std::string& path, const Curves& c) {
         for (const auto& row : t) data.push_back(row[col]);
       }
       h5::write_f64(file, c.columns[col], data, {c.trials.size(), episodes});
+    }
+    if (!c.random_policy.empty()) {
+      if (c.random_policy.size() != c.columns.size()) {
+        throw Error(path + ": the random policy's level has " + std::to_string(c.random_policy.size()) +
+                    " values for " + std::to_string(c.columns.size()) + " columns");
+      }
+      h5::write_f64(file, "random_policy", c.random_policy, {c.columns.size()});
+      h5::write_i64_attr(file, "random_policy_episodes", c.random_policy_episodes);
     }
   });
 }
@@ -71,12 +81,12 @@ Curves read_curves(const std::string& path) {
   if (h5::read_string_attr(file.get(), "schema", path) != "fsrl.curves") {
     throw Error(path + ": not an fsrl curves file");
   }
-  if (h5::read_int_attr(file.get(), "schema_version", path) != 1) {
-    throw Error(path + ": curves version not supported");
-  }
+  const std::int64_t version = h5::read_int_attr(file.get(), "schema_version", path);
+  if (version != 1 && version != 2) throw Error(path + ": curves version not supported");
   c.scenario = h5::read_string_attr(file.get(), "scenario", path);
   c.kernel = h5::read_string_attr(file.get(), "kernel", path);
   c.label = h5::read_string_attr(file.get(), "label", path);
+  if (version >= 2) c.summary = h5::read_string_attr(file.get(), "summary", path);
   const auto cols = h5::dataset_dims(file.get(), "columns", path, 1);
   c.columns = h5::read_strings(file.get(), "columns", path, cols[0]);
   const auto sdims = h5::dataset_dims(file.get(), "seeds", path, 1);
@@ -98,6 +108,17 @@ Curves read_curves(const std::string& path) {
     for (std::size_t t = 0; t < dims[0]; ++t) {
       for (std::size_t e = 0; e < dims[1]; ++e) c.trials[t][e][col] = data[t * dims[1] + e];
     }
+  }
+  const auto links = h5::link_names(file.get(), path);
+  if (version >= 2 && std::find(links.begin(), links.end(), "random_policy") != links.end()) {
+    const auto dims = h5::dataset_dims(file.get(), "random_policy", path, 1);
+    if (dims[0] != c.columns.size()) {
+      throw Error(path + ": /random_policy: " + std::to_string(dims[0]) + " values for " +
+                  std::to_string(c.columns.size()) + " columns");
+    }
+    c.random_policy = h5::read_f64(file.get(), "random_policy", path, dims);
+    c.random_policy_episodes = h5::read_int_attr(file.get(), "random_policy_episodes", path);
+    if (c.random_policy_episodes < 1) throw Error(path + ": random_policy_episodes must be at least 1");
   }
   return c;
 }

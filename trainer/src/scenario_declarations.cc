@@ -194,10 +194,11 @@ Scenario::Declarations& decl_of(lua_State* L) {
 int decl_scenario(lua_State* L) {
   return declaration(L, [L](int line) {
     auto& d = decl_of(L);
-    DeclTable t(L, "scenario", {"name", "environment", "decision"});
+    DeclTable t(L, "scenario", {"name", "environment", "decision", "summary"});
     d.once("scenario", line);
     d.spec->name = t.string("name");
     d.spec->environment = t.string("environment");
+    d.spec->summary = t.string("summary", "");  // clean text of bounded size, as every string
     if (t.has("decision")) {
       lua_pushliteral(L, "decision");
       const int type = lua_rawget(L, 1);

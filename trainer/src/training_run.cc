@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -47,6 +48,24 @@ void validate(const RunOptions& o, RunResult& result) {
     if (outranks(ranks[t], ranks[static_cast<std::size_t>(best)])) best = static_cast<int>(t);
   }
   result.best_trial = best;
+}
+
+// The means of a uniformly random policy per curve column (NaN for a column it has none of).
+void random_policy_level(const RunOptions& o, Curves& c) {
+  EvaluationOptions e;
+  e.scenario = o.scenario;
+  e.random_policy = true;
+  e.episodes = o.random_policy_episodes;
+  e.seed = o.validation_seed;
+  e.limits = o.limits;
+  const EvaluationResult r = evaluate(e);
+  c.random_policy.assign(c.columns.size(), NAN);
+  for (std::size_t k = 0; k < c.columns.size(); ++k) {
+    for (std::size_t m = 0; m < r.metrics.size(); ++m) {
+      if (r.metrics[m] == c.columns[k]) c.random_policy[k] = r.mean[m];
+    }
+  }
+  c.random_policy_episodes = o.random_policy_episodes;
 }
 
 }  // namespace
@@ -112,6 +131,8 @@ RunResult run_training(const RunOptions& o) {
   c.score_metrics = result.trials.front().score_metrics;
   c.headline_metrics = result.trials.front().headline_metrics;
   c.success_metric = result.trials.front().success_metric;
+  c.summary = result.trials.front().summary;
+  if (o.random_policy_episodes > 0) random_policy_level(o, c);
   for (int t = 0; t < o.trials; ++t) {
     const TrialResult& tr = result.trials[static_cast<std::size_t>(t)];
     c.seeds.push_back(o.seed + static_cast<std::uint64_t>(t));

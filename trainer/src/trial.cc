@@ -81,6 +81,7 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
   result.score_metrics = env->score_metrics();
   result.headline_metrics = env->headline_metrics();
   result.success_metric = env->success_metric();
+  result.summary = spec.summary;
   Rng start_rng(derive_seed(o.seed, 0)), explore_rng(derive_seed(o.seed, 1));
   std::int64_t first = 0;
   std::vector<std::vector<double>> recent;  // last distinct states, for the golden examples

@@ -2,8 +2,9 @@
 /// @file
 /// Learning curves of a training run (HDF5, written atomically): one dataset per column
 /// (return, decisions, epsilon, then the environment's metrics) of shape [trials x episodes],
-/// plus the trials' seeds and what was trained. docs/trainer.md describes the file; the plots
-/// (trainer/plot_curves.py) read it.
+/// plus the trials' seeds, what was trained, and the level of a uniformly random policy per
+/// column. docs/trainer.md describes the file (schema version 2; version 1, without the
+/// summary and the random level, is still read); the plots (trainer/plot_curves.py) read it.
 
 #include <cstdint>
 #include <string>
@@ -13,7 +14,12 @@ namespace fsrl::trainer {
 
 struct Curves {
   std::string scenario, kernel, label;
+  std::string summary;  ///< the scenario's summary line (ScenarioSpec::summary), may be empty
   std::vector<std::string> columns;
+  /// A uniformly random policy's mean per column over `random_policy_episodes` episodes (NaN
+  /// where it has none, e.g. epsilon); empty if not measured.
+  std::vector<double> random_policy;
+  std::int64_t random_policy_episodes = 0;
   std::vector<std::uint64_t> seeds;
   /// [trial][episode][column]; every trial has the same number of episodes.
   std::vector<std::vector<std::vector<double>>> trials;

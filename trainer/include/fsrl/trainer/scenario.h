@@ -26,6 +26,9 @@ namespace fsrl::trainer {
 struct ScenarioSpec : LearningProblem {
   std::string file;         ///< as given to load()
   std::string name;
+  /// One line for plot titles and tables, e.g. a reward's parameters ("K = 500, ..."): clean
+  /// text (fsrl/text.h) of at most 256 bytes, as every declared string. Empty if not declared.
+  std::string summary;
   std::string environment;  ///< a registered environment (environment.h)
   double decision_period = 0;  ///< seconds; 0: once per gait half-step
   std::string hash;  ///< FNV-1a 64 of the script and the modules it imported, hex

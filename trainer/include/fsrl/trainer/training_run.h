@@ -9,7 +9,8 @@
 ///                     evaluations): the highest rate of the environment's success metric (the
 ///                     kick: goals), then the lowest sum of its score metrics; without,
 ///                     best_trial on the training curves
-///   curves.h5         every trial's learning curves (curves.h)
+///   curves.h5         every trial's learning curves (curves.h), with a uniformly random
+///                     policy's level on the validation starts
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
 /// Outputs are written atomically once every trial is complete.
 /// Thread safety: one run at a time per folder.
@@ -47,6 +48,9 @@ struct RunOptions {
   /// model.h5 by; 0: pick by the training curves (best_trial).
   int validation_episodes = 0;
   std::uint64_t validation_seed = kValidationSeed;
+  /// Episodes of a uniformly random policy on the validation starts whose means per column go
+  /// into curves.h5 as the curves' random-policy level; 0: none.
+  int random_policy_episodes = 100;
   /// Progress: (trial, episode, row) after every episode, from the trial's thread.
   std::function<void(int trial, std::int64_t episode, const std::vector<double>& row)> on_episode;
 };

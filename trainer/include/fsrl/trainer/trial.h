@@ -55,6 +55,7 @@ struct TrialResult {
   /// The environment's ranking and headline metrics (Environment::score_metrics, ...).
   std::vector<std::string> score_metrics, headline_metrics;
   std::string success_metric;  ///< Environment::success_metric ("" if none)
+  std::string summary;         ///< the scenario's summary line (ScenarioSpec::summary)
   std::int64_t episodes = 0;               ///< planned
   /// Where the time went in this process (not counting episodes before a resume).
   double seconds_sim = 0, seconds_lua = 0, seconds_learning = 0, seconds_total = 0;
