@@ -155,9 +155,9 @@ std::string start_map_svg(const StartMap& m) {
   out << "<rect y='" << num(h) << "' width='100%' height='48' fill='#1b5e20'/>\n";
   out << "<text x='8' y='" << num(h + 19) << "' font-family='sans-serif' font-size='14' fill='white'>"
       << xml_text(m.title) << "</text>\n";
-  out << "<text x='8' y='" << num(h + 39) << "' font-family='sans-serif' font-size='13' fill='white'>"
-      << "Where each episode started: white " << xml_text(m.names[2]) << " (" << counts[2] << "), orange "
-      << xml_text(m.names[1]) << " (" << counts[1] << "), red " << xml_text(m.names[0]) << " (" << counts[0]
+  out << "<text x='8' y='" << num(h + 39) << "' font-family='sans-serif' font-size='12' fill='white'>"
+      << "white: " << xml_text(m.names[2]) << " (" << counts[2] << "), orange: "
+      << xml_text(m.names[1]) << " (" << counts[1] << "), red: " << xml_text(m.names[0]) << " (" << counts[0]
       << ")</text>\n</svg>\n";
   return out.str();
 }

@@ -129,6 +129,13 @@ TEST(KickEnvironmentTest, RecordsAPictureOfTheEpisode) {
   EXPECT_EQ(mark.y, 0.05);
   EXPECT_EQ(mark.outcome, env.kick().goal ? 2 : 1);
   const std::string thumb = env.thumbnail("episode 1");
+  // The full picture's caption names both errors in full, the thumbnail's in short.
+  char errors[96];
+  std::snprintf(errors, sizeof errors, "DistanceError %.3f, AngleError %.3f", env.kick().distance_error,
+                env.kick().angle_error);
+  EXPECT_THAT(svg, HasSubstr(errors));
+  std::snprintf(errors, sizeof errors, " m; DE %.3f, AE %.3f", env.kick().distance_error, env.kick().angle_error);
+  EXPECT_THAT(thumb, HasSubstr(errors));
   // A new episode starts a new picture; thumbnails keep their size.
   env.reset(start);
   env.step(std::vector<double>{0, 0, 0});
@@ -136,7 +143,7 @@ TEST(KickEnvironmentTest, RecordsAPictureOfTheEpisode) {
   const std::string other = env.thumbnail("episode 2");
   EXPECT_EQ(thumb.substr(0, thumb.find('\n')), other.substr(0, other.find('\n')));
   EXPECT_EQ(env.start_mark().outcome, 0);  // not touched yet
-  EXPECT_THAT(env.start_map({mark, env.start_mark()}, "two"), HasSubstr("white goal ("));
+  EXPECT_THAT(env.start_map({mark, env.start_mark()}, "two"), HasSubstr("white: goal ("));
 }
 
 TEST(KickEnvironmentTest, RefusesBadStartsAndKeepsTheEpisodeItHad) {

@@ -82,6 +82,13 @@ std::string KickEnvironment::thumbnail(const std::string& title) const {
   t.frame = kThumbnailFrame;
   t.scale = 100;
   t.legend = false;
+  if (metrics_.touched) {  // short enough for the thumbnail's width
+    char caption[96];
+    std::snprintf(caption, sizeof caption, "%s, rolled %.2f m; DE %.3f, AE %.3f",
+                  metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
+                  metrics_.angle_error);
+    t.caption = caption;
+  }
   return sim::top_down_svg(t);
 }
 
