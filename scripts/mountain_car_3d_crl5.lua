@@ -1,10 +1,10 @@
 -- 3-D Mountain Car, centralized over 5 joint actions: no push, or one axis pushed either way
--- (the authors' ac5 runs).
+-- (the authors' ac5 runs, with alpha 0.25).
 local car = import "mountain_car_common"
 
 scenario { name = "mountain_car_3d_crl5", environment = "mountain_car_3d" }
 basis { kernel = "gaussian", sigma = 0.5 }
-learning(car.learning())
+learning(car.learning { alpha = 0.25 })
 state(car.state)
 agents {
   decomposition = "centralized",

@@ -14,6 +14,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 PANELS = {
@@ -70,8 +71,8 @@ def main():
             if np.isfinite(value) and value not in drawn:
                 drawn.add(value)
                 ax.axhline(value, color="0.4", linestyle="--", linewidth=1)
-                ax.text(0, value, f" random policy ({level['episodes']} episodes)", color="0.3",
-                        fontsize=7, va="bottom", ha="left")
+                ax.text(0.01, value, f"random policy ({level['episodes']} episodes)", color="0.3",
+                        fontsize=7, va="bottom", ha="left", transform=ax.get_yaxis_transform())
         for label, data in runs:
             y = smooth(np.asarray(data[col], dtype=float), a.window)
             mean = y.mean(axis=0)
@@ -87,6 +88,11 @@ def main():
                         va="bottom", ha="right")
         ax.set_xlabel("episode")
         ax.set_ylabel(PANELS[col])
+        if col == "steps":  # from thousands down to a few hundred: both ends readable
+            ax.set_yscale("log")
+            ax.set_yticks([100, 200, 300, 500, 1000, 2000, 5000])
+            ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)\n"
