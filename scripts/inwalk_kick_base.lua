@@ -7,6 +7,7 @@ scenario {
   name = "inwalk_kick_base",
   environment = "inwalk_kick",
   decision = 0.2,
+  summary = kick.summary(),
 }
 
 basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }

@@ -8,9 +8,14 @@
 local M = {}
 
 -- Reward parameters: the paper's Table 2 (K, psi0, alpha0) and its state ranges as the
--- normalisers of the approach reward.
+-- normalisers of the approach reward. A variant sets them before declaring (M.proposed).
 M.K, M.psi0, M.alpha0 = 50, 300, 14           -- -, mm, deg
 M.rho_max, M.gamma_max, M.phi_max = 800, 70, 90
+
+-- The scenario's summary line (plot titles): the touch reward's parameters now.
+function M.summary()
+  return string.format("K = %g, psi0 = %g mm, alpha0 = %g deg", M.K, M.psi0, M.alpha0)
+end
 
 local deg = 180 / math.pi
 
@@ -78,6 +83,7 @@ function M.proposed(options)
     name = options.name,
     environment = "inwalk_kick",
     decision = "half_step",
+    summary = M.summary(),
   }
 
   basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5

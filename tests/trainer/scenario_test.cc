@@ -64,14 +64,30 @@ TEST_F(ScenarioTest, BaseModelDecidesEveryFifthOfASecondWithoutPhaseType) {
   for (const auto& d : s->spec().state) EXPECT_NE(d.name, "phaseType");
 }
 
-TEST_F(ScenarioTest, TheK500VariantIsTheProposedModelImported) {
+// The variants are the proposed model declared by the same module; their summary lines name the
+// touch reward's parameters as the reward uses them.
+TEST_F(ScenarioTest, TheVariantsAreTheProposedModelWithTheirReward) {
   auto paper = Scenario::load(kScripts + "/inwalk_kick.lua");
-  auto variant = Scenario::load(kScripts + "/inwalk_kick_k500.lua");
-  EXPECT_EQ(variant->spec().state.size(), paper->spec().state.size());
-  EXPECT_EQ(variant->spec().actions.size(), paper->spec().actions.size());
-  EXPECT_EQ(variant->spec().decision_period, paper->spec().decision_period);
-  EXPECT_EQ(variant->spec().basis.kernel, paper->spec().basis.kernel);
-  EXPECT_NE(variant->spec().hash, paper->spec().hash);
+  EXPECT_EQ(paper->spec().summary, "K = 50, psi0 = 300 mm, alpha0 = 14 deg");
+  const struct {
+    const char* file;
+    const char* summary;
+    std::int64_t episodes;
+  } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500},
+                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 4000},
+                  {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000}};
+  for (const auto& v : variants) {
+    auto variant = Scenario::load(kScripts + "/" + v.file);
+    EXPECT_EQ(variant->spec().state.size(), paper->spec().state.size()) << v.file;
+    EXPECT_EQ(variant->spec().actions.size(), paper->spec().actions.size()) << v.file;
+    EXPECT_EQ(variant->spec().decision_period, paper->spec().decision_period) << v.file;
+    EXPECT_EQ(variant->spec().basis.kernel, paper->spec().basis.kernel) << v.file;
+    EXPECT_EQ(variant->spec().learning.alpha, paper->spec().learning.alpha) << v.file;
+    EXPECT_EQ(variant->spec().learning.episodes, v.episodes) << v.file;
+    EXPECT_EQ(variant->spec().summary, v.summary) << v.file;
+    EXPECT_NE(variant->spec().hash, paper->spec().hash) << v.file;
+  }
+  EXPECT_EQ(Scenario::load(kScripts + "/inwalk_kick_base.lua")->spec().summary, paper->spec().summary);
 }
 
 TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
