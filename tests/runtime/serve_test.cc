@@ -20,6 +20,14 @@ std::size_t count_lines(const std::string& s) {
   return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
 }
 
+// Occurrences of `needle` in `s`: the replies of one kind so far (decisions, status lines), so a
+// wait ends on the reply it asked for, not on any line that was still queued.
+std::size_t count_of(const std::string& s, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto at = s.find(needle); at != std::string::npos; at = s.find(needle, at + 1)) ++n;
+  return n;
+}
+
 TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   test::DeploySetup setup;
   const test::TempDir& dir = setup.dir;
@@ -34,10 +42,16 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   auto lines_at_least = [](std::size_t n) {
     return [n](const std::string& c) { return count_lines(c) >= n; };
   };
+  auto replies_at_least = [](const char* kind, std::size_t n) {
+    return [kind, n](const std::string& c) { return count_of(c, kind) >= n; };
+  };
+  const char* const kStatus = "{\"status\"";
+  const char* const kDecision = "{\"action_index\"";
   auto version_reaches = [&](int v) {
     for (int tries = 0; tries < 200; ++tries) {
+      const auto asked = count_of(test::read_file(out), kStatus) + 1;
       serve.write_line(":status");
-      const auto c = test::wait_for_file(out, [](const std::string& x) { return x.find("status") != std::string::npos; }, 2000);
+      const auto c = test::wait_for_file(out, replies_at_least(kStatus, asked), 2000);
       const auto last = c.rfind("\"version\":");
       if (last != std::string::npos && std::stoi(c.substr(last + 10)) >= v) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -53,10 +67,10 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   // A new model: validated out of process, then swapped in.
   test::drop(dir.file("b.h5"), models, "b.h5");
   ASSERT_TRUE(version_reaches(2)) << test::read_file(log);
-  const auto before = count_lines(test::read_file(out));
+  const auto decided = count_of(test::read_file(out), kDecision) + 1;
   serve.write_line(line);
-  c = test::wait_for_file(out, lines_at_least(before + 1));
-  EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr(test::expected_action_index(b, s)));
+  c = test::wait_for_file(out, replies_at_least(kDecision, decided));
+  EXPECT_THAT(c.substr(c.rfind(kDecision)), HasSubstr(test::expected_action_index(b, s)));
 
   // A corrupt model and a plugin that crashes in its self-test: refused, serving goes on.
   const auto size = fs::file_size(dir.file("a.h5"));
