@@ -24,7 +24,8 @@
 namespace fsrl::trainer {
 
 /// How a step ended its episode, if it did: the task's terminal (a goal, a fall), or the
-/// environment's step cap (a time limit: the state itself is not terminal).
+/// environment's own end while the task's terminal is false (its step cap or time limit, the
+/// Mountain Car's 5,000 steps: the state itself is not terminal).
 enum class Ending { kNone, kTerminal, kStepCap };
 
 /// Who decides.
