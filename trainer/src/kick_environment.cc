@@ -54,14 +54,15 @@ constexpr std::array<double, 4> kThumbnailFrame = {-0.5, -1.2, 2.7, 1.2};
 
 }  // namespace
 
-sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title) const {
+sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title, bool short_caption) const {
   sim::EpisodeTrace t = recorded_;
   t.title = title;
   t.goal_width = kGoalWidth;
   if (metrics_.touched) {
     t.outcome = outcome_;
-    char caption[160];
-    std::snprintf(caption, sizeof caption, "%s: rolled %.2f m; DistanceError %.3f, AngleError %.3f",
+    char caption[160];  // a thumbnail's is short enough for its width
+    std::snprintf(caption, sizeof caption, short_caption ? "%s, rolled %.2f m; DE %.3f, AE %.3f"
+                                                         : "%s: rolled %.2f m; DistanceError %.3f, AngleError %.3f",
                   metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
                   metrics_.angle_error);
     t.caption = caption;
@@ -73,22 +74,15 @@ sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title) const
 
 std::string KickEnvironment::picture(const std::string& title) const {
   if (recorded_.samples.empty()) return {};
-  return sim::top_down_svg(trace_of_last(title));
+  return sim::top_down_svg(trace_of_last(title, false));
 }
 
 std::string KickEnvironment::thumbnail(const std::string& title) const {
   if (recorded_.samples.empty()) return {};
-  sim::EpisodeTrace t = trace_of_last(title);
+  sim::EpisodeTrace t = trace_of_last(title, true);
   t.frame = kThumbnailFrame;
   t.scale = 100;
   t.legend = false;
-  if (metrics_.touched) {  // short enough for the thumbnail's width
-    char caption[96];
-    std::snprintf(caption, sizeof caption, "%s, rolled %.2f m; DE %.3f, AE %.3f",
-                  metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
-                  metrics_.angle_error);
-    t.caption = caption;
-  }
   return sim::top_down_svg(t);
 }
 

@@ -63,7 +63,7 @@ class KickEnvironment final : public Environment {
 
  private:
   static bool terminal_event(const sim::Events& e);
-  sim::EpisodeTrace trace_of_last(const std::string& title) const;
+  sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
   void install_trace();
   bool recording_ = false;
   sim::EpisodeTrace recorded_;
