@@ -55,6 +55,21 @@ target_link_libraries(fsrl_train_cli PRIVATE fsrl_trainer CLI11::CLI11 nlohmann_
 target_compile_definitions(fsrl_train_cli PRIVATE
   FSRL_SOURCE_SCRIPTS="${PROJECT_SOURCE_DIR}/scripts"
   FSRL_SOURCE_PLOTS="${CMAKE_CURRENT_SOURCE_DIR}")
+# MPI, optional: under mpirun, fsrl-train spreads a run's trials over the ranks
+# (trainer/mpi/mpi_cluster.h, docs/scale-out.md). On by default where an MPI library is found;
+# only fsrl-train links it, never the runtime.
+find_package(MPI QUIET COMPONENTS C)
+option(FSRL_MPI "Build fsrl-train with MPI: mpirun spreads trials over ranks" ${MPI_C_FOUND})
+if(FSRL_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  add_library(fsrl_trainer_mpi STATIC mpi/mpi_cluster.cc mpi/trial_messages.cc)
+  target_include_directories(fsrl_trainer_mpi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/mpi)
+  target_link_libraries(fsrl_trainer_mpi PUBLIC fsrl_trainer MPI::MPI_C PRIVATE fsrl_warnings)
+  # The C API only: not the deprecated C++ bindings mpi.h would pull in.
+  target_compile_definitions(fsrl_trainer_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_link_libraries(fsrl_train_cli PRIVATE fsrl_trainer_mpi)
+  target_compile_definitions(fsrl_train_cli PRIVATE FSRL_WITH_MPI=1)
+endif()
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scripts)
 install(PROGRAMS plot_curves.py plot_reliability.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <string>
 
+#include "fsrl/trainer/trial_runner.h"
 #include "paths.h"
 
 namespace fsrl::trainer::cli {
@@ -28,6 +29,8 @@ struct ExperimentOptions {
   /// kick-reliability, figure5-default: the held-out starts every trial's model is evaluated on.
   int held_out_episodes = 300;
   std::uint64_t held_out_seed = 7;
+  /// Where the trials run (RunOptions::runner); null: this process's threads.
+  TrialRunner* runner = nullptr;
 };
 
 /// False if interrupted. @throws on errors.

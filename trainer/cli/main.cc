@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -19,6 +20,9 @@
 #include "fsrl/trainer/training_run.h"
 #include "paths.h"
 #include "training_ui.h"
+#ifdef FSRL_WITH_MPI
+#include "mpi_cluster.h"
+#endif
 
 namespace fsrl::trainer::cli {
 namespace {
@@ -91,6 +95,17 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
 int main(int argc, char** argv) {
   using namespace fsrl::trainer;
   using namespace fsrl::trainer::cli;
+#ifdef FSRL_WITH_MPI
+  // Under mpirun every rank parses the same command line; rank 0 runs it, the others serve
+  // its trials (docs/scale-out.md).
+  std::unique_ptr<mpi::Cluster> cluster;
+  try {
+    cluster = mpi::Cluster::join_if_launched(&argc, &argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+#endif
   CLI::App app{"fsrl-train: learn behaviours offline from Lua scenarios (Sarsa(lambda), D-RL over "
                "finite-support bases), evaluate models through the runtime, reproduce the paper"};
   app.require_subcommand(1);
@@ -162,6 +177,13 @@ int main(int argc, char** argv) {
   if (exp.jobs <= 0) exp.jobs = cores;
   install_stop_handlers();
   try {
+#ifdef FSRL_WITH_MPI
+    if (cluster && cluster->rank() != 0) {
+      cluster->serve(*experiment ? exp.jobs : run.jobs, cli_limits(), &stop_requested());
+      return 0;
+    }
+    if (cluster) run.runner = exp.runner = &cluster->runner();
+#endif
     if (*train) return cmd_train(scenario, run, quiet, !no_plot);
     if (*evaluate_cmd) {
       if (eval.model.empty() == !(eval.random_policy || eval.oracle)) {

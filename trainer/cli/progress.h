@@ -1,8 +1,11 @@
 #pragma once
-// Progress of a training run on the terminal: one bar per trial with episodes per second, ETA,
-// epsilon and moving averages (last 100 episodes) of the run's headline metrics. On a terminal
-// the lines are redrawn in place; otherwise one line per trial is printed every tenth of its
-// episodes. Thread-safe: trials report from their own threads.
+// Progress of a training run on the terminal: one bar per running trial with episodes per
+// second, ETA, epsilon and moving averages (last 100 episodes) of the run's headline metrics,
+// and a bar over all trials (trials done, episodes, rate, ETA). On a terminal the running
+// trials' lines and the overall bar are redrawn in place, and a trial's final line stays above
+// them when it ends; otherwise one line per trial is printed every tenth of its episodes, and
+// the overall line whenever a trial ends. Rates show once a second of episodes has been seen
+// (rows from other MPI ranks arrive in batches). Thread-safe: trials report from any thread.
 
 #include <chrono>
 #include <cstdint>
@@ -29,8 +32,11 @@ class Progress {
     std::deque<std::vector<double>> recent;
     double epsilon = 1;
     std::int64_t last_printed_decile = -1;
+    bool final_line_shown = false;
   };
   std::string line(int t) const;
+  std::string overall() const;
+  bool running(const Trial& t) const { return t.first >= 0 && t.done < episodes_; }
   std::mutex mutex_;
   std::vector<Trial> trials_;
   std::int64_t episodes_;
@@ -38,6 +44,7 @@ class Progress {
   std::vector<int> shown_;
   bool quiet_, tty_;
   int drawn_lines_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace fsrl::trainer::cli

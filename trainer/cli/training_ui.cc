@@ -38,6 +38,8 @@ void install_stop_handlers() {
   std::signal(SIGTERM, on_signal);
 }
 
+const std::atomic<bool>& stop_requested() { return g_stop; }
+
 // The columns a run's progress and tables show: the environment's headline metrics, else the
 // return and the decisions.
 std::vector<std::string> headline(const std::vector<std::string>& headline_metrics) {

@@ -2,6 +2,7 @@
 // What the train and experiment commands share: Ctrl-C handling, a run with progress bars,
 // the summary table of a finished run.
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,8 @@ inline constexpr int kExitInterrupted = 130;
 SandboxLimits cli_limits();
 /// SIGINT and SIGTERM ask running trials to checkpoint and stop.
 void install_stop_handlers();
+/// The flag those signals set.
+const std::atomic<bool>& stop_requested();
 /// The curve columns of a scenario's runs, and the environment's headline metrics.
 struct ScenarioColumns {
   std::vector<std::string> columns, headline_metrics;

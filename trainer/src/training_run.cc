@@ -70,6 +70,12 @@ void random_policy_level(const RunOptions& o, Curves& c) {
 
 }  // namespace
 
+int run_trials_here(const std::vector<TrialOptions>& trials, int jobs, std::vector<TrialResult>& results) {
+  results.assign(trials.size(), TrialResult{});
+  return parallel_for(static_cast<int>(trials.size()), jobs,
+                      [&](int t) { results[static_cast<std::size_t>(t)] = run_trial(trials[static_cast<std::size_t>(t)]); });
+}
+
 int best_trial(const Curves& c) {
   const std::size_t n = c.episodes();
   const std::size_t first = n - std::max<std::size_t>(1, n / 10);
@@ -99,9 +105,9 @@ RunResult run_training(const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(fs::path(o.out) / "checkpoints");
   RunResult result;
-  result.trials.resize(static_cast<std::size_t>(o.trials));
-  result.threads = parallel_for(o.trials, o.jobs, [&](int t) {
-    TrialOptions to;
+  std::vector<TrialOptions> trials(static_cast<std::size_t>(o.trials));
+  for (int t = 0; t < o.trials; ++t) {
+    TrialOptions& to = trials[static_cast<std::size_t>(t)];
     to.scenario = o.scenario;
     to.seed = o.seed + static_cast<std::uint64_t>(t);
     to.episodes = o.episodes;
@@ -111,11 +117,12 @@ RunResult run_training(const RunOptions& o) {
     to.resume = o.resume;
     to.stop = o.stop;
     to.limits = o.limits;
-    to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) {
-      if (o.on_episode) o.on_episode(t, ep, row);
-    };
-    result.trials[static_cast<std::size_t>(t)] = run_trial(to);
-  });
+    if (o.on_episode) {
+      to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) { o.on_episode(t, ep, row); };
+    }
+  }
+  result.threads = o.runner ? o.runner->run(trials, o.jobs, result.trials)
+                            : run_trials_here(trials, o.jobs, result.trials);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const auto& t : result.trials) {
     if (!t.complete) return result;  // stopped: the checkpoints hold the progress

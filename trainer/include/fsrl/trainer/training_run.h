@@ -23,6 +23,7 @@
 
 #include "fsrl/trainer/curves.h"
 #include "fsrl/trainer/trial.h"
+#include "fsrl/trainer/trial_runner.h"
 
 namespace fsrl::trainer {
 
@@ -51,7 +52,10 @@ struct RunOptions {
   /// Episodes of a uniformly random policy on the validation starts whose means per column go
   /// into curves.h5 as the curves' random-policy level; 0: none.
   int random_policy_episodes = 100;
-  /// Progress: (trial, episode, row) after every episode, from the trial's thread.
+  /// Where the trials run; null: on `jobs` threads of this process. Validation and the random
+  /// policy's level run on this process's threads either way.
+  TrialRunner* runner = nullptr;
+  /// Progress: (trial, episode, row) after every episode, from any thread of this process.
   std::function<void(int trial, std::int64_t episode, const std::vector<double>& row)> on_episode;
 };
 
@@ -66,7 +70,7 @@ struct RunResult {
   std::vector<std::vector<double>> validation_headline;
   std::vector<TrialResult> trials;
   double seconds = 0;
-  int threads = 1;             ///< the trials ran on this many threads
+  int threads = 1;             ///< the trials ran on this many threads (over all processes)
 };
 
 /// @throws what run_trial throws (the first error of any trial, after the others stopped).
