@@ -150,6 +150,17 @@ target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJEC
 add_dependencies(fsrl_trainer_tests fsrl_train_cli)
 gtest_discover_tests(fsrl_trainer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# fsrl-train under mpirun (FSRL_MPI): the ranks' messages, and whole runs on localhost against
+# one process's outputs. Not in sanitizer builds (Open MPI's own allocations).
+if(FSRL_MPI AND NOT FSRL_SANITIZE)
+  add_executable(fsrl_mpi_tests trainer/trial_messages_test.cc trainer/mpi_run_test.cc)
+  target_link_libraries(fsrl_mpi_tests PRIVATE fsrl_trainer_mpi fsrl_test_util GTest::gtest_main)
+  target_compile_definitions(fsrl_mpi_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+                             FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")
+  add_dependencies(fsrl_mpi_tests fsrl_train_cli)
+  gtest_discover_tests(fsrl_mpi_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;mpi")
+endif()
+
 # The Lua sandbox under generated attack scripts, each in a forked child (also under ASan and
 # UBSan in .ci/run). Longer on demand: fsrl_lua_fuzz --seconds 3600 --seed 2 --out DIR.
 set(FSRL_LUA_FUZZ_SECONDS 30 CACHE STRING "How long the Lua sandbox fuzz test runs")

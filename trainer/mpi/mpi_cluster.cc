@@ -231,9 +231,9 @@ void Cluster::Root::handle(Run& run, int from, std::span<const char> bytes) {
       Done m = decode_done(bytes);
       if (!running_there(m.run, m.trial)) return;
       std::lock_guard<std::mutex> lock(run.mutex);
-      const std::string where = trial_at(m.trial, from);
-      if (m.outcome == Outcome::kScriptError) run.fail(std::make_exception_ptr(ScriptError(m.message + where)));
-      if (m.outcome == Outcome::kError) run.fail(std::make_exception_ptr(Error(m.message + where)));
+      const std::string where = "trial " + std::to_string(m.trial + 1) + " on rank " + std::to_string(from) + ": ";
+      if (m.outcome == Outcome::kScriptError) run.fail(std::make_exception_ptr(ScriptError(where + m.message)));
+      if (m.outcome == Outcome::kError) run.fail(std::make_exception_ptr(Error(where + m.message)));
       const int t = m.trial;
       run.done[static_cast<std::size_t>(t)] = std::move(m);
       run.end(t);
