@@ -2,6 +2,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -23,9 +24,23 @@ namespace fsrl::trainer::mpi {
 namespace {
 
 constexpr int kTag = 7101;
-// How often an idle rank looks for messages, and how often a running trial's rows go to rank 0.
-constexpr auto kPoll = std::chrono::milliseconds(1);
+// How often a running trial's rows go to rank 0.
 constexpr auto kProgressEvery = std::chrono::milliseconds(100);
+
+// An idle rank looks for messages after 1 ms, then ever less often up to every 10 ms, and at
+// once again after a message: a few hundred wake-ups a second at most, not a core's worth of
+// polling beside the trials.
+class Backoff {
+ public:
+  void idle() {
+    std::this_thread::sleep_for(wait_);
+    wait_ = std::min(wait_ * 2, std::chrono::microseconds(10'000));
+  }
+  void busy() { wait_ = std::chrono::microseconds(1'000); }
+
+ private:
+  std::chrono::microseconds wait_{1'000};
+};
 
 void send(int to, const Bytes& bytes) {
   MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, to, kTag, MPI_COMM_WORLD);
@@ -143,6 +158,7 @@ int Cluster::Root::run(const std::vector<TrialOptions>& trials, int jobs, std::v
 
   bool stop_sent = false;
   Bytes bytes;
+  Backoff backoff;
   for (;;) {
     bool busy = false;
     int from = 0;
@@ -186,7 +202,11 @@ int Cluster::Root::run(const std::vector<TrialOptions>& trials, int jobs, std::v
       job.options = trials[static_cast<std::size_t>(t)];
       send(r, encode(job));
     }
-    if (!busy && jobs_out.empty()) std::this_thread::sleep_for(kPoll);
+    if (busy || !jobs_out.empty()) {
+      backoff.busy();
+    } else {
+      backoff.idle();
+    }
   }
   for (auto& th : pool) th.join();
   if (run.error) std::rethrow_exception(run.error);
@@ -288,9 +308,10 @@ void Cluster::Root::shutdown() {
   std::size_t gone = 0;
   Bytes bytes;
   int from = 0;
+  Backoff backoff;
   while (gone + 1 < wanting_.size()) {
     if (!poll(MPI_ANY_SOURCE, from, bytes)) {
-      std::this_thread::sleep_for(kPoll);
+      backoff.idle();
       continue;
     }
     if (!bytes.empty() && bytes[0] == static_cast<char>(Kind::kBye)) ++gone;  // the rest is late news
@@ -425,6 +446,7 @@ void Cluster::serve(int jobs, const SandboxLimits& limits, const std::atomic<boo
   }
   Bytes bytes;
   int from = 0;
+  Backoff backoff;
   while (!shutdown) {
     std::vector<Bytes> out;
     {
@@ -453,7 +475,11 @@ void Cluster::serve(int jobs, const SandboxLimits& limits, const std::atomic<boo
         throw Error("MPI training: rank 0 sent an unexpected message");
       }
     }
-    if (!busy) std::this_thread::sleep_for(kPoll);
+    if (busy) {
+      backoff.busy();
+    } else {
+      backoff.idle();
+    }
   }
   for (auto& th : pool) th.join();
   send(0, encode(Kind::kBye));
