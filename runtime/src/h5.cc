@@ -469,12 +469,16 @@ void fsync_path(const std::string& path, int flags, const std::string& what) {
 
 }  // namespace
 
+namespace {
+constexpr const char* kTemporaryMark = ".tmp-";
+}  // namespace
+
 void write_atomically(const std::string& path, const std::function<void(hid_t file)>& fill) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(path);
   const fs::path dir = target.parent_path();
   static std::atomic<unsigned> counter{0};
-  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp-" +
+  const fs::path tmp = dir / ("." + target.filename().string() + kTemporaryMark +
                               std::to_string(::getpid()) + "-" + std::to_string(counter++));
   try {
     {
@@ -495,6 +499,24 @@ void write_atomically(const std::string& path, const std::function<void(hid_t fi
     fs::remove(tmp, ec);
     throw;
   }
+}
+
+int remove_stale_temporaries(const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  int removed = 0;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const std::size_t mark = name.rfind(kTemporaryMark);
+    if (name.size() < 2 || name[0] != '.' || mark == std::string::npos) continue;
+    const std::string tail = name.substr(mark + std::char_traits<char>::length(kTemporaryMark));
+    const std::size_t dash = tail.find('-');
+    auto digits = [](const std::string& s) { return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos; };
+    if (dash == std::string::npos || !digits(tail.substr(0, dash)) || !digits(tail.substr(dash + 1))) continue;
+    std::error_code rm;
+    if (it->is_regular_file(rm) && fs::remove(it->path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 }  // namespace fsrl::h5

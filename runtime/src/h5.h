@@ -34,6 +34,11 @@ class Session {
 // and renamed over `path`, and the folder fsynced. @throws Error; the temporary file is removed.
 void write_atomically(const std::string& path, const std::function<void(hid_t file)>& fill);
 
+// Removes the temporary files write_atomically leaves in `folder` when its process is killed
+// mid-write (".NAME.tmp-PID-N"); only for a folder no other process is writing to. Returns how
+// many. A missing folder has none.
+int remove_stale_temporaries(const std::string& folder);
+
 // Owns one HDF5 identifier and closes it with the right H5*close.
 class Id {
  public:

@@ -116,6 +116,7 @@ TEST(MpiRunTest, ARankKilledMidRunThenResumeGivesTheSameOutputs) {
   EXPECT_FALSE(fs::exists(out + "/model.h5"));
   int unfinished = 0;
   for (const auto& e : fs::directory_iterator(out + "/checkpoints")) {
+    if (e.path().filename().string()[0] == '.') continue;  // a write the kill cut short
     const Checkpoint c = read_checkpoint(e.path().string());
     unfinished += c.next_episode < c.episodes;
   }

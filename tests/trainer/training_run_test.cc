@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "fsrl/trainer/curves.h"
 #include "fsrl/trainer/environment.h"
@@ -109,6 +111,29 @@ TEST(RandomLevelTest, TheCurvesHoldTheRandomPolicysLevel) {
   o.out = dir.file("none");
   run_training(o);
   EXPECT_TRUE(read_curves(dir.file("none/curves.h5")).random_policy.empty());
+}
+
+// A process killed mid-write leaves write_atomically's temporary file; the next run in the folder
+// removes those, and nothing else.
+TEST(TrainingRunTest, ARunRemovesTheTemporaryFilesOfAKilledOne) {
+  test::TempDir dir;
+  namespace fs = std::filesystem;
+  fs::create_directories(dir.path() / "checkpoints");
+  const std::vector<std::string> stale = {"checkpoints/.trial-01.ckpt.h5.tmp-4242-0", ".model.h5.tmp-17-3",
+                                          ".curves.h5.tmp-1-12"};
+  const std::vector<std::string> kept = {"notes.txt", ".hidden", ".plan.tmp-", ".plan.tmp-12", ".plan.tmp-1-x",
+                                         "checkpoints/.tmp-1-2x", "checkpoints/trial-01.ckpt.h5.tmp-1-2"};
+  for (const auto& f : stale) std::ofstream(dir.file(f)) << "partial";
+  for (const auto& f : kept) std::ofstream(dir.file(f)) << "mine";
+  RunOptions o;
+  o.scenario = kKick;
+  o.out = dir.path().string();
+  o.episodes = 2;
+  o.random_policy_episodes = 0;
+  run_training(o);
+  for (const auto& f : stale) EXPECT_FALSE(fs::exists(dir.file(f))) << f;
+  for (const auto& f : kept) EXPECT_EQ(test::read_file(dir.file(f)), "mine") << f;
+  EXPECT_TRUE(fs::exists(dir.file("model.h5")));
 }
 
 }  // namespace

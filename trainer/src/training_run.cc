@@ -10,6 +10,7 @@
 #include "fsrl/model_file.h"
 #include "fsrl/trainer/evaluate.h"
 #include "fsrl/trainer/parallel.h"
+#include "h5.h"
 
 namespace fsrl::trainer {
 
@@ -104,6 +105,10 @@ RunResult run_training(const RunOptions& o) {
   namespace fs = std::filesystem;
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(fs::path(o.out) / "checkpoints");
+  // A process killed while writing a checkpoint or an output leaves its temporary file.
+  for (const auto& folder : {fs::path(o.out), fs::path(o.out) / "checkpoints"}) {
+    h5::remove_stale_temporaries(folder.string());
+  }
   RunResult result;
   std::vector<TrialOptions> trials(static_cast<std::size_t>(o.trials));
   for (int t = 0; t < o.trials; ++t) {

@@ -12,7 +12,8 @@
 ///   curves.h5         every trial's learning curves (curves.h), with a uniformly random
 ///                     policy's level on the validation starts
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
-/// Outputs are written atomically once every trial is complete.
+/// Outputs are written atomically once every trial is complete. A run removes the temporary
+/// files a killed run left in the folder (h5::remove_stale_temporaries).
 /// Thread safety: one run at a time per folder.
 
 #include <atomic>
