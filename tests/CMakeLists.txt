@@ -77,7 +77,7 @@ if(NOT FSRL_SANITIZE)
   gtest_discover_tests(fsrl_decide_alloc_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()
 
-# The runtime library must not depend on Simbody or Lua (nor the trainer).
+# The runtime library must not depend on Simbody, Lua or MPI (nor the trainer).
 add_test(NAME runtime_dependencies
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_dependencies.cmake)

@@ -1,4 +1,4 @@
-# Fails if the runtime library needs Simbody, Lua or any trainer library at load time.
+# Fails if the runtime library needs Simbody, Lua, MPI or any trainer library at load time.
 # Usage: cmake -DLIBRARY=path/to/libfsrl_runtime.so -P check_dependencies.cmake
 execute_process(COMMAND readelf -d ${LIBRARY} OUTPUT_VARIABLE dyn RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
@@ -9,7 +9,7 @@ message(STATUS "${LIBRARY} needs: ${needed}")
 if(NOT needed MATCHES "libhdf5")
   message(FATAL_ERROR "expected the runtime to link HDF5; readelf found: ${needed}")
 endif()
-foreach(forbidden simbody SimTK lua fsrl_sim fsrl_trainer)
+foreach(forbidden simbody SimTK lua libmpi openmpi fsrl_sim fsrl_trainer)
   if(needed MATCHES "${forbidden}")
     message(FATAL_ERROR "the runtime must not depend on ${forbidden}: ${needed}")
   endif()
