@@ -66,6 +66,7 @@ add_subdirectory(plugins)
 add_subdirectory(runtime)
 add_subdirectory(sim)
 add_subdirectory(trainer)
+add_subdirectory(python)
 
 if(FSRL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -114,12 +114,15 @@ if(FSRL_SYSTEM_PYTHON)
     ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
 endif()
 
-# cmake --install, then a tiny robot project does find_package(fsrl) and decides.
+# cmake --install, then a tiny robot project does find_package(fsrl) and decides; Python imports
+# the installed module and decides.
 add_test(NAME install_and_find_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
           -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -DCLI=$<TARGET_FILE:fsrl_runtime_cli>
+          "-DPYTHON=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_EXECUTABLE}>"
+          "-DPYTHON_SITE=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_INSTALL_DIR}>"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 
@@ -159,6 +162,15 @@ if(FSRL_MPI AND NOT FSRL_SANITIZE)
                              FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")
   add_dependencies(fsrl_mpi_tests fsrl_train_cli)
   gtest_discover_tests(fsrl_mpi_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;mpi")
+endif()
+
+# The Python module (python/, FSRL_PYTHON) under Debian's pytest: decisions against the C++
+# runtime's, errors, what a model holds.
+if(FSRL_PYTHON)
+  add_test(NAME python_policy
+    COMMAND ${FSRL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_policy PROPERTIES LABELS unit ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FSRL_RUNTIME_CLI=$<TARGET_FILE:fsrl_runtime_cli>;FSRL_MODEL=${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5")
 endif()
 
 # The Lua sandbox under generated attack scripts, each in a forked child (also under ASan and

@@ -8,3 +8,6 @@ target_link_libraries(fsrl_bench_table3 PRIVATE fsrl::runtime fsrl_model_tools b
 
 add_executable(fsrl_bench_swap_latency swap_latency_bench.cc)
 target_link_libraries(fsrl_bench_swap_latency PRIVATE fsrl::runtime fsrl_model_tools Threads::Threads fsrl_warnings)
+
+add_executable(fsrl_bench_decide_states decide_states_bench.cc)
+target_link_libraries(fsrl_bench_decide_states PRIVATE fsrl::runtime fsrl_warnings)

@@ -1,9 +1,9 @@
 // fsrl-runtime inspect: what a model file holds, as text or JSON.
-#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "model_json.h"
 #include "fsrl/deploy.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
@@ -11,48 +11,6 @@
 
 namespace fsrl::cli {
 namespace {
-
-nlohmann::json to_json(const Model& m) {
-  using nlohmann::json;
-  json j;
-  j["schema"] = kModelSchemaName;
-  j["schema_version"] = kModelSchemaVersion;
-  for (const StateDim& d : m.state) {
-    json s{{"name", d.name}, {"unit", d.unit}, {"count", d.count}};
-    s["kind"] = d.kind == StateDim::Kind::kContinuous ? "continuous" : "discrete";
-    if (d.kind == StateDim::Kind::kContinuous) {
-      s["min"] = d.min;
-      s["max"] = d.max;
-    }
-    j["state"].push_back(s);
-  }
-  j["basis"] = {{"kernel", m.basis.kernel},
-                {"sigma", m.basis.sigma},
-                {"width", m.basis.width},
-                {"normalised", m.basis.normalised}};
-  std::size_t bytes = 0;
-  for (const Agent& a : m.agents) {
-    json aj{{"name", a.name}, {"outputs", a.outputs}, {"output_units", a.output_units},
-            {"actions", a.num_actions()}};
-    for (std::size_t p = 0; p < a.num_outputs(); ++p) {
-      double lo = a.action_values[p], hi = lo;
-      for (std::size_t k = 0; k < a.num_actions(); ++k) {
-        lo = std::min(lo, a.action_values[k * a.num_outputs() + p]);
-        hi = std::max(hi, a.action_values[k * a.num_outputs() + p]);
-      }
-      aj["ranges"].push_back({lo, hi});
-    }
-    bytes += a.weights.size() * sizeof(float);
-    j["agents"].push_back(aj);
-  }
-  j["features"] = m.num_features();
-  j["weights_bytes"] = bytes;
-  for (const auto& [k, v] : m.provenance) {
-    std::visit([&, key = k](const auto& x) { j["provenance"][key] = x; }, v);
-  }
-  j["golden_examples"] = m.golden.count(m.state.size());
-  return j;
-}
 
 void print_text(const std::string& path, const nlohmann::json& j) {
   std::printf("model %s (%s v%d)\n", escape_text(path).c_str(), kModelSchemaName, kModelSchemaVersion);
@@ -110,7 +68,7 @@ void add_inspect(CLI::App& app, int& exit_code) {
   cmd->callback([=, &exit_code] {
     try {
       const DeployOptions options = deploy_options(*isolation, false);
-      const auto j = to_json(isolation->in_process ? read_model_file(*model) : stage_model(*model, options).model);
+      const auto j = model_json(isolation->in_process ? read_model_file(*model) : stage_model(*model, options).model);
       if (*json) {
         std::printf("%s\n", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
       } else {

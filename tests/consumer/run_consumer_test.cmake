@@ -19,3 +19,14 @@ if(NOT last_output MATCHES "consumer decided vx action [0-9]+ with kernel epanec
   message(FATAL_ERROR "unexpected consumer output: ${last_output}")
 endif()
 message(STATUS "${last_output}")
+# The Python module from the prefix: its runtime and plugins found from where it lies.
+if(PYTHON AND PYTHON_SITE)
+  set(ENV{PYTHONPATH} "${prefix}/${PYTHON_SITE}")
+  file(WRITE ${WORK_DIR}/decide.py "import sys\nimport fsrl\np = fsrl.Policy.load(sys.argv[1])\n"
+       "print('python decided', p.decide([0.0] * p.state_dims)[0], 'from', fsrl.__file__)\n")
+  run(${PYTHON} ${WORK_DIR}/decide.py ${WORK_DIR}/m.h5)
+  if(NOT last_output MATCHES "python decided .* from ${prefix}/")
+    message(FATAL_ERROR "unexpected python output: ${last_output}")
+  endif()
+  message(STATUS "${last_output}")
+endif()

@@ -85,7 +85,7 @@ class Cluster::Root : public TrialRunner {
   enum class Where { kPending, kHere, kRemote, kEnded };
   struct Run;
   void handle(Run& run, int from, std::span<const char> bytes);
-  void finish_remote(Run& run);
+  void finish_remote(Run& run, int jobs);
 
   std::vector<int> wanting_;  // per rank: threads that asked for a trial and got none yet
   std::vector<int> threads_;  // per rank: threads it runs trials on (its first request)
@@ -210,7 +210,7 @@ int Cluster::Root::run(const std::vector<TrialOptions>& trials, int jobs, std::v
   }
   for (auto& th : pool) th.join();
   if (run.error) std::rethrow_exception(run.error);
-  finish_remote(run);
+  finish_remote(run, local);
   int threads = local;
   for (std::size_t r = 1; r < threads_.size(); ++r) threads += threads_[r];
   return std::min(threads, std::max(1, n));
@@ -265,7 +265,7 @@ void Cluster::Root::handle(Run& run, int from, std::span<const char> bytes) {
 }
 
 // Rebuilds every trial that ran elsewhere from its final checkpoint, as a resumed trial would.
-void Cluster::Root::finish_remote(Run& run) {
+void Cluster::Root::finish_remote(Run& run, int jobs) {
   namespace fs = std::filesystem;
   std::vector<int> remote;
   for (std::size_t t = 0; t < run.trials.size(); ++t) {
@@ -273,7 +273,6 @@ void Cluster::Root::finish_remote(Run& run) {
       remote.push_back(static_cast<int>(t));
     }
   }
-  const int jobs = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   parallel_for(static_cast<int>(remote.size()), jobs, [&](int k) {
     const auto t = static_cast<std::size_t>(remote[static_cast<std::size_t>(k)]);
     TrialOptions o = run.trials[t];

@@ -1,0 +1,30 @@
+# The Python module `fsrl` (pybind11, docs/python.md). Built where Debian's pybind11-dev and a
+# python3 interpreter are found (FSRL_PYTHON); importable from the build tree with
+# PYTHONPATH=build/python, installed into the interpreter's site-packages by the install step.
+# Debian's interpreter, which has Debian's numpy and pytest (a pyenv one earlier on PATH may not).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG QUIET)
+include(CMakeDependentOption)
+# Not in sanitizer builds: the interpreter is not instrumented.
+cmake_dependent_option(FSRL_PYTHON "Build the Python module fsrl (pybind11)" ON
+                       "pybind11_FOUND;Python3_FOUND;NOT FSRL_SANITIZE" OFF)
+if(NOT FSRL_PYTHON)
+  return()
+endif()
+set(FSRL_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "The interpreter the module is built for")
+pybind11_add_module(fsrl_python NO_EXTRAS fsrl_module.cc)
+# The interpreter's own folder for packages, below the install prefix: its last three parts
+# (lib/python3.11/dist-packages on Debian), which under the default prefix /usr/local is where
+# Debian's python3 looks.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+                "import sysconfig, pathlib; print(pathlib.PurePosixPath(*pathlib.PurePosixPath(sysconfig.get_path('platlib')).parts[-3:]))"
+                OUTPUT_VARIABLE site OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(FSRL_PYTHON_INSTALL_DIR "${site}" CACHE STRING "Where the install step puts the Python module, below the prefix")
+set_target_properties(fsrl_python PROPERTIES OUTPUT_NAME fsrl
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python
+  INSTALL_RPATH "$ORIGIN/../../../${CMAKE_INSTALL_LIBDIR}")
+target_link_libraries(fsrl_python PRIVATE fsrl::runtime fsrl_model_json fsrl_warnings)
+install(TARGETS fsrl_python LIBRARY DESTINATION ${FSRL_PYTHON_INSTALL_DIR})

@@ -1,0 +1,128 @@
+// The Python module `fsrl` (pybind11): the runtime's validated load, decisions one at a time and
+// in batches, and what a model holds. docs/python.md.
+//
+// Errors: every fsrl::Error (a malformed file, a missing plugin, golden examples that do not
+// match) is raised as fsrl.Error with the runtime's message; a state the runtime refuses
+// (wrong length, NaN, outside a discrete dimension) as ValueError naming the row and why.
+// Thread safety: a Policy is immutable; decide_batch releases the GIL, so Python threads may
+// decide on one Policy at once (each call has its own workspace).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+
+#include "fsrl/error.h"
+#include "fsrl/policy.h"
+#include "model_json.h"
+
+namespace py = pybind11;
+
+namespace {
+
+using Floats = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// The per-call result arrays: actions [rows x agents] int32, Q-values [rows x total] float32.
+struct Batch {
+  py::array_t<std::int32_t> actions;
+  py::array_t<float> q;
+};
+
+Batch decide_rows(const fsrl::Policy& policy, const double* states, std::size_t rows, std::size_t dims) {
+  const std::size_t agents = policy.num_agents(), total = policy.total_actions();
+  Batch b{py::array_t<std::int32_t>({rows, agents}), py::array_t<float>({rows, total})};
+  std::int32_t* actions = b.actions.mutable_data();
+  float* q = b.q.mutable_data();
+  std::size_t failed_row = 0;
+  fsrl::DecideStatus failed = fsrl::DecideStatus::kOk;
+  {
+    py::gil_scoped_release release;
+    fsrl::Workspace ws(policy);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const fsrl::DecideStatus st = fsrl::decide(policy, {states + r * dims, dims}, ws);
+      if (st != fsrl::DecideStatus::kOk) {
+        failed = st;
+        failed_row = r;
+        break;
+      }
+      std::copy(ws.actions().begin(), ws.actions().end(), actions + r * agents);
+      std::copy(ws.q_values().begin(), ws.q_values().end(), q + r * total);
+    }
+  }
+  if (failed != fsrl::DecideStatus::kOk) {
+    throw py::value_error("state " + std::to_string(failed_row) + ": " + fsrl::to_string(failed));
+  }
+  return b;
+}
+
+// A loaded policy as Python holds it (the runtime hands out shared_ptr<const Policy>).
+struct PyPolicy {
+  std::shared_ptr<const fsrl::Policy> policy;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(fsrl, m) {
+  m.doc() = "fsrl: decentralized RL over finite-support basis functions; the runtime's policies";
+  static py::exception<fsrl::Error> error(m, "Error", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const fsrl::Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    }
+  });
+
+  py::class_<PyPolicy>(m, "Policy",
+                       "A loaded, validated policy: the model, its basis plugin, the fused weights. Immutable.")
+      .def_static("load", [](const std::string& path) { return PyPolicy{fsrl::Policy::load(path)}; }, py::arg("path"),
+                  "Reads and validates a model file (the runtime's checks, golden examples included) "
+                  "and finds its kernel's plugin. Raises fsrl.Error with the runtime's message.")
+      .def_property_readonly("state_dims", [](const PyPolicy& p) { return p.policy->model().state.size(); })
+      .def_property_readonly("num_agents", [](const PyPolicy& p) { return p.policy->num_agents(); })
+      .def_property_readonly("total_actions", [](const PyPolicy& p) { return p.policy->total_actions(); })
+      .def(
+          "action_values",
+          [](const PyPolicy& self, std::size_t agent) {
+            const fsrl::Policy& p = *self.policy;
+            if (agent >= p.num_agents()) throw py::index_error("agent " + std::to_string(agent) + " of " + std::to_string(p.num_agents()));
+            const fsrl::Agent& a = p.model().agents[agent];
+            py::array_t<double> v({a.num_actions(), a.num_outputs()});
+            std::copy(a.action_values.begin(), a.action_values.end(), v.mutable_data());
+            return v;
+          },
+          py::arg("agent"), "What agent k's actions command: float64 [actions, outputs] (e.g. vx in mm/s).")
+      .def(
+          "decide",
+          [](const PyPolicy& self, const Floats& state) {
+            const fsrl::Policy& p = *self.policy;
+            if (state.ndim() != 1) throw py::value_error("decide: a state is one row; decide_batch takes [n, dims]");
+            Batch b = decide_rows(p, state.data(), 1, static_cast<std::size_t>(state.shape(0)));
+            return py::make_tuple(b.actions.reshape({static_cast<py::ssize_t>(p.num_agents())}),
+                                  b.q.reshape({static_cast<py::ssize_t>(p.total_actions())}));
+          },
+          py::arg("state"),
+          "One decision: (actions int32 [agents], q float32 [total_actions]), the greedy action of "
+          "each agent (the lowest index among equal maxima) and every agent's Q-values one after the other.")
+      .def(
+          "decide_batch",
+          [](const PyPolicy& self, const Floats& states) {
+            const fsrl::Policy& p = *self.policy;
+            if (states.ndim() != 2) throw py::value_error("decide_batch: states must be [n, dims]");
+            Batch b = decide_rows(p, states.data(), static_cast<std::size_t>(states.shape(0)),
+                                  static_cast<std::size_t>(states.shape(1)));
+            return py::make_tuple(b.actions, b.q);
+          },
+          py::arg("states"),
+          "Decisions for every row of states [n, dims] (float64; other dtypes are converted once): "
+          "(actions int32 [n, agents], q float32 [n, total_actions]). Releases the GIL; a C-contiguous "
+          "float64 array is read in place.")
+      .def(
+          "inspect",
+          [](const PyPolicy& self) {
+            return py::module_::import("json").attr("loads")(fsrl::cli::model_json(self.policy->model()).dump(
+                -1, ' ', false, nlohmann::json::error_handler_t::replace));
+          },
+          "What the model holds, as `fsrl-runtime inspect --json` prints it, as a dict.");
+}
