@@ -1,20 +1,27 @@
 // The Python module `fsrl` (pybind11): the runtime's validated load, decisions one at a time and
-// in batches, and what a model holds. docs/python.md.
+// in batches, what a model holds, and training runs through the trainer's core. docs/python.md.
 //
 // Errors: every fsrl::Error (a malformed file, a missing plugin, golden examples that do not
-// match) is raised as fsrl.Error with the runtime's message; a state the runtime refuses
-// (wrong length, NaN, outside a discrete dimension) as ValueError naming the row and why.
+// match) is raised as fsrl.Error with the runtime's message, a bad scenario as fsrl.ScriptError
+// (a kind of fsrl.Error); a state the runtime refuses (wrong length, NaN, outside a discrete
+// dimension) as ValueError naming the row and why.
 // Thread safety: a Policy is immutable; decide_batch releases the GIL, so Python threads may
 // decide on one Policy at once (each call has its own workspace).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
+#include <exception>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
+#include "fsrl/trainer/record.h"
+#include "fsrl/trainer/training_run.h"
 #include "model_json.h"
 
 namespace py = pybind11;
@@ -56,6 +63,64 @@ Batch decide_rows(const fsrl::Policy& policy, const double* states, std::size_t 
   return b;
 }
 
+// fsrl.train: a training run on its own thread while this one, holding the GIL only to look,
+// watches for Ctrl-C (KeyboardInterrupt): then the trials checkpoint and stop, and it is raised.
+py::dict train(const std::string& scenario, const std::string& out, int trials, std::uint64_t seed,
+               std::int64_t episodes, int jobs, const std::string& kernel, int validate, bool resume) {
+  fsrl::trainer::RunOptions o;
+  o.scenario = scenario;
+  o.out = out;
+  o.trials = trials;
+  o.seed = seed;
+  o.episodes = episodes;
+  o.jobs = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o.kernel = kernel;
+  o.validation_episodes = validate;
+  o.resume = resume;
+  if (trials < 1) throw py::value_error("train: trials must be at least 1");
+  std::atomic<bool> stop{false}, done{false};
+  o.stop = &stop;
+  fsrl::trainer::RunResult r;
+  std::exception_ptr error;
+  bool interrupted = false;
+  {
+    py::gil_scoped_release release;
+    std::thread run([&] {
+      try {
+        r = fsrl::trainer::run_training(o);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      done = true;
+    });
+    while (!done) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      py::gil_scoped_acquire look;
+      if (!interrupted && PyErr_CheckSignals() != 0) {
+        interrupted = true;
+        stop = true;
+        PyErr_Clear();
+      }
+    }
+    run.join();
+  }
+  if (error) std::rethrow_exception(error);
+  if (interrupted || !r.complete) {
+    PyErr_SetString(PyExc_KeyboardInterrupt, ("train: stopped; the checkpoints are in " + out +
+                                              "/checkpoints, continue with resume=True").c_str());
+    throw py::error_already_set();
+  }
+  py::dict d;
+  d["model"] = out + "/model.h5";
+  d["curves"] = out + "/curves.h5";
+  d["best_trial"] = r.best_trial;
+  d["seeds"] = r.curves.seeds;
+  d["columns"] = r.curves.columns;
+  d["validation_score"] = r.validation_score;
+  d["seconds"] = r.seconds;
+  return d;
+}
+
 // A loaded policy as Python holds it (the runtime hands out shared_ptr<const Policy>).
 struct PyPolicy {
   std::shared_ptr<const fsrl::Policy> policy;
@@ -66,13 +131,25 @@ struct PyPolicy {
 PYBIND11_MODULE(fsrl, m) {
   m.doc() = "fsrl: decentralized RL over finite-support basis functions; the runtime's policies";
   static py::exception<fsrl::Error> error(m, "Error", PyExc_RuntimeError);
+  static py::exception<fsrl::trainer::ScriptError> script_error(m, "ScriptError", error.ptr());
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
+    } catch (const fsrl::trainer::ScriptError& e) {
+      PyErr_SetString(script_error.ptr(), e.what());
     } catch (const fsrl::Error& e) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
+  m.def("train", &train, py::arg("scenario"), py::arg("out"), py::arg("trials") = 1, py::arg("seed") = 1,
+        py::arg("episodes") = 0, py::arg("jobs") = 0, py::arg("kernel") = "", py::arg("validate") = 100,
+        py::arg("resume") = false,
+        "A training run as `fsrl-train train` does it (fsrl/trainer/training_run.h): `trials` trials of "
+        "the scenario (seeds seed, seed+1, ...), `episodes` each (0: the scenario's), on `jobs` threads "
+        "(0: the cores), model.h5 picked on `validate` greedy validation episodes per trial (0: by the "
+        "training curves); the same files in `out`. Returns a dict: model, curves, best_trial, seeds, "
+        "columns, validation_score, seconds. Raises fsrl.ScriptError for a bad scenario, fsrl.Error for "
+        "other bad input; Ctrl-C checkpoints the trials and raises KeyboardInterrupt (resume=True goes on).");
 
   py::class_<PyPolicy>(m, "Policy",
                        "A loaded, validated policy: the model, its basis plugin, the fused weights. Immutable.")

@@ -165,12 +165,12 @@ if(FSRL_MPI AND NOT FSRL_SANITIZE)
 endif()
 
 # The Python module (python/, FSRL_PYTHON) under Debian's pytest: decisions against the C++
-# runtime's, errors, what a model holds.
+# runtime's, errors, what a model holds; training runs against fsrl-train's.
 if(FSRL_PYTHON)
   add_test(NAME python_policy
     COMMAND ${FSRL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_policy PROPERTIES LABELS unit ENVIRONMENT
-    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FSRL_RUNTIME_CLI=$<TARGET_FILE:fsrl_runtime_cli>;FSRL_MODEL=${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5")
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FSRL_RUNTIME_CLI=$<TARGET_FILE:fsrl_runtime_cli>;FSRL_MODEL=${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5;FSRL_TRAIN_CLI=$<TARGET_FILE:fsrl_train_cli>;FSRL_SCRIPTS=${PROJECT_SOURCE_DIR}/scripts")
 endif()
 
 # The Lua sandbox under generated attack scripts, each in a forked child (also under ASan and
