@@ -4,7 +4,8 @@
 #   fsrl_environments  the built-in environments (the kick world of sim/, the 3-D Mountain Car),
 #                      registered by name at static initialisation;
 #   fsrl_scenario      Lua 5.3 scenarios: the sandbox and the Lua implementation of a task;
-#   fsrl_trainer       runs: trials, checkpoints, curves, evaluation.
+#   fsrl_trainer       runs: trials, checkpoints, curves, evaluation; a scenario one step at a
+#                      time (scenario_env.h, for Python's KickEnv).
 # Decides through the runtime's own feature and Q-value code (fsrl::runtime).
 add_library(fsrl_learning STATIC
   src/choosers.cc
@@ -37,6 +38,7 @@ add_library(fsrl_trainer STATIC
   src/checkpoint.cc
   src/curves.cc
   src/evaluate.cc
+  src/scenario_env.cc
   src/training_run.cc
   src/trial.cc)
 # The runtime's internal HDF5 helpers (fsrl_h5, runtime/src/h5.h) write the checkpoints and

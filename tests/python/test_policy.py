@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import threading
 
 import h5py
@@ -138,3 +139,14 @@ def test_bad_states_raise_value_error_naming_the_row():
         p.decide_batch("400,10,-20,1")
     empty_a, empty_q = p.decide_batch(np.zeros((0, 4)))
     assert empty_a.shape == (0, 3) and empty_q.shape == (0, p.total_actions)
+
+
+def test_the_q_slice_example_draws_its_maps(tmp_path):
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python", "q_slice.py")
+    out = tmp_path / "slice.png"
+    r = subprocess.run([sys.executable, example, MODEL, "--points", "20",
+                        "--fix", "phaseType=1", "-o", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = subprocess.run([sys.executable, example, MODEL, "--x", "phaseType"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "phaseType is not a continuous dimension" in bad.stderr

@@ -20,15 +20,23 @@ void timed(double* acc, F&& f) {
 
 }  // namespace
 
+void start_episode(Task& task, Environment& env, Rng& start_rng, std::span<double> state) {
+  task.reset(start_rng, env);
+  task.observe(env);
+  task.features(state);
+}
+
+Ending end_of_step(Task& task, const Environment& env, std::span<double> rewards, double& reward) {
+  task.observe(env);
+  reward = task.reward(rewards);
+  return task.terminal() ? Ending::kTerminal : env.ended() ? Ending::kStepCap : Ending::kNone;
+}
+
 EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& start_rng,
                           std::size_t num_dims, const EpisodeHooks& hooks) {
   EpisodeTimes* t = hooks.times;
   std::vector<double> state(num_dims), command(env.outputs().size()), rewards(chooser.num_rewards());
-  timed(t ? &t->task : nullptr, [&] {
-    task.reset(start_rng, env);
-    task.observe(env);
-    task.features(state);
-  });
+  timed(t ? &t->task : nullptr, [&] { start_episode(task, env, start_rng, state); });
   timed(t ? &t->chooser : nullptr, [&] { chooser.begin(state, command); });
   if (hooks.on_state) hooks.on_state(state);
   EpisodeResult result;
@@ -38,9 +46,7 @@ EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& s
     double r = 0;
     Ending ending = Ending::kNone;
     timed(t ? &t->task : nullptr, [&] {
-      task.observe(env);
-      r = task.reward(rewards);
-      ending = task.terminal() ? Ending::kTerminal : env.ended() ? Ending::kStepCap : Ending::kNone;
+      ending = end_of_step(task, env, rewards, r);
       if (ending == Ending::kNone || chooser.wants_state(ending)) task.features(state);
     });
     result.ret += r;

@@ -63,6 +63,14 @@ struct EpisodeResult {
   std::int64_t decisions = 0;
 };
 
+/// The start of an episode: the task resets `env` with a start drawn from `start_rng`, observes
+/// it, and writes the first state.
+void start_episode(Task& task, Environment& env, Rng& start_rng, std::span<double> state);
+/// What follows env.step: the task observes, writes one reward per agent into `rewards` and
+/// says whether the episode ended; returns the ending and sets `reward` to the step's share of
+/// the return. The caller asks for the state reached (task.features) if it needs it.
+Ending end_of_step(Task& task, const Environment& env, std::span<double> rewards, double& reward);
+
 /// Runs one episode from a start `task.reset` draws from `start_rng`. `num_dims` is the state's
 /// size. @throws what the task, the environment or the chooser throw.
 EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& start_rng,
