@@ -1,5 +1,6 @@
-// The Python module `fsrl` (pybind11): the runtime's validated load, decisions one at a time and
-// in batches, what a model holds, and training runs through the trainer's core. docs/python.md.
+// The extension fsrl._fsrl (pybind11) under the package fsrl (fsrl/__init__.py): the runtime's
+// validated load, decisions one at a time and in batches, what a model holds, training runs
+// through the trainer's core, and a scenario one step at a time (KickEnv's engine). docs/python.md.
 //
 // Errors: every fsrl::Error (a malformed file, a missing plugin, golden examples that do not
 // match) is raised as fsrl.Error with the runtime's message, a bad scenario as fsrl.ScriptError
@@ -15,12 +16,14 @@
 #include <chrono>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
 #include "fsrl/trainer/record.h"
+#include "fsrl/trainer/scenario_env.h"
 #include "fsrl/trainer/training_run.h"
 #include "model_json.h"
 
@@ -128,7 +131,7 @@ struct PyPolicy {
 
 }  // namespace
 
-PYBIND11_MODULE(fsrl, m) {
+PYBIND11_MODULE(_fsrl, m) {
   m.doc() = "fsrl: decentralized RL over finite-support basis functions; the runtime's policies";
   static py::exception<fsrl::Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<fsrl::trainer::ScriptError> script_error(m, "ScriptError", error.ptr());
@@ -141,6 +144,67 @@ PYBIND11_MODULE(fsrl, m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
+  py::class_<fsrl::trainer::ScenarioEnv>(m, "ScenarioEnv",
+                                         "A scenario one step at a time (fsrl/trainer/scenario_env.h); "
+                                         "fsrl.KickEnv wraps it in the Gymnasium API.")
+      .def(py::init([](const std::string& scenario, std::uint64_t seed) {
+             return std::make_unique<fsrl::trainer::ScenarioEnv>(scenario, seed);
+           }),
+           py::arg("scenario"), py::arg("seed"))
+      .def_property_readonly("action_counts", &fsrl::trainer::ScenarioEnv::action_counts)
+      .def_property_readonly("agent_names", &fsrl::trainer::ScenarioEnv::agent_names)
+      .def_property_readonly("metric_names", &fsrl::trainer::ScenarioEnv::metric_names)
+      .def_property_readonly("environment", [](const fsrl::trainer::ScenarioEnv& e) { return e.spec().environment; })
+      .def_property_readonly("name", [](const fsrl::trainer::ScenarioEnv& e) { return e.spec().name; })
+      .def_property_readonly("state", [](const fsrl::trainer::ScenarioEnv& e) {
+        py::list dims;
+        for (const fsrl::StateDim& d : e.spec().state) {
+          py::dict x;
+          x["name"] = d.name;
+          x["unit"] = d.unit;
+          x["kind"] = d.kind == fsrl::StateDim::Kind::kContinuous ? "continuous" : "discrete";
+          x["count"] = d.count;
+          x["min"] = d.min;
+          x["max"] = d.max;
+          dims.append(x);
+        }
+        return dims;
+      })
+      .def(
+          "reset",
+          [](fsrl::trainer::ScenarioEnv& e, std::optional<std::uint64_t> seed) {
+            const auto s = e.reset(seed);
+            return py::array_t<double>(static_cast<py::ssize_t>(s.size()), s.data());
+          },
+          py::arg("seed") = py::none())
+      .def(
+          "step",
+          [](fsrl::trainer::ScenarioEnv& e, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& a) {
+            if (a.ndim() != 1) throw py::value_error("step: one action index per agent, as a 1-D array");
+            const auto r = e.step({a.data(), static_cast<std::size_t>(a.shape(0))});
+            const auto s = e.state();
+            const auto rw = e.rewards();
+            return py::make_tuple(py::array_t<double>(static_cast<py::ssize_t>(s.size()), s.data()), r.reward,
+                                  r.terminated, r.truncated,
+                                  py::array_t<double>(static_cast<py::ssize_t>(rw.size()), rw.data()));
+          },
+          py::arg("actions"))
+      .def("metrics", [](const fsrl::trainer::ScenarioEnv& e) {
+        const auto names = e.metric_names();
+        std::vector<double> v(names.size());
+        e.metrics(v);
+        py::dict d;
+        for (std::size_t i = 0; i < names.size(); ++i) d[py::str(names[i])] = v[i];
+        return d;
+      });
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const fsrl::UsageError& e) {
+      PyErr_SetString(PyExc_RuntimeError, e.what());
+    }
+  });
+
   m.def("train", &train, py::arg("scenario"), py::arg("out"), py::arg("trials") = 1, py::arg("seed") = 1,
         py::arg("episodes") = 0, py::arg("jobs") = 0, py::arg("kernel") = "", py::arg("validate") = 100,
         py::arg("resume") = false,

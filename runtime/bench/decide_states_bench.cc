@@ -1,6 +1,6 @@
 // The runtime's decide() over a file of states (CSV, one state per line), as a robot or a
 // Python batch would run them: every state once per round, one Workspace; prints the median over
-// rounds of the time per decision as one JSON line. python/bench_decide.py runs it beside the
+// rounds of the time per decision as one JSON line. python/bench/decide_bench.py runs it beside the
 // Python bindings on the same model and states.
 //
 // Run: build/bin/fsrl_bench_decide_states MODEL STATES.csv [ROUNDS]

@@ -4,7 +4,7 @@ model and the same states: fsrl.Policy.decide_batch over all states at once, fsr
 called once per state, and build/bin/fsrl_bench_decide_states (decide() in a C++ loop). Medians
 over rounds; the ratios are what to read (a shared machine is noisy).
 
-Run: PYTHONPATH=build/python /usr/bin/python3 python/bench_decide.py [--model models/inwalk_kick.h5]
+Run: PYTHONPATH=build/python /usr/bin/python3 python/bench/decide_bench.py [--model models/inwalk_kick.h5]
 """
 import argparse
 import json
@@ -40,8 +40,7 @@ def median_ns(fn, calls, rounds):
 
 
 def main():
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.dirname(here)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", default=os.path.join(root, "models", "inwalk_kick.h5"))
     ap.add_argument("--bench", default=os.path.join(root, "build", "bin", "fsrl_bench_decide_states"))

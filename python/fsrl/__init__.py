@@ -1,0 +1,163 @@
+"""fsrl from Python (docs/python.md).
+
+- Policy: the runtime's validated load, decide, decide_batch (without the GIL), inspect.
+- train: a training run of the trainer's core, the same files as `fsrl-train train`.
+- KickEnv: a scenario's world one step at a time with the Gymnasium API (reset, step,
+  observation_space, action_space), for a learner of one's own. Gymnasium itself is not needed
+  (it is not in Debian 12): the spaces here follow gymnasium.spaces' Box, Discrete and
+  MultiDiscrete, and tests/python/test_kick_env.py checks the contract as Gymnasium's
+  env checker does.
+- Error (a RuntimeError) for bad input, ScriptError (an Error) for a bad scenario.
+"""
+import numpy as np
+
+from ._fsrl import Error, Policy, ScenarioEnv, ScriptError, train
+
+__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioEnv", "ScriptError", "train"]
+
+
+class _Space:
+    """What the spaces share: a numpy generator for sample(), seeded by seed()."""
+
+    def __init__(self, shape, dtype):
+        self.shape = tuple(shape)
+        self.dtype = np.dtype(dtype)
+        self._rng = np.random.default_rng()
+
+    def seed(self, seed=None):
+        self._rng = np.random.default_rng(seed)
+        return [seed]
+
+    def __contains__(self, x):
+        return self.contains(x)
+
+
+class Box(_Space):
+    """Real vectors between low and high (inclusive), as gymnasium.spaces.Box."""
+
+    def __init__(self, low, high, dtype=np.float64):
+        self.low = np.asarray(low, dtype=dtype)
+        self.high = np.asarray(high, dtype=dtype)
+        if self.low.shape != self.high.shape or np.any(self.low > self.high):
+            raise ValueError("Box: low and high must have one shape, low <= high")
+        super().__init__(self.low.shape, dtype)
+
+    def contains(self, x):
+        x = np.asarray(x)
+        return (x.shape == self.shape and np.can_cast(x.dtype, self.dtype)
+                and bool(np.all(x >= self.low)) and bool(np.all(x <= self.high)))
+
+    def sample(self):
+        """Uniform where both bounds are finite, else normal (shifted) or exponential, as
+        Gymnasium's Box samples."""
+        lo, hi = np.isfinite(self.low), np.isfinite(self.high)
+        x = self._rng.normal(size=self.shape)
+        both, below, above = lo & hi, lo & ~hi, ~lo & hi
+        x[both] = self._rng.uniform(self.low[both], self.high[both])
+        x[below] = self.low[below] + self._rng.exponential(size=int(below.sum()))
+        x[above] = self.high[above] - self._rng.exponential(size=int(above.sum()))
+        if self.dtype.kind in "iu":
+            x = np.floor(x)
+        return x.astype(self.dtype)
+
+    def __repr__(self):
+        return f"Box({self.low}, {self.high}, {self.shape}, {self.dtype})"
+
+
+class Discrete(_Space):
+    """One integer in [0, n), as gymnasium.spaces.Discrete."""
+
+    def __init__(self, n):
+        if n < 1:
+            raise ValueError("Discrete: n must be at least 1")
+        self.n = int(n)
+        super().__init__((), np.int64)
+
+    def contains(self, x):
+        if isinstance(x, (int, np.integer)) or (isinstance(x, np.ndarray) and x.shape == () and x.dtype.kind in "iu"):
+            return 0 <= int(x) < self.n
+        return False
+
+    def sample(self):
+        return np.int64(self._rng.integers(self.n))
+
+    def __repr__(self):
+        return f"Discrete({self.n})"
+
+
+class MultiDiscrete(_Space):
+    """One integer per entry i in [0, nvec[i]), as gymnasium.spaces.MultiDiscrete."""
+
+    def __init__(self, nvec):
+        self.nvec = np.asarray(nvec, dtype=np.int64)
+        if self.nvec.ndim != 1 or np.any(self.nvec < 1):
+            raise ValueError("MultiDiscrete: nvec must be a vector of counts >= 1")
+        super().__init__(self.nvec.shape, np.int64)
+
+    def contains(self, x):
+        x = np.asarray(x)
+        return (x.shape == self.shape and x.dtype.kind in "iu"
+                and bool(np.all(x >= 0)) and bool(np.all(x < self.nvec)))
+
+    def sample(self):
+        return self._rng.integers(self.nvec).astype(np.int64)
+
+    def __repr__(self):
+        return f"MultiDiscrete({self.nvec.tolist()})"
+
+
+class KickEnv:
+    """A scenario's world one step at a time, with the Gymnasium API (the in-walk kick by
+    default; any scenario file works, the 3-D Mountain Car's too).
+
+    - observation: the scenario's state features, float64 [dims]. observation_space is a Box
+      unbounded for continuous features (a script's features may lie outside the declared
+      ranges: the kick's rho does, beyond 800 mm, and the runtime clamps them when deciding)
+      and 0..count-1 for discrete ones; state_ranges holds the declared (low, high), which
+      the model's basis covers.
+    - action: one action index per agent (MultiDiscrete over the agents' action counts; a
+      centralized scenario's single agent: Discrete over its joint actions).
+    - reward: the step's share of the return (the agents' mean); info["rewards"] holds one
+      reward per agent, which a decentralized learner uses as the paper's agents do.
+    - terminated: the task's terminal (a goal, the ball out); truncated: the environment's own
+      end (its time limit). info["metrics"] at the end of an episode: the environment's metrics
+      (for the kick: distance_error, angle_error, touched, goal, sim_time).
+    - reset(seed=s) reseeds the starts: the same seed gives the same starts as
+      `fsrl-train train --seed s` draws for its first trial.
+    """
+
+    metadata = {"render_modes": []}
+    render_mode = None
+
+    def __init__(self, scenario, seed=0):
+        self._env = ScenarioEnv(str(scenario), int(seed))
+        dims = self._env.state
+        continuous = [d["kind"] == "continuous" for d in dims]
+        self.state_ranges = (np.array([d["min"] if c else 0.0 for d, c in zip(dims, continuous)]),
+                             np.array([d["max"] if c else d["count"] - 1.0 for d, c in zip(dims, continuous)]))
+        low = np.where(continuous, -np.inf, self.state_ranges[0])
+        high = np.where(continuous, np.inf, self.state_ranges[1])
+        self.observation_space = Box(low, high, dtype=np.float64)
+        counts = self._env.action_counts
+        self.action_space = Discrete(counts[0]) if len(counts) == 1 else MultiDiscrete(counts)
+        self.state_names = [d["name"] for d in dims]
+        self.agent_names = list(self._env.agent_names)
+        self.spec = None
+
+    def reset(self, *, seed=None, options=None):
+        obs = self._env.reset(None if seed is None else int(seed))
+        return obs, {}
+
+    def step(self, action):
+        actions = np.atleast_1d(np.asarray(action, dtype=np.int64))
+        obs, reward, terminated, truncated, rewards = self._env.step(actions)
+        info = {"rewards": rewards}
+        if terminated or truncated:
+            info["metrics"] = self._env.metrics()
+        return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def close(self):
+        pass
+
+    def __repr__(self):
+        return f"KickEnv({self._env.name}: {self._env.environment}, {self.observation_space}, {self.action_space})"

@@ -1,0 +1,142 @@
+"""fsrl.KickEnv (python/fsrl/__init__.py over fsrl/trainer/scenario_env.h): the Gymnasium API's
+contract, checked as gymnasium.utils.env_checker checks it (Gymnasium is not in Debian 12):
+spaces, reset and step signatures and types, seeding, determinism, errors; and no memory
+growth over 10,000 resets."""
+import os
+
+import numpy as np
+import pytest
+
+import fsrl
+
+SCRIPTS = os.environ["FSRL_SCRIPTS"]
+KICK = os.path.join(SCRIPTS, "inwalk_kick_sharp.lua")
+CAR = os.path.join(SCRIPTS, "mountain_car_3d.lua")
+
+
+def rollout(env, seed, action_seed, steps=200):
+    """Observations, rewards and ends of up to `steps` steps under seeded random actions."""
+    env.action_space.seed(action_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        out.append(np.concatenate([obs, [reward, terminated, truncated], info["rewards"]]))
+        if terminated or truncated:
+            obs, _ = env.reset()
+            out.append(obs)
+    return out
+
+
+def test_spaces_describe_what_reset_and_step_return():
+    env = fsrl.KickEnv(KICK, seed=0)
+    assert isinstance(env.observation_space, fsrl.Box)
+    assert env.observation_space.shape == (4,) and env.observation_space.dtype == np.float64
+    assert isinstance(env.action_space, fsrl.MultiDiscrete)
+    assert env.action_space.nvec.tolist() == [16, 15, 17]
+    assert env.agent_names == ["vx", "vy", "vtheta"] and env.state_names == ["rho", "gamma", "phi", "phaseType"]
+    low, high = env.state_ranges
+    assert low.tolist() == [0, -70, -90, 0] and high.tolist() == [800, 70, 90, 1]
+    env.action_space.seed(1)
+    for _ in range(100):
+        assert env.action_space.sample() in env.action_space
+        assert env.observation_space.sample() in env.observation_space
+    assert [16, 15, 17] not in env.action_space and [0, 0] not in env.action_space
+    assert np.array([0.5, 0, 0, 0]) in env.observation_space
+    assert np.array([0, 0, 0, 2.0]) not in env.observation_space  # phaseType is 0 or 1
+
+    obs, info = env.reset(seed=3)
+    assert isinstance(obs, np.ndarray) and obs.dtype == np.float64 and obs.shape == (4,)
+    assert obs in env.observation_space and isinstance(info, dict)
+    result = env.step(env.action_space.sample())
+    assert len(result) == 5
+    obs, reward, terminated, truncated, info = result
+    assert obs in env.observation_space
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+    assert info["rewards"].shape == (3,) and np.isclose(info["rewards"].mean(), reward)
+
+
+def test_seeding_and_determinism():
+    a, b = fsrl.KickEnv(KICK, seed=0), fsrl.KickEnv(KICK, seed=123)
+    first = a.reset(seed=7)[0]
+    np.testing.assert_array_equal(a.reset(seed=7)[0], first)   # the same seed, the same start
+    np.testing.assert_array_equal(b.reset(seed=7)[0], first)   # whatever the construction seed
+    assert not np.array_equal(a.reset(seed=8)[0], first)
+    second = a.reset()[0]                                      # the sequence goes on
+    a.reset(seed=8)
+    np.testing.assert_array_equal(a.reset()[0], second)
+    ra, rb = rollout(a, 11, 5), rollout(b, 11, 5)
+    assert len(ra) == len(rb)
+    for x, y in zip(ra, rb):
+        np.testing.assert_array_equal(x, y)
+    rc = rollout(b, 11, 6)
+    assert any(not np.array_equal(x, y) for x, y in zip(ra, rc))
+
+
+def test_episodes_end_with_the_environments_metrics():
+    env = fsrl.KickEnv(KICK, seed=2)
+    env.action_space.seed(2)
+    env.reset()
+    for _ in range(100_000):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    assert terminated or truncated
+    assert set(info["metrics"]) == {"distance_error", "angle_error", "touched", "goal", "sim_time"}
+    with pytest.raises(RuntimeError, match="the episode has ended or not started: call reset"):
+        env.step(env.action_space.sample())
+    # The Mountain Car: one reward per axis agent, and the step cap as truncation.
+    car = fsrl.KickEnv(CAR, seed=1)
+    assert car.action_space.nvec.tolist() == [3, 3]
+    car.reset()
+    steps = 0
+    for _ in range(6000):
+        obs, reward, terminated, truncated, info = car.step([1, 1])  # no push: never at the goal
+        steps += 1
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and steps == 5000
+    assert info["rewards"].shape == (2,)
+
+
+def test_bad_actions_and_scenarios_raise_with_the_reason(tmp_path):
+    env = fsrl.KickEnv(KICK, seed=0)
+    env.reset()
+    with pytest.raises(fsrl.Error, match="action 15 of agent 'vy' is not in \\[0, 15\\)"):
+        env.step([0, 15, 0])
+    env.reset()
+    with pytest.raises(fsrl.Error, match="2 actions for 3 agents"):
+        env.step([0, 0])
+    env.reset()
+    with pytest.raises(ValueError, match="one action index per agent"):
+        env._env.step(np.zeros((1, 3), dtype=np.int64))
+    with pytest.raises(fsrl.ScriptError, match="cannot read scenario file"):
+        fsrl.KickEnv(tmp_path / "missing.lua")
+
+
+def resident_bytes():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_ten_thousand_resets_do_not_grow_memory():
+    env = fsrl.KickEnv(KICK, seed=4)
+    for _ in range(1000):  # warm up: allocators and Lua's collector reach their steady state
+        env.reset()
+    before = resident_bytes()
+    for _ in range(10_000):
+        env.reset()
+        env.step([0, 7, 8])
+    growth = resident_bytes() - before
+    assert growth < 4 << 20, f"resident memory grew by {growth} bytes over 10,000 resets"
+
+
+def test_the_numpy_learner_example_learns_against_kick_env():
+    import subprocess
+    import sys
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python", "numpy_learner.py")
+    r = subprocess.run([sys.executable, example, KICK, "--episodes", "12", "--seed", "2"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == 6 and lines[-1].startswith("episode    12  epsilon")
