@@ -11,3 +11,6 @@ target_link_libraries(fsrl_bench_swap_latency PRIVATE fsrl::runtime fsrl_model_t
 
 add_executable(fsrl_bench_decide_states decide_states_bench.cc)
 target_link_libraries(fsrl_bench_decide_states PRIVATE fsrl::runtime fsrl_warnings)
+
+add_executable(fsrl_bench_cold_decide cold_decide_bench.cc)
+target_link_libraries(fsrl_bench_cold_decide PRIVATE fsrl::runtime fsrl_model_tools fsrl_warnings)

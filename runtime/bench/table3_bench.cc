@@ -10,7 +10,12 @@
 //    [actions x 4290] matrix, then the greedy argmax;
 //  - "dense, one phase": a stronger variant that knows phaseType is one-hot and multiplies only
 //    the 2145 features of the state's phase with a [actions x 2145] block.
-// For reference the runtime's own generic path with the full-support plugin is measured too.
+// For reference the runtime's own generic path with the full-support plugin is measured too,
+// and, for the finite kernels, a fused reference loop: the same decision over the same fused
+// weights with nothing but its arithmetic (the kernel inline, the 27 window products, one
+// 27 x 48 accumulation in registers, the greedy actions; no plugin call, no generic window
+// code), checked against the runtime's Q-values before it is timed. The ratio runtime /
+// reference is what the runtime's generality costs.
 //
 // Run: build/bin/fsrl_bench_table3   (prints Google Benchmark results, then the table)
 #include <benchmark/benchmark.h>
@@ -18,12 +23,16 @@
 #include <unistd.h>
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 
 #include "fsrl/model_builder.h"
 #include "fsrl/policy.h"
+#include "fsrl/q_kernel.h"
 
 namespace {
 
@@ -166,6 +175,133 @@ void BM_DenseGaussian(benchmark::State& st, Decomposition dec, bool one_phase) {
   }
 }
 
+// The fused reference loop over the paper's D-RL layout (rho, gamma, phi continuous with
+// windows of 3 cores, phaseType discrete and fastest in the feature index; 48 = 16 + 15 + 17
+// actions in one fused row). `kernel(x)` is the 1-D kernel at offset x from a core, `radius`
+// its support. Built for AVX2 as the runtime's own clone is (where the CPU has it), the kernel
+// inlined.
+typedef float Float8 __attribute__((vector_size(32)));
+
+struct Reference {
+  const fsrl::Policy* policy;
+  double radius;
+  double min[3], inv_spacing[3];
+  int count[3];
+  std::size_t stride[4];
+};
+
+Reference make_reference(const fsrl::Policy& p, double radius) {
+  Reference r{&p, radius, {}, {}, {}, {}};
+  const auto& dims = p.model().state;
+  for (int d = 0; d < 3; ++d) {
+    r.min[d] = dims[static_cast<std::size_t>(d)].min;
+    r.inv_spacing[d] = 1.0 / dims[static_cast<std::size_t>(d)].spacing();
+    r.count[d] = dims[static_cast<std::size_t>(d)].count;
+  }
+  r.stride[3] = 1;
+  for (int d = 2; d >= 0; --d) {
+    r.stride[d] = r.stride[d + 1] * static_cast<std::size_t>(dims[static_cast<std::size_t>(d) + 1].count);
+  }
+  return r;
+}
+
+// One decision: writes q (48 floats) and the three greedy actions.
+template <class Kernel>
+__attribute__((always_inline)) inline void reference_body(const Reference& r, const double* state, float* q,
+                                                          std::int32_t* actions) {
+  float k[3][3];
+  std::size_t base = static_cast<std::size_t>(state[3]) * r.stride[3];
+  double product = 1.0;
+  for (int d = 0; d < 3; ++d) {
+    const double pos = (std::clamp(state[d], r.min[d], r.min[d] + (r.count[d] - 1) / r.inv_spacing[d]) - r.min[d]) *
+                       r.inv_spacing[d];
+    int k0 = static_cast<int>(std::floor(pos - r.radius)) + 1;  // the lowest core with pos - k < radius
+    k0 = std::clamp(k0, 0, r.count[d] - 3);
+    double sum = 0;
+    for (int t = 0; t < 3; ++t) {
+      const double v = Kernel::at(pos - (k0 + t));
+      sum += v;
+      k[d][t] = static_cast<float>(v);
+    }
+    product *= sum;
+    base += static_cast<std::size_t>(k0) * r.stride[d];
+  }
+  const float norm = static_cast<float>(1.0 / product);
+  const float* w = r.policy->fused_weights();
+  Float8 acc[6] = {};
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      const float ab = norm * k[0][a] * k[1][b];
+      for (int c = 0; c < 3; ++c) {
+        const Float8 v = Float8{} + ab * k[2][c];
+        const float* row = w + (base + a * r.stride[0] + b * r.stride[1] + c * r.stride[2]) * 48;
+        for (int j = 0; j < 6; ++j) {
+          Float8 x;
+          __builtin_memcpy(&x, row + 8 * j, sizeof x);
+          acc[j] += v * x;
+        }
+      }
+    }
+  }
+  __builtin_memcpy(q, acc, sizeof acc);
+  actions[0] = static_cast<std::int32_t>(fsrl::greedy_action(q, 16));
+  actions[1] = static_cast<std::int32_t>(fsrl::greedy_action(q + 16, 15));
+  actions[2] = static_cast<std::int32_t>(fsrl::greedy_action(q + 31, 17));
+}
+
+struct Gaussian3Sigma {  // sigma 0.5: exp(-x^2 / (2 sigma^2)) inside 3 sigma
+  static double at(double x) { return std::fabs(x) >= 1.5 ? 0.0 : std::exp(x * x * -2.0); }
+};
+struct Epanechnikov {  // width 3: 1 - (x / 1.5)^2 inside 1.5
+  static double at(double x) {
+    const double u = x * (2.0 / 3.0);
+    return std::fabs(u) >= 1.0 ? 0.0 : 1.0 - u * u;
+  }
+};
+
+template <class Kernel>
+__attribute__((target("avx2"))) void reference_avx2(const Reference& r, const double* state, float* q,
+                                                    std::int32_t* actions) {
+  reference_body<Kernel>(r, state, q, actions);
+}
+template <class Kernel>
+void reference_default(const Reference& r, const double* state, float* q, std::int32_t* actions) {
+  reference_body<Kernel>(r, state, q, actions);
+}
+using ReferenceFn = void (*)(const Reference&, const double*, float*, std::int32_t*);
+template <class Kernel>
+ReferenceFn reference_for_this_cpu() {
+  return __builtin_cpu_supports("avx2") ? reference_avx2<Kernel> : reference_default<Kernel>;
+}
+
+void BM_FusedReference(benchmark::State& st, std::string kernel) {
+  Setup& s = setup(Decomposition::kDecentralized, kernel);
+  const Reference r = make_reference(*s.policy, 1.5);
+  const ReferenceFn reference_decide =
+      kernel == "epanechnikov" ? reference_for_this_cpu<Epanechnikov>() : reference_for_this_cpu<Gaussian3Sigma>();
+  // The reference must compute the runtime's decision: the same Q-values (to float rounding).
+  fsrl::Workspace ws(*s.policy);
+  alignas(32) float q[48];
+  std::int32_t actions[3];
+  for (std::size_t i = 0; i < kStates; ++i) {
+    reference_decide(r, s.states.data() + 4 * i, q, actions);
+    fsrl::decide(*s.policy, {s.states.data() + 4 * i, 4}, ws);
+    for (std::size_t a = 0; a < 48; ++a) {
+      if (std::fabs(q[a] - ws.q_values()[a]) > 1e-4f * (1.0f + std::fabs(q[a]))) {
+        st.SkipWithError("the fused reference does not compute the runtime's Q-values");
+        return;
+      }
+    }
+  }
+  std::size_t i = 0;
+  for (auto _ : st) {
+    reference_decide(r, s.states.data() + 4 * i, q, actions);
+    benchmark::DoNotOptimize(actions);
+    benchmark::DoNotOptimize(q);
+    i = (i + 1) % kStates;
+  }
+}
+
 // Collects the median of each benchmark for the summary table.
 class MedianCollector : public benchmark::ConsoleReporter {
  public:
@@ -206,6 +342,8 @@ int main(int argc, char** argv) {
   reg("DRL_Gaussian_dense_one_phase", [](benchmark::State& s) { BM_DenseGaussian(s, Decomposition::kDecentralized, true); });
   reg("DRL_FSBF", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian3sigma"); });
   reg("DRL_Gaussian_runtime_path", [](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, "gaussian"); });
+  reg("DRL_FSBF_reference", [](benchmark::State& s) { BM_FusedReference(s, "gaussian3sigma"); });
+  reg("DRL_FSBF_epanechnikov_reference", [](benchmark::State& s) { BM_FusedReference(s, "epanechnikov"); });
   for (const char* k : {"epanechnikov", "cosine", "triangular"}) {
     benchmark::RegisterBenchmark((std::string("DRL_FSBF_") + k).c_str(),
                                  [k](benchmark::State& s) { BM_RuntimeDecide(s, Decomposition::kDecentralized, k); })
@@ -253,5 +391,9 @@ int main(int argc, char** argv) {
               "triangular %.0f; full Gaussian through the runtime's generic path %.0f\n",
               m["DRL_FSBF_epanechnikov"], m["DRL_FSBF_cosine"], m["DRL_FSBF_triangular"],
               m["DRL_Gaussian_runtime_path"]);
+  std::printf("Fused reference loop over the same weights (median ns): 3-sigma %.0f (runtime / reference %.2f), "
+              "epanechnikov %.0f (runtime / reference %.2f)\n",
+              m["DRL_FSBF_reference"], m["DRL_FSBF"] / m["DRL_FSBF_reference"], m["DRL_FSBF_epanechnikov_reference"],
+              m["DRL_FSBF_epanechnikov"] / m["DRL_FSBF_epanechnikov_reference"]);
   return 0;
 }

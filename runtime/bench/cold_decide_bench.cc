@@ -1,0 +1,86 @@
+// Decisions with cold caches, as on a robot where vision and motion run between two decisions:
+// before each decision the bench streams through a buffer twice the last-level cache (at least
+// 64 MiB), so the weights, the plugin's code and the workspace have to come back from memory.
+// Beside it, the same decisions hot (back to back). Per decision the wall clock of decide()
+// alone; prints median, p99 and p99.9 of each, and cold median / hot median. The paper's D-RL
+// layout with random weights, as fsrl_bench_table3.
+//
+// Run: build/bin/fsrl_bench_cold_decide [DECISIONS]   (default 3000 per kernel and mode)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "fsrl/model_builder.h"
+#include "fsrl/policy.h"
+
+namespace {
+
+// The last-level cache's size from sysfs (the highest index), 32 MiB if it cannot be read.
+std::size_t last_level_cache_bytes() {
+  std::size_t best = 0;
+  for (int i = 0; i < 8; ++i) {
+    std::ifstream in("/sys/devices/system/cpu/cpu0/cache/index" + std::to_string(i) + "/size");
+    std::string text;
+    if (!(in >> text) || text.empty()) continue;
+    std::size_t v = std::strtoull(text.c_str(), nullptr, 10);
+    if (text.back() == 'K') v <<= 10;
+    if (text.back() == 'M') v <<= 20;
+    best = std::max(best, v);
+  }
+  return best > 0 ? best : std::size_t{32} << 20;
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::size_t decisions = argc > 1 ? std::max(100ul, std::strtoul(argv[1], nullptr, 10)) : 3000;
+  const std::size_t llc = last_level_cache_bytes();
+  std::vector<unsigned char> buffer(std::max<std::size_t>(2 * llc, std::size_t{64} << 20), 1);
+  volatile unsigned sink = 0;
+  auto evict = [&] {
+    unsigned s = 0;
+    for (std::size_t i = 0; i < buffer.size(); i += 64) s += buffer[i];
+    sink = sink + s;
+  };
+  std::printf("cold: %zu MiB streamed before each decision (last-level cache %zu KiB); %zu decisions per row\n\n",
+              buffer.size() >> 20, llc >> 10, decisions);
+  std::printf("| kernel | hot median | hot p99 | hot p99.9 | cold median | cold p99 | cold p99.9 | cold / hot (median) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (const char* kernel : {"gaussian3sigma", "epanechnikov"}) {
+    fsrl::Model m = fsrl::make_paper_model(fsrl::Decomposition::kDecentralized, kernel);
+    fsrl::randomise_weights(m, 42, 1.0f);
+    fsrl::Policy::Options opt;
+    opt.verify_golden = false;
+    const auto policy = fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::find(kernel), opt);
+    const std::vector<double> states = fsrl::random_states(policy->model(), decisions, 7);
+    fsrl::Workspace ws(*policy);
+    std::vector<double> hot, cold;
+    for (int mode = 0; mode < 2; ++mode) {
+      std::vector<double>& out = mode == 0 ? hot : cold;
+      for (std::size_t i = 0; i < decisions; ++i) {
+        if (mode == 1) evict();
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto status = fsrl::decide(*policy, {states.data() + 4 * i, 4}, ws);
+        const auto t1 = std::chrono::steady_clock::now();
+        if (status != fsrl::DecideStatus::kOk) {
+          std::fprintf(stderr, "decide refused state %zu\n", i);
+          return 1;
+        }
+        out.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      }
+    }
+    std::printf("| %s | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.2f |\n", kernel,
+                quantile(hot, 0.5), quantile(hot, 0.99), quantile(hot, 0.999), quantile(cold, 0.5),
+                quantile(cold, 0.99), quantile(cold, 0.999), quantile(cold, 0.5) / quantile(hot, 0.5));
+  }
+  return 0;
+}
