@@ -39,6 +39,11 @@ struct Batch {
   py::array_t<float> q;
 };
 
+[[noreturn]] void refuse_state(std::size_t row, fsrl::DecideStatus status) {
+  throw py::value_error("state " + std::to_string(row) + ": " + fsrl::to_string(status));
+}
+
+// Every row, with a workspace of its own and without the GIL, into new [rows x ...] arrays.
 Batch decide_rows(const fsrl::Policy& policy, const double* states, std::size_t rows, std::size_t dims) {
   const std::size_t agents = policy.num_agents(), total = policy.total_actions();
   Batch b{py::array_t<std::int32_t>({rows, agents}), py::array_t<float>({rows, total})};
@@ -60,9 +65,7 @@ Batch decide_rows(const fsrl::Policy& policy, const double* states, std::size_t 
       std::copy(ws.q_values().begin(), ws.q_values().end(), q + r * total);
     }
   }
-  if (failed != fsrl::DecideStatus::kOk) {
-    throw py::value_error("state " + std::to_string(failed_row) + ": " + fsrl::to_string(failed));
-  }
+  if (failed != fsrl::DecideStatus::kOk) refuse_state(failed_row, failed);
   return b;
 }
 
@@ -125,8 +128,12 @@ py::dict train(const std::string& scenario, const std::string& out, int trials, 
 }
 
 // A loaded policy as Python holds it (the runtime hands out shared_ptr<const Policy>).
+// One decision at a time runs under the GIL (releasing it would cost more than the decision)
+// in the policy's own workspace, which the GIL guards; batches have workspaces of their own.
 struct PyPolicy {
+  explicit PyPolicy(std::shared_ptr<const fsrl::Policy> p) : policy(std::move(p)), ws(*policy) {}
   std::shared_ptr<const fsrl::Policy> policy;
+  fsrl::Workspace ws;
 };
 
 }  // namespace
@@ -217,7 +224,7 @@ PYBIND11_MODULE(_fsrl, m) {
 
   py::class_<PyPolicy>(m, "Policy",
                        "A loaded, validated policy: the model, its basis plugin, the fused weights. Immutable.")
-      .def_static("load", [](const std::string& path) { return PyPolicy{fsrl::Policy::load(path)}; }, py::arg("path"),
+      .def_static("load", [](const std::string& path) { return PyPolicy(fsrl::Policy::load(path)); }, py::arg("path"),
                   "Reads and validates a model file (the runtime's checks, golden examples included) "
                   "and finds its kernel's plugin. Raises fsrl.Error with the runtime's message.")
       .def_property_readonly("state_dims", [](const PyPolicy& p) { return p.policy->model().state.size(); })
@@ -236,12 +243,15 @@ PYBIND11_MODULE(_fsrl, m) {
           py::arg("agent"), "What agent k's actions command: float64 [actions, outputs] (e.g. vx in mm/s).")
       .def(
           "decide",
-          [](const PyPolicy& self, const Floats& state) {
-            const fsrl::Policy& p = *self.policy;
+          [](PyPolicy& self, const Floats& state) {
             if (state.ndim() != 1) throw py::value_error("decide: a state is one row; decide_batch takes [n, dims]");
-            Batch b = decide_rows(p, state.data(), 1, static_cast<std::size_t>(state.shape(0)));
-            return py::make_tuple(b.actions.reshape({static_cast<py::ssize_t>(p.num_agents())}),
-                                  b.q.reshape({static_cast<py::ssize_t>(p.total_actions())}));
+            const fsrl::DecideStatus st =
+                fsrl::decide(*self.policy, {state.data(), static_cast<std::size_t>(state.shape(0))}, self.ws);
+            if (st != fsrl::DecideStatus::kOk) refuse_state(0, st);
+            const auto a = self.ws.actions();
+            const auto q = self.ws.q_values();
+            return py::make_tuple(py::array_t<std::int32_t>(static_cast<py::ssize_t>(a.size()), a.data()),
+                                  py::array_t<float>(static_cast<py::ssize_t>(q.size()), q.data()));
           },
           py::arg("state"),
           "One decision: (actions int32 [agents], q float32 [total_actions]), the greedy action of "
