@@ -269,7 +269,7 @@ void Cluster::Root::finish_remote(Run& run, int jobs) {
   namespace fs = std::filesystem;
   std::vector<int> remote;
   for (std::size_t t = 0; t < run.trials.size(); ++t) {
-    if (run.rank[t] != 0 && run.done[t].outcome == Outcome::kComplete && run.done[t].run == serial_) {
+    if (run.rank[t] != 0 && run.done[t].outcome == Outcome::kComplete) {
       remote.push_back(static_cast<int>(t));
     }
   }
