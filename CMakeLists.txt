@@ -16,6 +16,12 @@ option(FSRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FSRL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(FSRL_FUZZ "Build the libFuzzer targets (clang; instruments everything)" OFF)
 set(FSRL_FUZZ_SECONDS 60 CACHE STRING "How long the labelled fuzz test runs")
+# Only what runs on a robot: the runtime, the plugins, the runtime's command line and tests. On by
+# default when cross-compiling (cmake/toolchains/, docs/robots.md): the trainer stays on workstations.
+option(FSRL_RUNTIME_ONLY "Build only the runtime, the plugins and their tests (no Simbody, Lua, trainer)"
+       ${CMAKE_CROSSCOMPILING})
+set(FSRL_REFERENCE_CLI "" CACHE FILEPATH
+    "A cross build's test compares its decisions with this fsrl-runtime's (an x86-64 build's)")
 set(FSRL_SANITIZE "" CACHE STRING
     "Build everything with sanitizers: 'thread', or 'address,undefined' (empty: none)")
 
@@ -55,18 +61,26 @@ target_compile_options(fsrl_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        $<$<C_COMPILER_ID:GNU>:-Wno-restrict>)
 
 # Dependencies, all from Debian packages (see README).
-find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(Lua 5.3 EXACT REQUIRED)
-find_package(Simbody REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  include(cmake/TargetHDF5.cmake)
+else()
+  find_package(HDF5 REQUIRED COMPONENTS C)
+endif()
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+if(NOT FSRL_RUNTIME_ONLY)
+  find_package(Lua 5.3 EXACT REQUIRED)
+  find_package(Simbody REQUIRED)
+endif()
 
 add_subdirectory(plugins)
 add_subdirectory(runtime)
-add_subdirectory(sim)
-add_subdirectory(trainer)
-add_subdirectory(python)
+if(NOT FSRL_RUNTIME_ONLY)
+  add_subdirectory(sim)
+  add_subdirectory(trainer)
+  add_subdirectory(python)
+endif()
 
 if(FSRL_BUILD_TESTS)
   find_package(GTest REQUIRED)

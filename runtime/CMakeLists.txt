@@ -51,9 +51,9 @@ set_property(TARGET fsrl_runtime APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SO
 target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
-# Same bits from every SIMD clone of the Q-value kernel (q_kernel.cc): no floating-point
-# contraction anywhere in the runtime (no other source has an FMA-capable clone; this keeps any
-# future one from changing results).
+# Same bits from every SIMD clone of the Q-value kernel (q_kernel.cc) and on every architecture
+# (arm64 has FMA in its base ISA, and GCC contracts a * b + c by default): no floating-point
+# contraction anywhere in the runtime (docs/robots.md).
 target_compile_options(fsrl_runtime PRIVATE -ffp-contract=off)
 set_target_properties(fsrl_runtime PROPERTIES
   OUTPUT_NAME fsrl_runtime EXPORT_NAME runtime VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

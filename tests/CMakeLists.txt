@@ -50,19 +50,6 @@ add_executable(fsrl_runtime_tests
 target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-# The simulator.
-add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/leg_kinematics_test.cc sim/top_down_svg_test.cc sim/walk_engine_test.cc
-               sim/world_test.cc)
-target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock GTest::gtest_main
-                      fsrl_warnings)
-gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-
-# Full integration as the reference for the fast path: slow, so not run in sanitizer builds.
-add_executable(fsrl_sim_fast_path_test sim/fast_path_test.cc)
-target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTest::gtest_main
-                      fsrl_warnings)
-gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
-
 # Concurrency: hot-swap under load, the deployer's watcher beside deciding threads. Also built
 # under ThreadSanitizer (FSRL_SANITIZE=thread).
 add_executable(fsrl_concurrency_tests runtime/deployer_test.cc runtime/policy_slot_test.cc)
@@ -79,13 +66,13 @@ endif()
 
 # The runtime library must not depend on Simbody, Lua or MPI (nor the trainer).
 add_test(NAME runtime_dependencies
-  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime> -DREADELF=${CMAKE_READELF}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_dependencies.cmake)
 set_tests_properties(runtime_dependencies PROPERTIES LABELS unit)
 
 # The runtime library exports its documented API and nothing else.
 add_test(NAME runtime_exported_symbols
-  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime>
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime> -DNM=${CMAKE_NM}
           -DHEADER=${PROJECT_SOURCE_DIR}/runtime/include/fsrl/fsrl.h
           -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/exported_symbols.cmake)
 set_tests_properties(runtime_exported_symbols PROPERTIES LABELS unit)
@@ -120,11 +107,37 @@ add_test(NAME install_and_find_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
           -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
-          -DCLI=$<TARGET_FILE:fsrl_runtime_cli>
+          -DCLI=$<TARGET_FILE:fsrl_runtime_cli> -DTOOLCHAIN=${CMAKE_TOOLCHAIN_FILE}
           "-DPYTHON=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_EXECUTABLE}>"
           "-DPYTHON_SITE=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_INSTALL_DIR}>"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES LABELS install)
+
+if(FSRL_RUNTIME_ONLY)
+  # A cross build: decisions bit for bit against an x86-64 build's (docs/robots.md).
+  if(FSRL_REFERENCE_CLI)
+    add_test(NAME decisions_match_reference
+      COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cross/compare_decisions.sh ${FSRL_REFERENCE_CLI}
+              $<TARGET_FILE:fsrl_runtime_cli> ${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5
+              ${CMAKE_CURRENT_BINARY_DIR}/decisions)
+    set_tests_properties(decisions_match_reference PROPERTIES LABELS "unit;cross")
+  endif()
+  return()
+endif()
+
+# The simulator.
+add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/leg_kinematics_test.cc sim/top_down_svg_test.cc sim/walk_engine_test.cc
+               sim/world_test.cc)
+target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock GTest::gtest_main
+                      fsrl_warnings)
+gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# Full integration as the reference for the fast path: slow, so not run in sanitizer builds.
+add_executable(fsrl_sim_fast_path_test sim/fast_path_test.cc)
+target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTest::gtest_main
+                      fsrl_warnings)
+gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
+
 
 # The trainer: the Lua sandbox, scenarios, learning, runs.
 # The trainer's Lua-free core and the built-in environments: built without Lua's headers or

@@ -1,6 +1,9 @@
 # Fails if the runtime library needs Simbody, Lua, MPI or any trainer library at load time.
 # Usage: cmake -DLIBRARY=path/to/libfsrl_runtime.so -P check_dependencies.cmake
-execute_process(COMMAND readelf -d ${LIBRARY} OUTPUT_VARIABLE dyn RESULT_VARIABLE rc)
+if(NOT READELF)
+  set(READELF readelf)
+endif()
+execute_process(COMMAND ${READELF} -d ${LIBRARY} OUTPUT_VARIABLE dyn RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "readelf failed on ${LIBRARY}")
 endif()

@@ -2,7 +2,10 @@
 # the C API of fsrl.h, fsrl:: C++ symbols and fsrl::Error's type information; no HDF5 helper but
 # the process's HDF5 lock, no standard-library instantiation.
 # Usage: cmake -DLIBRARY=libfsrl_runtime.so -DHEADER=runtime/include/fsrl/fsrl.h -P exported_symbols.cmake
-execute_process(COMMAND nm -D --defined-only -C ${LIBRARY} OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+if(NOT NM)
+  set(NM nm)
+endif()
+execute_process(COMMAND ${NM} -D --defined-only -C ${LIBRARY} OUTPUT_VARIABLE out RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "nm failed on ${LIBRARY}")
 endif()
