@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cerrno>
 #include <filesystem>
+#include <limits>
 #include <cstring>
 
 #include "fsrl/error.h"
@@ -190,7 +191,7 @@ void expect_type(hid_t set, const std::string& where, std::initializer_list<hid_
 // Before anything is allocated for a dataset's `n` values: its storage must exist (a dataset
 // without storage reads as its fill value: a few bytes of file for gigabytes of memory), hold
 // every value, and, when contiguous, lie within the file.
-void expect_storage(hid_t set, const std::string& where, std::size_t n) {
+void expect_storage(hid_t set, const std::string& where, hsize_t n) {
   if (n == 0) return;
   H5D_space_status_t status{};
   check_status(H5Dget_space_status(set, &status), where, "cannot read storage status");
@@ -198,7 +199,7 @@ void expect_storage(hid_t set, const std::string& where, std::size_t n) {
     throw Error(where + ": has no stored values (it would read as its fill value)");
   }
   Id type = check(H5Dget_type(set), where, "cannot read datatype");
-  const std::size_t need = n * H5Tget_size(type.get());
+  const hsize_t need = n * H5Tget_size(type.get());  // n < 2^32 and a numeric or string size
   const hsize_t stored = H5Dget_storage_size(set);
   if (stored < need) {
     throw Error(where + ": stores " + std::to_string(stored) + " bytes, its shape needs " +
@@ -225,9 +226,16 @@ std::vector<T> read_numeric(hid_t group, const std::string& name, const std::str
   Id set = open_dataset(group, name, path);
   expect_type(set.get(), where, allowed, expected);
   expect_dims(set.get(), where, dims);
-  std::size_t n = 1;
-  for (hsize_t d : dims) n *= static_cast<std::size_t>(d);
-  expect_storage(set.get(), where, n);
+  // Counted in 64 bits, then bounded, so that a shape cannot wrap a 32-bit size_t (i686):
+  // callers pass shapes whose dimensions they have bounded, each below 2^32.
+  hsize_t count = 1;
+  for (hsize_t d : dims) count *= d;
+  if (count > std::numeric_limits<std::size_t>::max() / sizeof(T) ||
+      count > (hsize_t{1} << 32)) {
+    throw Error(where + ": " + std::to_string(count) + " values do not fit in this machine's memory");
+  }
+  const auto n = static_cast<std::size_t>(count);
+  expect_storage(set.get(), where, count);
   std::vector<T> out(n);
   if (n > 0) {
     check_status(H5Dread(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), where,
@@ -425,7 +433,7 @@ std::vector<std::string> read_strings(hid_t group, const std::string& name,
                 std::to_string(kMaxStringLength + 1));
   }
   expect_dims(set.get(), where, {count});
-  expect_storage(set.get(), where, static_cast<std::size_t>(count));
+  expect_storage(set.get(), where, count);
   std::vector<char> buf(static_cast<std::size_t>(count) * size + 1, '\0');
   if (count > 0) {
     check_status(H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), where,

@@ -1,6 +1,7 @@
 #include "fsrl/model.h"
 
 #include <cmath>
+#include <cstdint>
 #include <set>
 
 #include "fsrl/error.h"
@@ -103,9 +104,9 @@ void validate_state_space(const std::vector<StateDim>& state) {
       }
     }
   }
-  std::size_t features = 1;
+  std::uint64_t features = 1;  // 64 bits: a product of counts must not wrap a 32-bit size_t
   for (const StateDim& d : state) {
-    features *= static_cast<std::size_t>(d.count);
+    features *= static_cast<std::uint64_t>(d.count);
     if (features > kMaxFeatures) {
       throw Error("/state/count: the product of counts exceeds " + std::to_string(kMaxFeatures) +
                   " features");

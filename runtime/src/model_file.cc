@@ -97,7 +97,7 @@ std::vector<StateDim> read_state(hid_t file) {
   const auto mins = h5::read_f64(g.get(), "min", p, {n});
   const auto maxs = h5::read_f64(g.get(), "max", p, {n});
   const auto counts = h5::read_i32(g.get(), "count", p, {n});
-  std::vector<StateDim> dims(n);
+  std::vector<StateDim> dims(static_cast<std::size_t>(n));  // n <= kMaxStateDims
   for (std::size_t i = 0; i < n; ++i) {
     StateDim& d = dims[i];
     d.name = names[i];
@@ -149,7 +149,7 @@ std::vector<Agent> read_agents(hid_t file, std::size_t features) {
   h5::expect_exactly(links, expected, p, "group");
 
   std::vector<Agent> agents(links.size());
-  std::size_t total_weights = 0;
+  hsize_t total_weights = 0;  // each term bounded by kMaxWeights before it is added
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const std::string ap = p + "/" + std::to_string(k);
     Id ag = h5::open_group(g.get(), std::to_string(k), p);

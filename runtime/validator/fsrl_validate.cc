@@ -7,9 +7,11 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "fsrl/error.h"
@@ -43,7 +45,9 @@ int main(int argc, char** argv) {
     } else if (a == "--memory-limit" && i + 1 < argc) {
       memory = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--max-decision-cost" && i + 1 < argc) {
-      max_cost = std::strtoull(argv[++i], nullptr, 10);
+      // Saturates on a 32-bit size_t (i686).
+      max_cost = static_cast<std::size_t>(std::min<unsigned long long>(
+          std::strtoull(argv[++i], nullptr, 10), std::numeric_limits<std::size_t>::max()));
     } else if (a == "--verdict-fd" && i + 1 < argc) {
       verdict_fd = std::atoi(argv[++i]);
     } else if (a == "--token" && i + 1 < argc) {
@@ -63,7 +67,10 @@ int main(int argc, char** argv) {
   memory = 0;
 #endif
   if (memory > 0) {
-    const rlimit cap{memory, memory};
+    // A limit a 32-bit rlim_t cannot hold is no limit (the address space is smaller).
+    const rlim_t bytes = memory > std::numeric_limits<rlim_t>::max() ? RLIM_INFINITY
+                                                                    : static_cast<rlim_t>(memory);
+    const rlimit cap{bytes, bytes};
     setrlimit(RLIMIT_AS, &cap);
   }
   try {

@@ -96,7 +96,7 @@ TEST(BasisPluginTest, ControlPluginBuiltLikeTheBrokenOnesLoads) {
 TEST(BasisPluginTest, APluginOfALaterMinorVersionLoads) {
   const auto p = BasisPlugin::load(test::test_plugin_path("future_minor"));
   EXPECT_EQ(p->name(), "future_minor");
-  EXPECT_EQ(FSRL_BASIS_PLUGIN_SIZE_1_0, 40u);  // LP64
+  EXPECT_EQ(FSRL_BASIS_PLUGIN_SIZE_1_0, sizeof(void*) == 8 ? 40u : 24u);  // LP64, ILP32 (i686)
 }
 
 TEST(BasisPluginTest, RefusesMissingFile) {
@@ -130,7 +130,10 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(BadCase{"no_entry", "missing entry symbol 'fsrl_basis_plugin_entry'"},
                     BadCase{"null_descriptor", "returned no descriptor"},
                     BadCase{"abi_major", "ABI major version 2, this host needs 1"},
-                    BadCase{"struct_size", "struct_size 32 is smaller than the ABI 1.0"},
+                    // The descriptor less 8 bytes: LP64 40 - 8, ILP32 (i686) 24 - 8.
+                    BadCase{"struct_size", sizeof(void*) == 8
+                                               ? "struct_size 32 is smaller than the ABI 1.0"
+                                               : "struct_size 16 is smaller than the ABI 1.0"},
                     BadCase{"name", "kernel_name must be"},
                     BadCase{"null_evaluate", "evaluate function is missing"},
                     BadCase{"radius_zero", "support radius 0 must be positive"},

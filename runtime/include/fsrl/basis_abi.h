@@ -49,7 +49,8 @@ typedef struct fsrl_basis_plugin {
   int (*evaluate)(const fsrl_basis_shape* shape, const double* x, double* out, size_t n);
 } fsrl_basis_plugin;
 
-/* The size of the ABI 1.0 descriptor (40 bytes on LP64): the least struct_size a host accepts.
+/* The size of the ABI 1.0 descriptor (40 bytes on LP64 such as x86-64 and arm64, 24 on ILP32
+ * such as i686): the least struct_size a host accepts.
  * A later minor version appends fields, so its struct_size is larger; the host must not compare
  * struct_size with its own sizeof(fsrl_basis_plugin), or it would refuse every older plugin. */
 #define FSRL_BASIS_PLUGIN_SIZE_1_0 \
@@ -69,7 +70,8 @@ typedef const fsrl_basis_plugin* (*fsrl_basis_entry_fn)(void);
 #include <cstddef>
 static_assert(offsetof(fsrl_basis_plugin, struct_size) == 0, "ABI 1: struct_size comes first");
 static_assert(offsetof(fsrl_basis_plugin, kernel_name) == 8, "ABI 1 layout is frozen");
-static_assert(offsetof(fsrl_basis_plugin, evaluate) == 32, "ABI 1 layout is frozen");
+// Four pointers after the 8-byte header, in the platform's C layout (LP64: 32, ILP32: 20).
+static_assert(offsetof(fsrl_basis_plugin, evaluate) == 8 + 3 * sizeof(void*), "ABI 1 layout is frozen");
 static_assert(sizeof(fsrl_basis_plugin) >= FSRL_BASIS_PLUGIN_SIZE_1_0, "fields are only appended");
 #endif
 

@@ -17,7 +17,8 @@ namespace fsrl {
 
 struct IsolationLimits {
   std::chrono::milliseconds timeout{10000};         ///< wall clock for the whole check
-  std::size_t memory_bytes = std::size_t{4} << 30;  ///< address-space cap of the child
+  /// Address-space cap of the child: 4 GiB, or 2 GiB where size_t has 32 bits (i686).
+  std::size_t memory_bytes = std::size_t{1} << (sizeof(std::size_t) > 4 ? 32 : 31);
   /// The decision cost budget the child binds with (Policy::Options::max_decision_cost).
   std::size_t max_decision_cost = std::size_t{1} << 25;
 };
