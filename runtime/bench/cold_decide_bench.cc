@@ -4,6 +4,10 @@
 // Beside it, the same decisions hot (back to back). Per decision the wall clock of decide()
 // alone; prints median, p99 and p99.9 of each, and cold median / hot median. The paper's D-RL
 // layout with random weights, as fsrl_bench_table3.
+// Where a cold decision waits, two more cold modes (medians in a second table): after the
+// eviction, (a) the weight block is read again (the decision's data is warm but for a few small
+// structures, its code is cold), or (b) a second policy of the same kernel decides once (the code
+// of the runtime, the plugin and libm is warm, this policy's weights and workspace are cold).
 //
 // Run: build/bin/fsrl_bench_cold_decide [DECISIONS]   (default 3000 per kernel and mode)
 #include <algorithm>
@@ -55,19 +59,32 @@ int main(int argc, char** argv) {
               buffer.size() >> 20, llc >> 10, decisions);
   std::printf("| kernel | hot median | hot p99 | hot p99.9 | cold median | cold p99 | cold p99.9 | cold / hot (median) |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::string where;  // the second table's rows
   for (const char* kernel : {"gaussian3sigma", "epanechnikov"}) {
     fsrl::Model m = fsrl::make_paper_model(fsrl::Decomposition::kDecentralized, kernel);
     fsrl::randomise_weights(m, 42, 1.0f);
     fsrl::Policy::Options opt;
     opt.verify_golden = false;
+    fsrl::Model other_model = m;
+    fsrl::randomise_weights(other_model, 43, 1.0f);
     const auto policy = fsrl::Policy::create(std::move(m), fsrl::BasisPlugin::find(kernel), opt);
+    const auto other = fsrl::Policy::create(std::move(other_model), fsrl::BasisPlugin::find(kernel), opt);
     const std::vector<double> states = fsrl::random_states(policy->model(), decisions, 7);
     fsrl::Workspace ws(*policy);
-    std::vector<double> hot, cold;
-    for (int mode = 0; mode < 2; ++mode) {
-      std::vector<double>& out = mode == 0 ? hot : cold;
+    fsrl::Workspace other_ws(*other);
+    const float* weights = policy->fused_weights();
+    const std::size_t weight_floats = policy->features().num_features() * policy->row_stride();
+    std::vector<double> hot, cold, data_warm, code_warm;
+    for (int mode = 0; mode < 4; ++mode) {
+      std::vector<double>& out = mode == 0 ? hot : mode == 1 ? cold : mode == 2 ? data_warm : code_warm;
       for (std::size_t i = 0; i < decisions; ++i) {
-        if (mode == 1) evict();
+        if (mode >= 1) evict();
+        if (mode == 2) {
+          float s = 0;
+          for (std::size_t k = 0; k < weight_floats; k += 16) s += weights[k];
+          sink = sink + static_cast<unsigned>(s != 0);
+        }
+        if (mode == 3) fsrl::decide(*other, {states.data() + 4 * ((i + 1) % decisions), 4}, other_ws);
         const auto t0 = std::chrono::steady_clock::now();
         const auto status = fsrl::decide(*policy, {states.data() + 4 * i, 4}, ws);
         const auto t1 = std::chrono::steady_clock::now();
@@ -81,6 +98,13 @@ int main(int argc, char** argv) {
     std::printf("| %s | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.2f |\n", kernel,
                 quantile(hot, 0.5), quantile(hot, 0.99), quantile(hot, 0.999), quantile(cold, 0.5),
                 quantile(cold, 0.99), quantile(cold, 0.999), quantile(cold, 0.5) / quantile(hot, 0.5));
+    char row[256];
+    std::snprintf(row, sizeof row, "| %s | %.0f ns | %.0f ns | %.0f ns | %.0f ns |\n", kernel,
+                  quantile(hot, 0.5), quantile(cold, 0.5), quantile(data_warm, 0.5), quantile(code_warm, 0.5));
+    where += row;
   }
+  std::printf("\nwhere a cold decision waits (medians)\n\n");
+  std::printf("| kernel | hot | cold | cold, weights read again | cold, code warm (another policy decided) |\n");
+  std::printf("|---|---|---|---|---|\n%s", where.c_str());
   return 0;
 }
