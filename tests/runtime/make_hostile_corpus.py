@@ -33,11 +33,19 @@ def main():
     base = os.path.join(args.out, "base.h5")
     subprocess.run([args.cli, "make-model", "-o", base, "--kernel", "epanechnikov", "--seed", "3",
                     "--golden", "4"], check=True, stdout=subprocess.DEVNULL)
+    # A layout of 8 features (one discrete dimension): within the format's bounds an agent may then
+    # declare 2^25 actions x 16 outputs, 2^29 doubles, more bytes than a 32-bit size_t counts.
+    small = os.path.join(args.out, "small.h5")
+    with open(os.path.join(args.out, "small.json"), "w") as layout:
+        json.dump({"state": [{"name": "d", "values": 8}],
+                   "agents": [{"name": "a", "unit": "m", "min": 0, "max": 1, "actions": 2}]}, layout)
+    subprocess.run([args.cli, "make-model", "-o", small, "--layout", layout.name, "--kernel",
+                    "epanechnikov", "--golden", "4"], check=True, stdout=subprocess.DEVNULL)
     manifest = []
 
-    def case(name, edit, expect, structured=True):
+    def case(name, edit, expect, structured=True, start=base):
         path = os.path.join(args.out, name + ".h5")
-        shutil.copy(base, path)
+        shutil.copy(start, path)
         with h5py.File(path, "r+") as f:
             edit(f, path)
         manifest.append({"file": path, "expect": expect, "structured": structured,
@@ -173,6 +181,17 @@ def main():
         del f["agents/0"]["weights"]
         f["agents/0"].create_dataset("weights", shape=(4290, 16), dtype="<f4")  # never written
     case("weights_no_storage", no_storage, r"/agents/0/weights: has no stored values")
+    def action_values_bomb(f, _):
+        agent = f["agents/0"]
+        replace(agent, "outputs", fixed([f"o{i}" for i in range(16)]))
+        replace(agent, "output_units", fixed(["m"] * 16))
+        del agent["action_values"]
+        agent.create_dataset("action_values", shape=(2**25, 16), dtype="<f8")  # never written
+    # Refused before any allocation: on 64 bits for its missing storage, on 32 bits (i686) because
+    # its size does not fit a size_t (counted in 64 bits, so it cannot wrap).
+    case("action_values_bomb", action_values_bomb,
+         r"/agents/0/action_values: (has no stored values|536870912 values do not fit in this machine's memory)",
+         start=small)
     case("range_overflow", lambda f, _: (f["state/min"].__setitem__(0, -1e308), f["state/max"].__setitem__(0, 1e308)),
          r"/state/max\[0\]: the range -1e\+308 \.\. 1e\+308 over 15 cores has no finite, positive spacing")
     # --- untrusted text: every reader must see the same strings, and no log line or JSON breaks
