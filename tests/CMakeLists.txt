@@ -138,7 +138,6 @@ target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTes
                       fsrl_warnings)
 gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
 
-
 # The trainer: the Lua sandbox, scenarios, learning, runs.
 # The trainer's Lua-free core and the built-in environments: built without Lua's headers or
 # library, so a dependency on Lua fails to compile or link here.

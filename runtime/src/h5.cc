@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <limits>
-#include <cstring>
 
 #include "fsrl/error.h"
 #include "fsrl/model.h"
@@ -199,7 +199,7 @@ void expect_storage(hid_t set, const std::string& where, hsize_t n) {
     throw Error(where + ": has no stored values (it would read as its fill value)");
   }
   Id type = check(H5Dget_type(set), where, "cannot read datatype");
-  const hsize_t need = n * H5Tget_size(type.get());  // n < 2^32 and a numeric or string size
+  const hsize_t need = n * H5Tget_size(type.get());  // n <= 2^32, a numeric or bounded string size
   const hsize_t stored = H5Dget_storage_size(set);
   if (stored < need) {
     throw Error(where + ": stores " + std::to_string(stored) + " bytes, its shape needs " +
@@ -226,13 +226,16 @@ std::vector<T> read_numeric(hid_t group, const std::string& name, const std::str
   Id set = open_dataset(group, name, path);
   expect_type(set.get(), where, allowed, expected);
   expect_dims(set.get(), where, dims);
-  // Counted in 64 bits, then bounded, so that a shape cannot wrap a 32-bit size_t (i686):
-  // callers pass shapes whose dimensions they have bounded, each below 2^32.
+  // Counted in 64 bits with overflow checked, then bounded, so that no shape can wrap a 32-bit
+  // size_t (i686) or the byte count expect_storage computes from it.
   hsize_t count = 1;
-  for (hsize_t d : dims) count *= d;
-  if (count > std::numeric_limits<std::size_t>::max() / sizeof(T) ||
-      count > (hsize_t{1} << 32)) {
-    throw Error(where + ": " + std::to_string(count) + " values do not fit in this machine's memory");
+  bool overflow = false;
+  for (hsize_t d : dims) overflow |= __builtin_mul_overflow(count, d, &count);
+  const hsize_t limit = std::min<hsize_t>(std::numeric_limits<std::size_t>::max() / sizeof(T),
+                                          hsize_t{1} << 32);
+  if (overflow || count > limit) {
+    throw Error(where + ": " + (overflow ? std::string("more than 2^64") : std::to_string(count)) +
+                " values do not fit in this machine's memory");
   }
   const auto n = static_cast<std::size_t>(count);
   expect_storage(set.get(), where, count);
