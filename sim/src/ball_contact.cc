@@ -12,12 +12,14 @@ namespace {
 // rolling-resistance torque.
 class BallContact : public SimTK::Force::Custom::Implementation {
  public:
-  BallContact(const World::Impl* world, const BallParams& p) : world_(world), p_(p) {}
+  BallContact(const World::Impl* world, const Multibody* system, const BallParams& p)
+      : world_(world), system_(system), p_(p) {}
 
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
                  SimTK::Vector_<Vec3>&, SimTK::Vector&) const override {
-    const Vec3 c = world_->ball.getBodyOriginLocation(s);
-    const SimTK::SpatialVec V = world_->ball.getBodyVelocity(s);
+    const SimTK::MobilizedBody::Free& ball = system_->ball;
+    const Vec3 c = ball.getBodyOriginLocation(s);
+    const SimTK::SpatialVec V = ball.getBodyVelocity(s);
     const Vec3 w = V[0], v = V[1];
     Vec3 force(0), torque(0);
     // Carpet.
@@ -28,18 +30,22 @@ class BallContact : public SimTK::Force::Custom::Implementation {
               p_.ground_friction_static, p_.ground_friction_dynamic, force, torque, w, true);
     }
     if (!world_->ignore_feet) {
-      foot(s, world_->robot[kLeftFoot], Foot::kLeft, c, v, w, force, torque);
-      foot(s, world_->robot[kRightFoot], Foot::kRight, c, v, w, force, torque);
+      foot(s, Foot::kLeft, c, v, w, force, torque);
+      foot(s, Foot::kRight, c, v, w, force, torque);
     }
-    world_->ball.applyBodyForce(s, SimTK::SpatialVec(torque, force), body_forces);
+    ball.applyBodyForce(s, SimTK::SpatialVec(torque, force), body_forces);
   }
 
   Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
 
  private:
-  void foot(const SimTK::State& s, const SimTK::MobilizedBody& body, Foot which, const Vec3& c,
-            const Vec3& v, const Vec3& w, Vec3& force, Vec3& torque) const {
-    const SimTK::Transform& X = body.getBodyTransform(s);
+  // A foot's box where the walk prescribes it (its Bushing's q: no roll or pitch, yaw q[2], the
+  // box centre q[3..5]; its speeds are qdot), so the ball needs no Simbody body of the foot.
+  void foot(const SimTK::State& s, Foot which, const Vec3& c, const Vec3& v, const Vec3& w,
+            Vec3& force, Vec3& torque) const {
+    const SegmentMotion& m = world_->prescribed(which == Foot::kLeft ? kLeftFoot : kRightFoot,
+                                                s.getTime() - world_->phase_start);
+    const SimTK::Transform X(SimTK::Rotation(m.q[2], SimTK::ZAxis), Vec3(m.q[3], m.q[4], m.q[5]));
     const Vec3 local = ~X * c;  // ball centre in the foot frame (origin: box centre)
     Vec3 closest;
     for (int i = 0; i < 3; ++i) closest[i] = std::clamp(local[i], -kFootHalf[i], kFootHalf[i]);
@@ -50,7 +56,8 @@ class BallContact : public SimTK::Force::Custom::Implementation {
     const Vec3 n_local = dist > 1e-9 ? d / dist : Vec3(0, 0, -1);
     const Vec3 n = X.R() * n_local;
     const double depth = p_.radius - dist;
-    const Vec3 foot_point_velocity = body.findStationVelocityInGround(s, closest);
+    const Vec3 foot_point_velocity = Vec3(m.qdot[3], m.qdot[4], m.qdot[5]) +
+                                     Vec3(0, 0, m.qdot[2]) % (X.R() * closest);
     contact(n, depth, v + w % (-p_.radius * n), foot_point_velocity, p_.foot_dissipation,
             p_.foot_friction, p_.foot_friction, force, torque, w, false);
     if (s.getTime() > world_->phase_start + world_->engine->params().half_step + 1e-9 &&
@@ -92,14 +99,16 @@ class BallContact : public SimTK::Force::Custom::Implementation {
   }
 
   const World::Impl* world_;
+  const Multibody* system_;
   BallParams p_;
 };
 
 }  // namespace
 
 SimTK::Force::Custom::Implementation* new_ball_contact(const World::Impl* world,
+                                                       const Multibody* system,
                                                        const BallParams& params) {
-  return new BallContact(world, params);
+  return new BallContact(world, system, params);
 }
 
 }  // namespace fsrl::sim

@@ -42,7 +42,8 @@ SimTK::Motion::Custom::Implementation* new_walk_motion(const World::Impl* world,
 
 const SegmentMotion& World::Impl::prescribed(int which, double t) const {
   if (!engine) return motions[which];
-  if (t == motions_time) return motions[which];
+  const bool leg = which != kTorso && which != kLeftFoot && which != kRightFoot;
+  if (t == motions_time && (!leg || legs_time == t)) return motions[which];
   // After the last phase (outcome()) the robot holds still where the phase ended.
   const double T = engine->params().half_step;
   const double at = ignore_phase_end ? T : std::min(t, T);
@@ -62,13 +63,15 @@ const SegmentMotion& World::Impl::prescribed(int which, double t) const {
   motions[kTorso] = planar(body, kTorsoHeight);
   motions[kLeftFoot] = planar(left, kFootHalf[2]);
   motions[kRightFoot] = planar(right, kFootHalf[2]);
+  motions_time = t;
+  if (!leg) return motions[which];  // the contact force asks for the feet only
   const LegMotion l = leg_motion(body, kTorsoHeight, left, Foot::kLeft);
   const LegMotion r = leg_motion(body, kTorsoHeight, right, Foot::kRight);
   motions[kLeftThigh] = l.thigh;
   motions[kLeftTibia] = l.tibia;
   motions[kRightThigh] = r.thigh;
   motions[kRightTibia] = r.tibia;
-  motions_time = t;
+  legs_time = t;
   return motions[which];
 }
 

@@ -189,13 +189,16 @@ StepResult World::step(const WalkCommand& command) {
 RobotFrames World::robot_frames() const {
   const Impl& w = *impl_;
   if (!w.started) throw UsageError("World::robot_frames before reset");
-  SimTK::State s = w.integrator->getState();
+  // The whole biped's bodies, whichever system is integrated (the ball is not looked at).
+  const SimTK::MultibodySystem& biped = w.biped.system;
+  SimTK::State s = biped.getDefaultState();
+  biped.realizeModel(s);
   s.setTime(w.clock);
-  w.system.realize(s, SimTK::Stage::Time);
-  w.system.prescribe(s);
-  w.system.realize(s, SimTK::Stage::Position);
+  biped.realize(s, SimTK::Stage::Time);
+  biped.prescribe(s);
+  biped.realize(s, SimTK::Stage::Position);
   auto frame = [&](int body) {
-    const SimTK::Transform& X = w.robot[body].getBodyTransform(s);
+    const SimTK::Transform& X = w.biped.robot[body].getBodyTransform(s);
     BodyFrame f;
     f.origin = {X.p()[0], X.p()[1], X.p()[2]};
     const SimTK::Mat33& R = X.R().asMat33();

@@ -1,17 +1,13 @@
-// The multibody system: the free ball, the robot's bodies on prescribed Bushings, gravity and
-// the ball's contact force.
+// The multibody systems: the free ball, gravity and the ball's contact force, with the robot's
+// bodies on prescribed Bushings (the biped) or without them (the fast path's ball alone).
 #include <cmath>
 
 #include "world_impl.h"
 
 namespace fsrl::sim {
 
-World::Impl::Impl(const WorldParams& p) {
-  const BallParams& b = p.ball;
-  SimTK::Body::Rigid ball_body(SimTK::MassProperties(
-      b.mass, Vec3(0), SimTK::UnitInertia(b.inertia_factor * b.radius * b.radius)));
-  ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body,
-                                    SimTK::Transform());
+// The robot's bodies, each on a Bushing prescribed from the walk.
+void Multibody::add_robot(const World::Impl& world) {
   // The robot is kinematic: its masses do not matter to the ball; the NAO's, as uniform boxes
   // (torso 100 x 120 x 190 mm, feet their collision boxes) and rods (the leg segments, their
   // centres halfway down).
@@ -35,11 +31,28 @@ World::Impl::Impl(const WorldParams& p) {
                                                                              : tibia_body;
     robot[i] = SimTK::MobilizedBody::Bushing(matter.Ground(), SimTK::Transform(), body,
                                              SimTK::Transform());
-    SimTK::Motion::Custom(robot[i], new_walk_motion(this, i));
+    SimTK::Motion::Custom(robot[i], new_walk_motion(&world, i));
   }
+}
+
+Multibody::Multibody(const World::Impl& world, const BallParams& b, bool whole_robot) {
+  SimTK::Body::Rigid ball_body(SimTK::MassProperties(
+      b.mass, Vec3(0), SimTK::UnitInertia(b.inertia_factor * b.radius * b.radius)));
+  ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body,
+                                    SimTK::Transform());
+  if (whole_robot) add_robot(world);
   SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
-  SimTK::Force::Custom(forces, new_ball_contact(this, b));
+  SimTK::Force::Custom(forces, new_ball_contact(&world, this, b));
   system.realizeTopology();
+}
+
+World::Impl::Impl(const WorldParams& p)
+    : biped(*this, p.ball, true),
+      ball_alone(*this, p.ball, false),
+      live(p.fast_path ? ball_alone : biped),
+      system(live.system),
+      ball(live.ball) {
+  const BallParams& b = p.ball;
   ball_radius = b.radius;
   // Hertz: m g = k d^1.5.
   rest_height = b.radius - std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);

@@ -1,6 +1,6 @@
 #pragma once
 // Internal to fsrl_sim: the world's state (World::Impl) and what its parts share. The parts, by
-// concept: world_assembly.cc (the multibody system), walk_motion.cc (the robot's prescribed
+// concept: world_assembly.cc (the multibody systems), walk_motion.cc (the robot's prescribed
 // motion), ball_contact.cc (the ball's contact force), ball_glide.cc (the fast path: the ball's
 // analytic glide and when a foot can reach it), world.cc (episodes: reset, step, outcome).
 
@@ -45,6 +45,25 @@ inline constexpr double kReachGap = 0.002;
 // pose of that foot (sole centre, height and yaw).
 double gap_to_foot(const Vec3& c, const FootState& f);
 
+// A Simbody system of the free ball, gravity and the ball's contact force, with the robot's bodies
+// on Bushings prescribed from the walk (`whole_robot`, the biped) or without them (the ball
+// alone). The ball meets the same forces in both: the robot is kinematic, nothing acts back on
+// it, and the contact force reads the feet's boxes from the prescribed motion itself.
+struct Multibody {
+  Multibody(const World::Impl& world, const BallParams& b, bool whole_robot);
+  Multibody(const Multibody&) = delete;
+  Multibody& operator=(const Multibody&) = delete;
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  SimTK::MobilizedBody::Free ball;
+  // The robot's bodies, in the order of RobotBody; empty handles without the whole robot.
+  std::array<SimTK::MobilizedBody::Bushing, kRobotBodies> robot;
+
+ private:
+  void add_robot(const World::Impl& world);
+};
+
 struct World::Impl {
   // What the prescribed motions and the contact force read; owned here, read by Simbody.
   std::optional<WalkEngine> engine;
@@ -57,12 +76,14 @@ struct World::Impl {
   bool ignore_phase_end = false;  // outcome(): the robot holds still after the last phase
   Vec3d touch_position;
 
-  SimTK::MultibodySystem system;
-  SimTK::SimbodyMatterSubsystem matter{system};
-  SimTK::GeneralForceSubsystem forces{system};
-  SimTK::MobilizedBody::Free ball;
-  // The robot's bodies, in the order of RobotBody, each on a Bushing prescribed from the walk.
-  std::array<SimTK::MobilizedBody::Bushing, kRobotBodies> robot;
+  // The biped with all its bodies: integrated without the fast path, and the robot's frames.
+  Multibody biped;
+  // The ball alone: what the fast path integrates (a kick episode in 60 % of the time).
+  Multibody ball_alone;
+  // The system the integrator runs: `ball_alone` on the fast path, else `biped`.
+  Multibody& live;
+  SimTK::MultibodySystem& system;
+  const SimTK::MobilizedBody::Free& ball;
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
   SimTK::State state;  // scratch for resets; the live state is integrator->getState()
   bool started = false;
@@ -77,13 +98,17 @@ struct World::Impl {
   double ball_radius = 0;
 
   explicit Impl(const WorldParams& p);
-  // The prescribed motion of robot body `which` at time `t` into the phase. Computed for all
-  // bodies at once and kept until the time or the phase changes (Simbody asks for q, qdot and
+  // The prescribed motion of robot body `which` at time `t` into the phase. Computed for the
+  // torso and the feet at once, for the four leg segments (inverse kinematics) when one of them
+  // is asked for, and kept until the time or the phase changes (Simbody asks for q, qdot and
   // qdotdot of each body separately).
   const SegmentMotion& prescribed(int which, double t) const;
   mutable std::array<SegmentMotion, kRobotBodies> motions;
   mutable double motions_time = std::numeric_limits<double>::quiet_NaN();
-  void forget_motions() const { motions_time = std::numeric_limits<double>::quiet_NaN(); }
+  mutable double legs_time = std::numeric_limits<double>::quiet_NaN();
+  void forget_motions() const {
+    motions_time = legs_time = std::numeric_limits<double>::quiet_NaN();
+  }
   Observation observe() const;
   // The robot at `time` (analytic), the ball as the integrator's state has it.
   Observation observe_at(double time) const;
@@ -115,8 +140,10 @@ struct World::Impl {
 // The Simbody parts that read the world's state; Simbody takes ownership of what these return.
 // Prescribes robot body `which` (RobotBody) from the walk engine (walk_motion.cc).
 SimTK::Motion::Custom::Implementation* new_walk_motion(const World::Impl* world, int which);
-// All contacts of the ball (ball_contact.cc).
+// All contacts of `system`'s ball: the carpet and the feet where the walk prescribes them
+// (ball_contact.cc).
 SimTK::Force::Custom::Implementation* new_ball_contact(const World::Impl* world,
+                                                       const Multibody* system,
                                                        const BallParams& params);
 
 }  // namespace fsrl::sim

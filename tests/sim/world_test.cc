@@ -54,6 +54,32 @@ TEST(WorldTest, WalkingStraightIntoTheBallKicksIt) {
               out.distance, out.direction * 180 / M_PI);
 }
 
+// The contact force finds each foot's box from the prescribed motion (yaw only, the box centre)
+// rather than from a Simbody body, so that the fast path can integrate the ball alone: those
+// boxes must be where Simbody puts the biped's foot bodies, with the fast path and without it.
+TEST(WorldTest, TheBallMeetsTheFeetWhereSimbodysFootBodiesAre) {
+  for (const bool fast : {true, false}) {
+    SCOPED_TRACE(fast ? "fast path" : "full integration");
+    WorldParams p;
+    p.fast_path = fast;
+    World world(p);
+    Observation o = world.reset(straight_start(0.3));
+    for (int i = 0; i < 12; ++i) {
+      const RobotFrames f = world.robot_frames();
+      for (const bool left : {true, false}) {
+        const Pose2& pose = left ? o.left_foot : o.right_foot;
+        const BodyFrame& frame = left ? f.left_foot : f.right_foot;
+        EXPECT_NEAR(frame.origin.x, pose.x, 1e-12);
+        EXPECT_NEAR(frame.origin.y, pose.y, 1e-12);
+        const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+        const double yaw_only[9] = {c, -s, 0, s, c, 0, 0, 0, 1};
+        for (int k = 0; k < 9; ++k) EXPECT_NEAR(frame.rotation[k], yaw_only[k], 1e-12) << k;
+      }
+      o = world.step({0.1, 0.03 * (i % 3 - 1), 0.4 * (i % 2 ? 1 : -1)}).observation;
+    }
+  }
+}
+
 TEST(WorldTest, SameInputsGiveTheSameBits) {
   auto run = [] {
     World world;
