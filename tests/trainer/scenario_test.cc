@@ -74,7 +74,7 @@ TEST_F(ScenarioTest, TheVariantsAreTheProposedModelWithTheirReward) {
     const char* summary;
     std::int64_t episodes;
   } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500},
-                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 4000},
+                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000},
                   {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000}};
   for (const auto& v : variants) {
     auto variant = Scenario::load(kScripts + "/" + v.file);
