@@ -10,6 +10,11 @@ target_link_libraries(fsrl_sim PRIVATE ${Simbody_LIBRARIES} fsrl_warnings)
 # rewritten comparisons of C++20): this library is built as C++17; its own headers are C++17.
 set_target_properties(fsrl_sim PROPERTIES CXX_STANDARD 17)
 target_compile_features(fsrl_sim PUBLIC cxx_std_17)
+# GCC 12 with the sanitizers reports -Warray-bounds inside Simbody's Rotation (the strided Row
+# view of its 3 x 3 matrix, inlined into the contact force's foot frame): a false positive of
+# its object-size analysis on Simbody's header code, so for that one file it is not an error.
+set_source_files_properties(src/ball_contact.cc PROPERTIES
+                            COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 
 add_executable(fsrl_sim_cli cli/main.cc)
 set_target_properties(fsrl_sim_cli PROPERTIES OUTPUT_NAME fsrl-sim CXX_STANDARD 17)
