@@ -49,9 +49,8 @@ Multibody::Multibody(const World::Impl& world, const BallParams& b, bool whole_r
 World::Impl::Impl(const WorldParams& p)
     : biped(*this, p.ball, true),
       ball_alone(*this, p.ball, false),
-      live(p.fast_path ? ball_alone : biped),
-      system(live.system),
-      ball(live.ball) {
+      system(p.fast_path ? ball_alone.system : biped.system),
+      ball(p.fast_path ? ball_alone.ball : biped.ball) {
   const BallParams& b = p.ball;
   ball_radius = b.radius;
   // Hertz: m g = k d^1.5.

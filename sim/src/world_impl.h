@@ -80,8 +80,7 @@ struct World::Impl {
   Multibody biped;
   // The ball alone: what the fast path integrates (a kick episode in 60 % of the time).
   Multibody ball_alone;
-  // The system the integrator runs: `ball_alone` on the fast path, else `biped`.
-  Multibody& live;
+  // The system the integrator runs and its ball: `ball_alone`'s on the fast path, else `biped`'s.
   SimTK::MultibodySystem& system;
   const SimTK::MobilizedBody::Free& ball;
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
