@@ -209,17 +209,16 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
       const float add = true_online ? dutch * phi : phi;
       if (slot < 0) {
         slot = static_cast<std::int32_t>(a.traces.size());
-        a.traces.push_back({key, add});
+        const auto weight = static_cast<std::uint32_t>(
+            static_cast<std::size_t>(s.features.index[j]) * row_stride_ + a.offset + action);
+        a.traces.push_back({key, weight, add});
       } else {
         float& e = a.traces[static_cast<std::size_t>(slot)].value;
         e = params_.traces == LearningParams::Traces::kReplacing ? std::max(e, phi) : e + add;
       }
     }
     const auto step = static_cast<float>(params_.alpha * (true_online ? delta + q - a.q_old : delta));
-    for (const auto& t : a.traces) {
-      const std::size_t f = t.key / a.count, act = t.key % a.count;
-      weights_[f * row_stride_ + a.offset + act] += step * t.value;
-    }
+    for (const auto& t : a.traces) weights_[t.weight] += step * t.value;
     if (true_online) {
       const auto correction = static_cast<float>(params_.alpha * (q - a.q_old));
       for (std::size_t j = 0; j < s.features.count; ++j) {

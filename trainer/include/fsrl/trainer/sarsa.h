@@ -98,7 +98,8 @@ class Learner {
     std::vector<std::size_t> output_index; // which command each output fills
     std::vector<double> to_si;
     struct Trace {
-      std::uint32_t key;  // feature * count + action
+      std::uint32_t key;     // feature * count + action
+      std::uint32_t weight;  // its weight's index: feature * row stride + offset + action
       float value;
     };
     std::vector<Trace> traces;
