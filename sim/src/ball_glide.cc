@@ -20,8 +20,8 @@ double gap_to_foot(const Vec3& c, const FootState& f) {
 
 void World::Impl::ball_at(double time, Vec3& position, Vec3& velocity) const {
   if (!glide.on) {
-    position = ball.getBodyOriginLocation(integrator->getState());
-    velocity = ball.getBodyOriginVelocity(integrator->getState());
+    position = ball.getBodyOriginLocation(integrator.getState());
+    velocity = ball.getBodyOriginVelocity(integrator.getState());
     return;
   }
   const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
@@ -57,7 +57,7 @@ double World::Impl::foot_speed_bound() const {
 }
 
 bool World::Impl::try_start_glide(const BallParams& b) {
-  const SimTK::State& now = integrator->getState();
+  const SimTK::State& now = integrator.getState();
   const Vec3 c = ball.getBodyOriginLocation(now);
   const Vec3 v = ball.getBodyOriginVelocity(now);
   const Vec3 om = ball.getBodyAngularVelocity(now);
@@ -87,7 +87,7 @@ bool World::Impl::try_start_glide(const BallParams& b) {
 void World::Impl::end_glide(double time) {
   const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
   glide.on = false;
-  SimTK::State s = integrator->getState();
+  SimTK::State s = integrator.getState();
   s.setTime(time);
   ball.setQToFitTranslation(s, glide.p0 + glide.dir * p.distance);
   const Vec3 axis(-glide.dir[1], glide.dir[0], 0);
@@ -95,7 +95,7 @@ void World::Impl::end_glide(double time) {
       s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z), glide.dir * p.speed));
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
-  integrator->initialize(s);
+  integrator.initialize(s);
 }
 
 }  // namespace fsrl::sim

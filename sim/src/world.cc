@@ -14,7 +14,7 @@ void require(bool ok, const std::string& what) {
 
 }  // namespace
 
-Observation World::Impl::observe() const { return observe_at(integrator->getState().getTime()); }
+Observation World::Impl::observe() const { return observe_at(integrator.getState().getTime()); }
 
 Observation World::Impl::observe_at(double time) const {
   Observation o;
@@ -37,14 +37,14 @@ Observation World::Impl::observe_at(double time) const {
 // Puts the live state at `time` with the prescribed motion of the current phase and restarts the
 // integrator there. A ball that was left asleep is put at rest exactly.
 void World::Impl::restart_at(double time) {
-  SimTK::State s = integrator->getState();
+  SimTK::State s = integrator.getState();
   if (s.getTime() != time) {
     s.setTime(time);
     ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
   }
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
-  integrator->initialize(s);
+  integrator.initialize(s);
 }
 
 World::World(const WorldParams& params) : params_(params) {
@@ -93,19 +93,12 @@ Observation World::reset(const EpisodeStart& s) {
   w.clock = 0;
   w.glide.on = false;
   w.phase_length = params_.walk.half_step;
-  w.state = w.system.getDefaultState();
-  w.state.setTime(0);
-  w.system.realizeModel(w.state);
+  w.state = w.fresh_state;
   w.ball.setQToFitTranslation(w.state, Vec3(s.ball_x, s.ball_y, w.rest_height));
   w.ball.setUToFitVelocity(w.state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
   w.system.realize(w.state, SimTK::Stage::Time);
   w.system.prescribe(w.state);
-  w.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(w.system);
-  w.integrator->setAccuracy(params_.accuracy);
-  // Never step past a report time and interpolate back: trial states beyond a phase's end would
-  // see the feet where the next phase has not put them, and register touches that never happen.
-  w.integrator->setAllowInterpolation(false);
-  w.integrator->initialize(w.state);
+  w.integrator.initialize(w.state);
   w.started = true;
   return w.observe();
 }
@@ -152,7 +145,7 @@ StepResult World::step(const WalkCommand& command) {
       if (w.trace) w.trace(w.observe_at(t));
       continue;
     }
-    w.integrator->stepTo(t);
+    w.integrator.stepTo(t);
     const Observation o = w.observe();
     if (w.trace) w.trace(o);
     check_field(o);
@@ -246,17 +239,17 @@ Outcome World::outcome(double max_time) {
   } else {
     w.restart_at(w.clock);  // the robot stopped: prescribe it so
   }
-  const double until = w.integrator->getState().getTime() + max_time;
-  for (double t = w.integrator->getState().getTime(); t < until;) {
+  const double until = w.integrator.getState().getTime() + max_time;
+  for (double t = w.integrator.getState().getTime(); t < until;) {
     t = std::min(until, t + 0.02);
-    w.integrator->stepTo(t);
+    w.integrator.stepTo(t);
     if (w.trace) w.trace(w.observe());
-    const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator->getState());
+    const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator.getState());
     if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
     if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest();
     w.glide.on = false;
   }
-  return rest_at(w.ball.getBodyOriginLocation(w.integrator->getState()));
+  return rest_at(w.ball.getBodyOriginLocation(w.integrator.getState()));
 }
 
 }  // namespace fsrl::sim

@@ -50,7 +50,15 @@ World::Impl::Impl(const WorldParams& p)
     : biped(*this, p.ball, true),
       ball_alone(*this, p.ball, false),
       system(p.fast_path ? ball_alone.system : biped.system),
-      ball(p.fast_path ? ball_alone.ball : biped.ball) {
+      ball(p.fast_path ? ball_alone.ball : biped.ball),
+      integrator(system),
+      fresh_state(system.getDefaultState()) {
+  integrator.setAccuracy(p.accuracy);
+  // Never step past a report time and interpolate back: trial states beyond a phase's end would
+  // see the feet where the next phase has not put them, and register touches that never happen.
+  integrator.setAllowInterpolation(false);
+  fresh_state.setTime(0);
+  system.realizeModel(fresh_state);
   const BallParams& b = p.ball;
   ball_radius = b.radius;
   // Hertz: m g = k d^1.5.

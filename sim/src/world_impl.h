@@ -83,8 +83,9 @@ struct World::Impl {
   // The system the integrator runs and its ball: `ball_alone`'s on the fast path, else `biped`'s.
   SimTK::MultibodySystem& system;
   const SimTK::MobilizedBody::Free& ball;
-  std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
-  SimTK::State state;  // scratch for resets; the live state is integrator->getState()
+  SimTK::RungeKuttaMersonIntegrator integrator;  // restarted by each reset
+  SimTK::State fresh_state;  // the system's default state, its model realized, at time 0
+  SimTK::State state;        // scratch for resets; the live state is integrator.getState()
   bool started = false;
   bool ball_asleep = true;  // resting since the reset, never touched
   // Simulated time. While phases are skipped the integrator's state stays behind; it is moved
