@@ -38,8 +38,9 @@ Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size
   std::memset(fused_.get(), 0, rows * row_stride_ * sizeof(float));
   std::size_t offset = 0;
   for (const Agent& a : model_.agents) {
-    q_offset_.push_back(offset);
     const std::size_t n = a.num_actions();
+    q_offset_.push_back(offset);
+    q_count_.push_back(n);
     for (std::size_t f = 0; f < rows; ++f) {
       std::memcpy(fused_.get() + f * row_stride_ + offset, a.weights.data() + f * n,
                   n * sizeof(float));
@@ -149,8 +150,8 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
   if (st != DecideStatus::kOk) return st;
   accumulate_q(ws.features_, policy.fused_weights(), policy.row_stride(), ws.q_.data());
   for (std::size_t k = 0; k < policy.num_agents(); ++k) {
-    const std::size_t n = policy.model().agents[k].num_actions();
-    ws.actions_[k] = static_cast<std::int32_t>(greedy_action(ws.q_.data() + policy.q_offset(k), n));
+    ws.actions_[k] = static_cast<std::int32_t>(
+        greedy_action(ws.q_.data() + policy.q_offset(k), policy.num_actions(k)));
   }
   return DecideStatus::kOk;
 }

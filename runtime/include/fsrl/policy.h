@@ -72,6 +72,8 @@ class FSRL_API Policy {
   std::size_t total_actions() const { return total_actions_; }
   /// Offset of agent k's Q-values in the fused Q-value vector.
   std::size_t q_offset(std::size_t agent) const { return q_offset_[agent]; }
+  /// Agent k's number of actions (kept: Agent::num_actions() divides).
+  std::size_t num_actions(std::size_t agent) const { return q_count_[agent]; }
   /// Value of output p of agent k's action a (e.g. vx in mm/s).
   double action_value(std::size_t agent, std::size_t action, std::size_t output) const {
     const Agent& a = model_.agents[agent];
@@ -92,7 +94,7 @@ class FSRL_API Policy {
   FeatureMap features_;
   std::size_t total_actions_;
   std::size_t row_stride_;
-  std::vector<std::size_t> q_offset_;
+  std::vector<std::size_t> q_offset_, q_count_;
   std::unique_ptr<float[], AlignedFree> fused_;  // [num_features x row_stride], 64-byte aligned
 };
 
@@ -108,7 +110,7 @@ class FSRL_API Workspace {
   std::span<const std::int32_t> actions() const { return actions_; }
   std::span<const float> q_values() const { return {q_.data(), total_actions_}; }
   std::span<const float> q_values(const Policy& policy, std::size_t agent) const {
-    return {q_.data() + policy.q_offset(agent), policy.model().agents[agent].num_actions()};
+    return {q_.data() + policy.q_offset(agent), policy.num_actions(agent)};
   }
   const SparseFeatures& features() const { return features_; }
 
