@@ -15,7 +15,9 @@
 
 #include <array>
 #include <cstdio>
+#include <mutex>
 #include <random>
+#include <map>
 #include <stdexcept>
 
 #include "fsrl/model_builder.h"
@@ -24,16 +26,45 @@ extern char** environ;
 
 namespace fsrl::test {
 
+namespace {
+
+// The folders of the TempDirs alive in this process and the process that made each, for
+// exit_now() (a child forked by a death test inherits its parent's, which it must not remove).
+std::mutex live_dirs_mutex;
+std::map<std::filesystem::path, pid_t>& live_dirs() {
+  static auto* dirs = new std::map<std::filesystem::path, pid_t>;  // never destroyed: exit_now may run late
+  return *dirs;
+}
+
+}  // namespace
+
 TempDir::TempDir() {
   std::random_device rd;
   path_ = std::filesystem::temp_directory_path() /
           ("fsrl-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
   std::filesystem::create_directories(path_);
+  const std::lock_guard<std::mutex> lock(live_dirs_mutex);
+  live_dirs().emplace(path_, ::getpid());
 }
 
 TempDir::~TempDir() {
+  {
+    const std::lock_guard<std::mutex> lock(live_dirs_mutex);
+    live_dirs().erase(path_);
+  }
   std::error_code ec;
   std::filesystem::remove_all(path_, ec);
+}
+
+void exit_now(int code) {
+  {
+    const std::lock_guard<std::mutex> lock(live_dirs_mutex);
+    for (const auto& [dir, maker] : live_dirs()) {
+      std::error_code ec;
+      if (maker == ::getpid()) std::filesystem::remove_all(dir, ec);
+    }
+  }
+  _exit(code);
 }
 
 std::shared_ptr<const BasisPlugin> build_plugin(const std::string& kernel) {

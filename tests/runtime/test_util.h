@@ -14,7 +14,8 @@
 
 namespace fsrl::test {
 
-// A fresh folder under the system temp dir, removed at destruction.
+// A fresh folder under the system temp dir, removed at destruction, or by exit_now() in a
+// process that ends without running destructors.
 class TempDir {
  public:
   TempDir();
@@ -25,6 +26,10 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// _exit(code) after removing every TempDir this process still holds: for a death test's child,
+// which ends without destructors (else each run leaves its folders behind).
+[[noreturn]] void exit_now(int code);
 
 // A plugin built by this project (plugins/), loaded by path.
 std::shared_ptr<const BasisPlugin> build_plugin(const std::string& kernel);

@@ -36,7 +36,7 @@ double seconds_since(Clock::time_point t0) {
 // What the command line does with a call stuck in C (trainer/cli: exit_stuck).
 void exit_like_the_cli(int code, const char* message) {
   std::fprintf(stderr, "%s\n", message);
-  _exit(code);
+  test::exit_now(code);
 }
 
 SandboxLimits small_limits() {
@@ -474,7 +474,7 @@ TEST_F(AttackDeathTest, UninterruptibleCEndsTheProcessWithinTheGrace) {
           while (seconds_since(t0) < 0.3 + kWatchdogGraceSeconds + 1.0) {
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
           }
-          _exit(99);
+          test::exit_now(99);
         });
         timer.detach();
         run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
@@ -491,7 +491,7 @@ TEST_F(AttackDeathTest, AStuckCallIsReportedToItsOwnerWhoDecides) {
   l.seconds = 0.3;
   l.on_stuck = [](int code, const char* message) {
     std::fprintf(stderr, "owner got code %d: %s\n", code, message);
-    _exit(42);
+    test::exit_now(42);
   };
   EXPECT_EXIT(run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l), ::testing::ExitedWithCode(42),
               "owner got code 3: fsrl: scenario .*script.lua: the C function string.find ran longer");
@@ -501,7 +501,7 @@ TEST_F(AttackDeathTest, AStuckCallIsReportedToItsOwnerWhoDecides) {
       {
         std::thread([] {
           std::this_thread::sleep_for(std::chrono::duration<double>(0.3 + kWatchdogGraceSeconds + 1.0));
-          _exit(7);
+          test::exit_now(7);
         }).detach();
         run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
       },
@@ -520,7 +520,7 @@ TEST_F(AttackDeathTest, StopEndsAProcessStuckInC) {
           std::this_thread::sleep_for(std::chrono::milliseconds(100));
           stop = true;
           std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-          _exit(99);  // the stop took longer than a second
+          test::exit_now(99);  // the stop took longer than a second
         }).detach();
         run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
       },

@@ -42,7 +42,7 @@ class SandboxTest : public ::testing::Test {
     SandboxLimits l;
     l.on_stuck = [](int code, const char* message) {  // as the command line does
       std::fprintf(stderr, "%s\n", message);
-      _exit(code);
+      test::exit_now(code);
     };
     l.instructions = 2'000'000;
     l.memory_bytes = std::size_t{16} << 20;
