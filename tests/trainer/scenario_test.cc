@@ -73,9 +73,11 @@ TEST_F(ScenarioTest, TheVariantsAreTheProposedModelWithTheirReward) {
     const char* file;
     const char* summary;
     std::int64_t episodes;
-  } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500},
-                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000},
-                  {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000}};
+    double decay;
+  } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500, 15},
+                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 15},
+                  {"inwalk_kick_sharp_quick.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 60},
+                  {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000, 15}};
   for (const auto& v : variants) {
     auto variant = Scenario::load(kScripts + "/" + v.file);
     EXPECT_EQ(variant->spec().state.size(), paper->spec().state.size()) << v.file;
@@ -84,6 +86,7 @@ TEST_F(ScenarioTest, TheVariantsAreTheProposedModelWithTheirReward) {
     EXPECT_EQ(variant->spec().basis.kernel, paper->spec().basis.kernel) << v.file;
     EXPECT_EQ(variant->spec().learning.alpha, paper->spec().learning.alpha) << v.file;
     EXPECT_EQ(variant->spec().learning.episodes, v.episodes) << v.file;
+    EXPECT_EQ(variant->spec().learning.decay, v.decay) << v.file;
     EXPECT_EQ(variant->spec().summary, v.summary) << v.file;
     EXPECT_NE(variant->spec().hash, paper->spec().hash) << v.file;
   }
