@@ -15,9 +15,9 @@
 
 #include <array>
 #include <cstdio>
+#include <map>
 #include <mutex>
 #include <random>
-#include <map>
 #include <stdexcept>
 
 #include "fsrl/model_builder.h"
