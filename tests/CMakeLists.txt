@@ -41,6 +41,7 @@ add_executable(fsrl_runtime_tests
   runtime/deploy_test.cc
   runtime/feature_map_test.cc
   runtime/model_file_test.cc
+  runtime/observes_test.cc
   runtime/policy_test.cc
   runtime/serve_test.cc
   runtime/signature_test.cc

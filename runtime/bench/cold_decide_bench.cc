@@ -72,8 +72,8 @@ int main(int argc, char** argv) {
     const std::vector<double> states = fsrl::random_states(policy->model(), decisions, 7);
     fsrl::Workspace ws(*policy);
     fsrl::Workspace other_ws(*other);
-    const float* weights = policy->fused_weights();
-    const std::size_t weight_floats = policy->features().num_features() * policy->row_stride();
+    const float* weights = policy->view(0).weights();
+    const std::size_t weight_floats = policy->view(0).features().num_features() * policy->view(0).row_stride();
     std::vector<double> hot, cold, data_warm, code_warm;
     for (int mode = 0; mode < 4; ++mode) {
       std::vector<double>& out = mode == 0 ? hot : mode == 1 ? cold : mode == 2 ? data_warm : code_warm;

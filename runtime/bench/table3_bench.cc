@@ -86,13 +86,13 @@ Dense make_dense(const fsrl::Policy& p) {
   for (std::size_t f = 0; f < cells * phases; ++f) {
     for (std::size_t a = 0; a < T; ++a) {
       d.full(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(f)) =
-          p.fused_weights()[f * p.row_stride() + a];
+          p.view(0).weights()[f * p.view(0).row_stride() + a];
     }
   }
   for (std::size_t ph = 0; ph < phases; ++ph) {
     Eigen::MatrixXf w(static_cast<Eigen::Index>(T), static_cast<Eigen::Index>(cells));
     for (std::size_t c = 0; c < cells; ++c) {
-      const float* row = p.fused_weights() + (c * phases + ph) * p.row_stride();
+      const float* row = p.view(0).weights() + (c * phases + ph) * p.view(0).row_stride();
       for (std::size_t a = 0; a < T; ++a) {
         w(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(c)) = row[a];
       }
@@ -109,7 +109,7 @@ Dense make_dense(const fsrl::Policy& p) {
 void BM_DenseGaussian(benchmark::State& st, Decomposition dec, bool one_phase) {
   Setup& s = setup(dec, "gaussian");
   const Dense dense = make_dense(*s.policy);
-  const fsrl::BasisPlugin& plugin = s.policy->features().plugin();
+  const fsrl::BasisPlugin& plugin = s.policy->plugin();
   const fsrl_basis_shape shape{0.5, 3.0};
   const auto& dims = s.policy->model().state;
   Eigen::VectorXf phi(15 * 11 * 13);
@@ -227,7 +227,7 @@ __attribute__((always_inline)) inline void reference_body(const Reference& r, co
     base += static_cast<std::size_t>(k0) * r.stride[d];
   }
   const float norm = static_cast<float>(1.0 / product);
-  const float* w = r.policy->fused_weights();
+  const float* w = r.policy->view(0).weights();
   Float8 acc[6] = {};
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) {

@@ -26,10 +26,13 @@ void add_check(CLI::App& app, int& exit_code) {
     try {
       const auto policy = load_policy(*model, *plugin, *mismatch, *isolation);
       if (!*quiet) {
+        std::size_t features = 0;
+        for (std::size_t v = 0; v < policy->num_views(); ++v) {
+          features += policy->view(v).features().num_features();
+        }
         std::printf("valid: %s (%zu features, %zu agents, kernel '%s' from %s)\n",
-                    escape_text(*model).c_str(), policy->features().num_features(),
-                    policy->num_agents(), policy->features().plugin().name().c_str(),
-                    escape_text(policy->features().plugin().path()).c_str());
+                    escape_text(*model).c_str(), features, policy->num_agents(),
+                    policy->plugin().name().c_str(), escape_text(policy->plugin().path()).c_str());
       }
       exit_code = kExitOk;
     } catch (const Error& e) {

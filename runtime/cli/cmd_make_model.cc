@@ -89,19 +89,32 @@ Model model_from_layout_file(const std::string& path, const std::string& kernel)
   for (std::size_t k = 0; k < j["agents"].size(); ++k) {
     const json& a = j["agents"][k];
     const std::string where = path + ": agents[" + std::to_string(k) + "]";
-    expect_keys(a, where, {"name", "min", "max", "actions"}, {"unit"});
+    expect_keys(a, where, {"name", "min", "max", "actions"}, {"unit", "observes"});
     const std::string unit = a.contains("unit") ? text(a, "unit", where) : "";
     dims.push_back(Agent{text(a, "name", where), {text(a, "name", where)}, {unit},
                          linspace(number(a, "min", where), number(a, "max", where),
                                   integer(a, "actions", where)),
-                         {}});
+                         {}, {}});
+    if (a.contains("observes")) {  // names of state dimensions, in the state's order
+      if (!a["observes"].is_array()) throw Error(where + ".observes: expected an array of names");
+      for (const json& name : a["observes"]) {
+        std::size_t i = 0;
+        while (i < m.state.size() && !(name.is_string() && name.get<std::string>() == m.state[i].name)) ++i;
+        if (i == m.state.size()) throw Error(where + ".observes: " + name.dump() + " is not a state dimension");
+        dims.back().observes.push_back(i);
+      }
+      if (dims.back().observes.size() == m.state.size()) dims.back().observes.clear();  // all of them
+    }
   }
   if (j.contains("centralized") && !j["centralized"].is_boolean()) {
     throw Error(path + ": centralized: expected true or false");
   }
   const bool centralized = j.value("centralized", false);
   if (centralized) {
-    Agent joint{"joint", {}, {}, {}, {}};
+    for (const Agent& d : dims) {
+      if (!d.observes.empty()) throw Error(path + ": agents: 'observes' is for decentralized agents");
+    }
+    Agent joint{"joint", {}, {}, {}, {}, {}};
     std::size_t combos = 1;
     for (const Agent& d : dims) {
       joint.outputs.push_back(d.name);
@@ -122,8 +135,9 @@ Model model_from_layout_file(const std::string& path, const std::string& kernel)
     dims = {joint};
   }
   m.agents = std::move(dims);
-  const std::size_t features = m.num_features();
-  for (Agent& a : m.agents) {
+  for (std::size_t k = 0; k < m.agents.size(); ++k) {
+    Agent& a = m.agents[k];
+    const std::size_t features = m.num_features(k);
     if (a.num_actions() > kMaxWeights / features) throw Error(path + ": too many weights");
     a.weights.assign(features * a.num_actions(), 0.0f);
   }
@@ -149,7 +163,7 @@ void add_make_model(CLI::App& app, int& exit_code) {
                   "paper: D-RL, 3 agents (Table 1); paper-crl: C-RL, one agent over 4080 joint "
                   "actions; or a JSON file: {\"state\": [{\"name\", \"unit\", \"min\", "
                   "\"max\", \"cores\"} or {\"name\", \"values\"}], \"agents\": [{\"name\", "
-                  "\"unit\", \"min\", \"max\", \"actions\"}], \"centralized\": false, "
+                  "\"unit\", \"min\", \"max\", \"actions\", \"observes\": [state names]}], \"centralized\": false, "
                   "\"basis\": {\"sigma\", \"width\", \"normalised\"}}")
       ->capture_default_str();
   cmd->add_option("--kernel", a->kernel, "basis kernel (a plugin name)")->capture_default_str();

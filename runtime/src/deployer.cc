@@ -57,7 +57,7 @@ class Deployer::Impl {
     held_ = std::move(model);
     status_.model = model_path;
     status_.plugin = plugin;
-    status_.kernel = slot_->current()->features().plugin().name();
+    status_.kernel = slot_->current()->plugin().name();
     status_.version = 1;
     log(LogLevel::kInfo, "serving " + shown_text(model_path) + " (kernel '" + shown_text(status_.kernel) + "', version 1)");
     if (options_.models_dir.empty() && options_.plugins_dir.empty()) return;
@@ -168,7 +168,7 @@ class Deployer::Impl {
 
   void publish(std::shared_ptr<const Policy> policy, UntrustedModel staged, const std::string& model,
                const std::string& plugin, const std::string& what) {
-    const std::string kernel = policy->features().plugin().name();
+    const std::string kernel = policy->plugin().name();
     const std::uint64_t version = slot_->publish(std::move(policy));
     held_ = std::move(staged);
     {

@@ -49,6 +49,15 @@ const char* to_string(DecideStatus status) {
   return "unknown status";
 }
 
+DecideStatus check_state_value(const StateDim& d, double value) noexcept {
+  if (!std::isfinite(value)) return DecideStatus::kNonFiniteState;
+  if (d.kind == StateDim::Kind::kDiscrete &&
+      (!(value >= 0.0 && value < static_cast<double>(d.count)) || value != std::floor(value))) {
+    return DecideStatus::kBadDiscreteValue;
+  }
+  return DecideStatus::kOk;
+}
+
 FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
                        std::shared_ptr<const BasisPlugin> plugin)
     : shape_{basis.sigma, basis.width}, normalised_(basis.normalised), plugin_(std::move(plugin)) {

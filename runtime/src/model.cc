@@ -126,12 +126,34 @@ void validate_basis(const BasisSpec& b) {
   }
 }
 
+// Agent::observes: empty, or a proper subset of the dimensions in ascending order.
+void validate_observes(const std::string& at, const std::vector<std::size_t>& observes,
+                       const std::vector<StateDim>& state) {
+  if (observes.empty()) return;
+  if (observes.size() >= state.size()) {
+    throw Error(at + "/observes: lists " + std::to_string(observes.size()) + " of the " +
+                std::to_string(state.size()) +
+                " dimensions (an agent that observes them all lists none: version 1)");
+  }
+  for (std::size_t i = 0; i < observes.size(); ++i) {
+    if (observes[i] >= state.size()) {
+      throw Error(at + "/observes[" + std::to_string(i) + "]: dimension " +
+                  std::to_string(observes[i]) + " does not exist (" + std::to_string(state.size()) +
+                  " dimensions)");
+    }
+    if (i > 0 && observes[i] <= observes[i - 1]) {
+      throw Error(at + "/observes[" + std::to_string(i) + "]: '" + state[observes[i]].name +
+                  "' is not after '" + state[observes[i - 1]].name +
+                  "' (the observed dimensions go in the state's order, each once)");
+    }
+  }
+}
+
 void validate_agents(const Model& m) {
   if (m.agents.empty() || m.agents.size() > kMaxAgents) {
     throw Error("/agents: " + std::to_string(m.agents.size()) + " agents, expected 1 to " +
                 std::to_string(kMaxAgents));
   }
-  const std::size_t features = m.num_features();
   std::size_t total_weights = 0;
   std::set<std::string> names;
   for (std::size_t k = 0; k < m.agents.size(); ++k) {
@@ -139,6 +161,8 @@ void validate_agents(const Model& m) {
     const std::string at = "/agents/" + std::to_string(k);
     check_identifier(at + ".name", a.name);
     if (!names.insert(a.name).second) throw Error(at + ".name: duplicate '" + a.name + "'");
+    validate_observes(at, a.observes, m.state);
+    const std::size_t features = m.num_features(k);
     if (a.outputs.empty() || a.outputs.size() > kMaxStateDims) {
       throw Error(at + "/outputs: " + std::to_string(a.outputs.size()) +
                   " outputs, expected 1 to " + std::to_string(kMaxStateDims));
@@ -241,6 +265,29 @@ std::size_t Model::num_features() const {
   std::size_t n = 1;
   for (const StateDim& d : state) n *= static_cast<std::size_t>(d.count > 0 ? d.count : 0);
   return n;
+}
+
+std::vector<std::size_t> Model::observed(std::size_t agent) const {
+  const std::vector<std::size_t>& listed = agents[agent].observes;
+  if (!listed.empty()) return listed;
+  std::vector<std::size_t> all(state.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return all;
+}
+
+std::size_t Model::num_features(std::size_t agent) const {
+  std::size_t n = 1;
+  for (std::size_t i : observed(agent)) {
+    n *= static_cast<std::size_t>(i < state.size() && state[i].count > 0 ? state[i].count : 0);
+  }
+  return n;
+}
+
+std::int32_t Model::schema_version() const {
+  for (const Agent& a : agents) {
+    if (!a.observes.empty()) return 2;
+  }
+  return 1;
 }
 
 std::size_t Model::total_actions() const {

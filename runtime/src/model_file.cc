@@ -1,9 +1,11 @@
 #include "fsrl/model_file.h"
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 
 #include "fsrl/error.h"
+#include "fsrl/text.h"
 #include "h5.h"
 
 namespace fsrl {
@@ -49,7 +51,7 @@ void write_basis(hid_t file, const BasisSpec& b) {
 
 void write_agents(hid_t file, const Model& m) {
   Id g = h5::create_group(file, "agents");
-  const hsize_t features = m.num_features();
+  const bool v2 = m.schema_version() == 2;
   for (std::size_t k = 0; k < m.agents.size(); ++k) {
     const Agent& a = m.agents[k];
     Id ag = h5::create_group(g.get(), std::to_string(k));
@@ -57,6 +59,12 @@ void write_agents(hid_t file, const Model& m) {
     h5::write_strings(ag.get(), "outputs", a.outputs);
     h5::write_strings(ag.get(), "output_units", a.output_units);
     h5::write_f64(ag.get(), "action_values", a.action_values, {a.num_actions(), a.num_outputs()});
+    if (v2) {
+      std::vector<std::string> observed;
+      for (std::size_t i : m.observed(k)) observed.push_back(m.state[i].name);
+      h5::write_strings(ag.get(), "observes", observed);
+    }
+    const hsize_t features = m.num_features(k);
     h5::write_f32(ag.get(), "weights", a.weights, {features, a.num_actions()});
   }
 }
@@ -135,7 +143,36 @@ BasisSpec read_basis(hid_t file) {
   return b;
 }
 
-std::vector<Agent> read_agents(hid_t file, std::size_t features) {
+// Version 2's /agents/<k>/observes: names of state dimensions in the state's order; all of them
+// read as "every dimension" (Agent::observes empty).
+std::vector<std::size_t> read_observes(hid_t agent, const std::string& ap,
+                                       const std::vector<StateDim>& state) {
+  const std::string p = ap + "/observes";
+  const hsize_t n = h5::dataset_dims(agent, "observes", ap, 1)[0];
+  if (n == 0 || n > state.size()) {
+    throw Error(p + ": " + std::to_string(n) + " names, expected 1 to " +
+                std::to_string(state.size()) + " (the state's dimensions)");
+  }
+  std::vector<std::size_t> observes;
+  std::size_t next = 0;  // the first dimension a name may still match
+  for (const std::string& name : h5::read_strings(agent, "observes", ap, n)) {
+    std::size_t i = next;
+    while (i < state.size() && state[i].name != name) ++i;
+    if (i == state.size()) {
+      bool known = false;
+      for (const StateDim& d : state) known = known || d.name == name;
+      throw Error(p + "[" + std::to_string(observes.size()) + "]: '" + escape_text(name, 64) +
+                  (known ? "' is out of the state's order or listed twice"
+                         : "' is not a state dimension"));
+    }
+    observes.push_back(i);
+    next = i + 1;
+  }
+  if (observes.size() == state.size()) observes.clear();
+  return observes;
+}
+
+std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, std::int64_t version) {
   const std::string p = "/agents";
   Id g = h5::open_group(file, "agents", "/");
   h5::expect_exactly(h5::attribute_names(g.get(), p), {}, p, "attribute");
@@ -153,11 +190,24 @@ std::vector<Agent> read_agents(hid_t file, std::size_t features) {
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const std::string ap = p + "/" + std::to_string(k);
     Id ag = h5::open_group(g.get(), std::to_string(k), p);
-    h5::expect_exactly(h5::link_names(ag.get(), ap),
-                       {"action_values", "output_units", "outputs", "weights"}, ap, "dataset");
+    if (version == 1) {
+      h5::expect_exactly(h5::link_names(ag.get(), ap),
+                         {"action_values", "output_units", "outputs", "weights"}, ap, "dataset");
+    } else {
+      h5::expect_exactly(h5::link_names(ag.get(), ap),
+                         {"action_values", "observes", "output_units", "outputs", "weights"}, ap,
+                         "dataset");
+    }
     h5::expect_exactly(h5::attribute_names(ag.get(), ap), {"name"}, ap, "attribute");
     Agent& a = agents[k];
     a.name = h5::read_string_attr(ag.get(), "name", ap);
+    if (version == 2) a.observes = read_observes(ag.get(), ap, state);
+    hsize_t features = 1;  // at most kMaxFeatures: the state is validated
+    for (std::size_t i = 0; i < state.size(); ++i) {
+      const bool seen = a.observes.empty() ||
+                        std::find(a.observes.begin(), a.observes.end(), i) != a.observes.end();
+      if (seen) features *= static_cast<hsize_t>(state[i].count);
+    }
     const hsize_t outputs = h5::dataset_dims(ag.get(), "outputs", ap, 1)[0];
     if (outputs == 0 || outputs > kMaxStateDims) {
       throw Error(ap + "/outputs: " + std::to_string(outputs) + " outputs, expected 1 to " +
@@ -224,16 +274,16 @@ Model read_open_file(hid_t file) {
     throw Error("/.schema: '" + schema + "' is not '" + kModelSchemaName + "'");
   }
   const std::int64_t version = h5::read_int_attr(file, "schema_version", "/");
-  if (version != kModelSchemaVersion) {
+  if (version < 1 || version > kModelSchemaVersion) {
     throw Error("/.schema_version: unknown schema version " + std::to_string(version) +
-                " (this runtime reads version " + std::to_string(kModelSchemaVersion) + ")");
+                " (this runtime reads versions 1 to " + std::to_string(kModelSchemaVersion) + ")");
   }
   Model m;
   m.state = read_state(file);
   // The state bounds every allocation that follows: validate it before reading more.
   validate_state_space(m.state);
   m.basis = read_basis(file);
-  m.agents = read_agents(file, m.num_features());
+  m.agents = read_agents(file, m.state, version);
   m.provenance = read_provenance(file);
   m.golden = read_golden(file, m);
   m.validate();
@@ -277,7 +327,7 @@ void write_model_file(const std::string& path, const Model& model) {
   }
   h5::write_atomically(path, [&](hid_t file) {
     h5::write_string_attr(file, "schema", kModelSchemaName);
-    h5::write_i32_attr(file, "schema_version", kModelSchemaVersion);
+    h5::write_i32_attr(file, "schema_version", model.schema_version());
     write_state(file, model);
     write_basis(file, model.basis);
     write_agents(file, model);

@@ -16,36 +16,66 @@
 
 namespace fsrl {
 
-void Policy::AlignedFree::operator()(float* p) const { std::free(p); }
+void Policy::View::AlignedFree::operator()(float* p) const { std::free(p); }
+
+Policy::View::View(std::vector<std::size_t> dims, bool all_dims, FeatureMap features)
+    : dims_(std::move(dims)), all_dims_(all_dims), features_(std::move(features)) {}
 
 Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost)
-    : model_(std::move(model)),
-      features_(model_.state, model_.basis, std::move(plugin)),
-      total_actions_(model_.total_actions()),
-      row_stride_((total_actions_ + kRowAlign - 1) / kRowAlign * kRowAlign) {
-  const std::size_t cost = features_.max_active() * total_actions_;  // both bounded: no overflow
-  if (cost > max_decision_cost) {
-    throw Error("policy: a decision would cost " + std::to_string(cost) + " multiply-adds (" +
-                std::to_string(features_.max_active()) + " active features with kernel '" +
-                features_.plugin().name() + "' x " + std::to_string(total_actions_) +
-                " actions), more than the budget of " + std::to_string(max_decision_cost) +
+    : model_(std::move(model)), plugin_(std::move(plugin)), total_actions_(model_.total_actions()) {
+  const std::size_t dims = model_.state.size();
+  std::vector<bool> observed(dims, false);
+  for (std::size_t k = 0; k < model_.agents.size(); ++k) {
+    const std::vector<std::size_t> seen = model_.observed(k);
+    std::size_t v = 0;
+    while (v < views_.size() && views_[v].dims_ != seen) ++v;
+    if (v == views_.size()) {
+      std::vector<StateDim> state;
+      for (std::size_t i : seen) {
+        state.push_back(model_.state[i]);
+        observed[i] = true;
+      }
+      views_.push_back(View(seen, seen.size() == dims, FeatureMap(state, model_.basis, plugin_)));
+    }
+    View& view = views_[v];
+    view.agents_.push_back(k);
+    view.column_.push_back(view.row_stride_);  // the view's actions so far
+    view.row_stride_ += model_.agents[k].num_actions();
+    q_offset_.push_back(k == 0 ? 0 : q_offset_[k - 1] + q_count_[k - 1]);
+    q_count_.push_back(model_.agents[k].num_actions());
+  }
+  for (std::size_t i = 0; i < dims; ++i) {
+    if (!observed[i]) unobserved_.push_back(i);
+  }
+  std::string what;  // the cost's terms, for the message
+  for (View& view : views_) {
+    const std::size_t actions = view.row_stride_;
+    view.row_stride_ = (actions + kRowAlign - 1) / kRowAlign * kRowAlign;
+    decision_cost_ += view.features_.max_active() * actions;  // each bounded: no overflow
+    what += (what.empty() ? "" : " + ") + std::to_string(view.features_.max_active()) +
+            " active features x " + std::to_string(actions) + " actions";
+  }
+  if (decision_cost_ > max_decision_cost) {
+    throw Error("policy: a decision would cost " + std::to_string(decision_cost_) +
+                " multiply-adds (" + what + ", kernel '" + plugin_->name() +
+                "'), more than the budget of " + std::to_string(max_decision_cost) +
                 " (Policy::Options::max_decision_cost; serve --max-decision-cost)");
   }
-  const std::size_t rows = features_.num_features();
-  void* mem = std::aligned_alloc(64, rows * row_stride_ * sizeof(float));
-  if (mem == nullptr) throw Error("policy: cannot allocate the fused weight matrix");
-  fused_.reset(static_cast<float*>(mem));
-  std::memset(fused_.get(), 0, rows * row_stride_ * sizeof(float));
-  std::size_t offset = 0;
-  for (const Agent& a : model_.agents) {
-    const std::size_t n = a.num_actions();
-    q_offset_.push_back(offset);
-    q_count_.push_back(n);
-    for (std::size_t f = 0; f < rows; ++f) {
-      std::memcpy(fused_.get() + f * row_stride_ + offset, a.weights.data() + f * n,
-                  n * sizeof(float));
+  for (View& view : views_) {
+    const std::size_t rows = view.features_.num_features();
+    void* mem = std::aligned_alloc(64, rows * view.row_stride_ * sizeof(float));
+    if (mem == nullptr) throw Error("policy: cannot allocate the fused weight matrix");
+    view.weights_.reset(static_cast<float*>(mem));
+    float* fused = view.weights_.get();
+    std::memset(fused, 0, rows * view.row_stride_ * sizeof(float));
+    for (std::size_t i = 0; i < view.agents_.size(); ++i) {
+      const Agent& a = model_.agents[view.agents_[i]];
+      const std::size_t n = a.num_actions();
+      for (std::size_t f = 0; f < rows; ++f) {
+        std::memcpy(fused + f * view.row_stride_ + view.column_[i], a.weights.data() + f * n,
+                    n * sizeof(float));
+      }
     }
-    offset += n;
   }
 }
 
@@ -101,11 +131,18 @@ void Policy::verify_golden(double tolerance) const {
     const DecideStatus st = decide(*this, {g.states.data() + r * dims, dims}, ws);
     if (st != DecideStatus::kOk) throw Error("policy: " + at + ": " + to_string(st));
     std::fill(magnitude.begin(), magnitude.end(), 0.0);
-    const SparseFeatures& f = ws.features();
-    for (std::size_t i = 0; i < f.count; ++i) {
-      const float* row = fused_weights() + static_cast<std::size_t>(f.index[i]) * row_stride();
-      for (std::size_t a = 0; a < total_actions_; ++a) {
-        magnitude[a] += std::abs(static_cast<double>(row[a]) * static_cast<double>(f.value[i]));
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      const View& view = views_[v];
+      const SparseFeatures& f = ws.features(v);
+      for (std::size_t i = 0; i < f.count; ++i) {
+        const float* row = view.weights() + static_cast<std::size_t>(f.index[i]) * view.row_stride();
+        for (std::size_t j = 0; j < view.agents().size(); ++j) {
+          const std::size_t k = view.agents()[j];
+          for (std::size_t a = 0; a < q_count_[k]; ++a) {
+            magnitude[q_offset_[k] + a] += std::abs(static_cast<double>(row[view.column(j) + a]) *
+                                                    static_cast<double>(f.value[i]));
+          }
+        }
       }
     }
     for (std::size_t a = 0; a < total_actions_; ++a) {
@@ -113,7 +150,7 @@ void Policy::verify_golden(double tolerance) const {
       const double got = ws.q_values()[a];
       const double tol = tolerance * std::max(magnitude[a], static_cast<double>(FLT_MIN));
       if (!(std::abs(got - want) <= tol)) {
-        throw Error("policy: " + at + ": plugin '" + escape_text(features_.plugin().path()) +
+        throw Error("policy: " + at + ": plugin '" + escape_text(plugin_->path()) +
                     "' gives Q[" + std::to_string(a) + "] = " + format_number(got) +
                     ", the model expects " + format_number(want) + " (tolerance " +
                     format_number(tol) + ")");
@@ -131,27 +168,82 @@ void Policy::verify_golden(double tolerance) const {
 
 Workspace::Workspace(const Policy& policy)
     : num_dims_(policy.model().state.size()),
-      num_features_(policy.features().num_features()),
       total_actions_(policy.total_actions()),
       actions_(policy.num_agents(), 0),
-      q_(policy.row_stride(), 0.0f),
-      features_(policy.features().make_buffers()) {}
+      packed_q_(policy.num_views() > 1 ? policy.total_actions() : 0, 0.0f) {
+  for (std::size_t v = 0; v < policy.num_views(); ++v) {
+    const Policy::View& view = policy.view(v);
+    views_.push_back({view.features().make_buffers(),
+                      std::vector<double>(view.all_dims() ? 0 : view.dims().size(), 0.0),
+                      std::vector<float>(view.row_stride(), 0.0f), view.features().num_features()});
+  }
+}
 
 bool Workspace::fits(const Policy& policy) const {
-  return num_dims_ == policy.model().state.size() &&
-         num_features_ == policy.features().num_features() &&
-         total_actions_ == policy.total_actions() && actions_.size() == policy.num_agents() &&
-         features_.index.size() >= policy.features().max_active();
+  if (num_dims_ != policy.model().state.size() || total_actions_ != policy.total_actions() ||
+      actions_.size() != policy.num_agents() || views_.size() != policy.num_views() ||
+      packed_q_.size() != (policy.num_views() > 1 ? total_actions_ : 0)) {
+    return false;
+  }
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    const Policy::View& view = policy.view(v);
+    const ViewBuffers& b = views_[v];
+    if (b.num_features != view.features().num_features() ||
+        b.features.index.size() < view.features().max_active() ||
+        b.q.size() != view.row_stride() ||
+        b.state.size() != (view.all_dims() ? 0 : view.dims().size())) {
+      return false;
+    }
+  }
+  return true;
 }
 
 DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept {
   if (!ws.fits(policy)) return DecideStatus::kWorkspaceMismatch;
-  const DecideStatus st = policy.features().compute(state, ws.features_);
-  if (st != DecideStatus::kOk) return st;
-  accumulate_q(ws.features_, policy.fused_weights(), policy.row_stride(), ws.q_.data());
+  if (policy.num_views() == 1 && policy.view(0).all_dims()) {  // every v1 model
+    const Policy::View& view = policy.view(0);
+    Workspace::ViewBuffers& b = ws.views_[0];
+    const DecideStatus st = view.features().compute(state, b.features);
+    if (st != DecideStatus::kOk) return st;
+    accumulate_q(b.features, view.weights(), view.row_stride(), b.q.data());
+    for (std::size_t k = 0; k < policy.num_agents(); ++k) {
+      ws.actions_[k] = static_cast<std::int32_t>(
+          greedy_action(b.q.data() + policy.q_offset(k), policy.num_actions(k)));
+    }
+    return DecideStatus::kOk;
+  }
+  if (state.size() != policy.model().state.size()) return DecideStatus::kWrongStateSize;
+  // Every value first, so that a state is refused whichever view would meet its flaw.
+  for (std::size_t v = 0; v < policy.num_views(); ++v) {
+    const Policy::View& view = policy.view(v);
+    Workspace::ViewBuffers& b = ws.views_[v];
+    std::span<const double> seen = state;
+    if (!view.all_dims()) {
+      for (std::size_t j = 0; j < view.dims().size(); ++j) b.state[j] = state[view.dims()[j]];
+      seen = b.state;
+    }
+    const DecideStatus st = view.features().compute(seen, b.features);
+    if (st != DecideStatus::kOk) return st;
+  }
+  // A value of a dimension that no agent observes must still be one the state space allows.
+  for (std::size_t i : policy.unobserved()) {
+    const DecideStatus st = check_state_value(policy.model().state[i], state[i]);
+    if (st != DecideStatus::kOk) return st;
+  }
+  float* q = ws.views_.size() == 1 ? ws.views_[0].q.data() : ws.packed_q_.data();
+  for (std::size_t v = 0; v < policy.num_views(); ++v) {
+    const Policy::View& view = policy.view(v);
+    Workspace::ViewBuffers& b = ws.views_[v];
+    accumulate_q(b.features, view.weights(), view.row_stride(), b.q.data());
+    if (ws.views_.size() == 1) continue;  // the agents' columns are their offsets
+    for (std::size_t j = 0; j < view.agents().size(); ++j) {
+      const std::size_t k = view.agents()[j];
+      std::memcpy(q + policy.q_offset(k), b.q.data() + view.column(j),
+                  policy.num_actions(k) * sizeof(float));
+    }
+  }
   for (std::size_t k = 0; k < policy.num_agents(); ++k) {
-    ws.actions_[k] = static_cast<std::int32_t>(
-        greedy_action(ws.q_.data() + policy.q_offset(k), policy.num_actions(k)));
+    ws.actions_[k] = static_cast<std::int32_t>(greedy_action(q + policy.q_offset(k), policy.num_actions(k)));
   }
   return DecideStatus::kOk;
 }

@@ -20,7 +20,7 @@ StateDim continuous(std::string name, std::string unit, double lo, double hi, in
 
 Agent agent(std::string name, std::vector<std::string> outputs, std::vector<std::string> units,
             std::vector<double> values, std::size_t features) {
-  Agent a{std::move(name), std::move(outputs), std::move(units), std::move(values), {}};
+  Agent a{std::move(name), std::move(outputs), std::move(units), std::move(values), {}, {}};
   a.weights.assign(features * a.num_actions(), 0.0f);
   return a;
 }

@@ -123,6 +123,29 @@ INSTANTIATE_TEST_SUITE_P(Kernels, DecideAllocKernelTest,
                          testing::Values("gaussian", "gaussian3sigma", "epanechnikov", "cosine",
                                          "triangular"));
 
+// Agents that observe different dimensions (format v2): a view each, the state gathered per view.
+TEST(DecideAllocTest, DecideOverSeveralViewsAllocatesNothing) {
+  const auto policy = Policy::create(test::own_axis_model("cosine"), test::build_plugin("cosine"));
+  ASSERT_EQ(policy->num_views(), 3u);
+  Workspace ws(*policy);
+  const auto states = random_states(policy->model(), 200, 3);
+  long allocations, locks;
+  int failures = 0;
+  {
+    Guard g;
+    for (std::size_t r = 0; r < 200; ++r) {
+      failures += decide(*policy, {states.data() + 5 * r, 5}, ws) != DecideStatus::kOk;
+    }
+    const double bad[] = {0, 0, NAN, 0, 0};
+    failures += decide(*policy, bad, ws) == DecideStatus::kOk;
+    allocations = g_allocations;
+    locks = g_locks;
+  }
+  EXPECT_EQ(failures, 0);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(locks, 0);
+}
+
 TEST(DecideAllocTest, CApiDecideAllocatesNothing) {
   test::TempDir dir;
   write_model_file(dir.file("m.h5"), test::valid_model("cosine"));

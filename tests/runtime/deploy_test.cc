@@ -131,9 +131,9 @@ TEST(DeployTest, LoadUntrustedBindsModelAndPlugin) {
   test::TempDir dir;
   write_model_file(dir.file("m.h5"), test::valid_model("epanechnikov"));
   const auto installed = load_untrusted(dir.file("m.h5"), "");
-  EXPECT_EQ(installed->features().plugin().name(), "epanechnikov");
+  EXPECT_EQ(installed->plugin().name(), "epanechnikov");
   const auto given = load_untrusted(dir.file("m.h5"), plugin_file("epanechnikov"));
-  EXPECT_EQ(given->features().plugin().path(), plugin_file("epanechnikov"));
+  EXPECT_EQ(given->plugin().path(), plugin_file("epanechnikov"));
   EXPECT_THAT([&] { load_untrusted(dir.file("m.h5"), test::test_plugin_path("crash")); },
               testing::ThrowsMessage<Error>(HasSubstr("validator crashed")));
   std::ofstream(dir.file("t.h5")) << "HDF";

@@ -43,7 +43,7 @@ TEST(PolicyTest, AnUnusedHugeWeightDoesNotWidenTheGoldenCheck) {
   Model m = test::valid_model("cosine");
   const auto honest = Policy::create(m, test::build_plugin("cosine"));
   // A feature row that no golden state activates.
-  std::vector<bool> used(honest->features().num_features(), false);
+  std::vector<bool> used(honest->view(0).features().num_features(), false);
   Workspace ws(*honest);
   const std::size_t dims = m.state.size();
   for (std::size_t r = 0; r < m.golden.count(dims); ++r) {
@@ -72,8 +72,8 @@ TEST(PolicyTest, ADecisionOverTheCostBudgetIsRefused) {
   small.max_decision_cost = 100000;
   EXPECT_THAT([&] { Policy::create(test::valid_model("gaussian"), test::build_plugin("gaussian"), small); },
               testing::ThrowsMessage<Error>(HasSubstr(
-                  "a decision would cost 102960 multiply-adds (2145 active features with kernel "
-                  "'gaussian' x 48 actions), more than the budget of 100000")));
+                  "a decision would cost 102960 multiply-adds (2145 active features x 48 actions, "
+                  "kernel 'gaussian'), more than the budget of 100000")));
   EXPECT_NO_THROW(Policy::create(test::valid_model("epanechnikov"), test::build_plugin("epanechnikov"), small));
   EXPECT_NO_THROW(Policy::create(test::valid_model("gaussian"), test::build_plugin("gaussian")));
 }
@@ -96,16 +96,16 @@ TEST(PolicyTest, ADifferentKernelNeedsAnExplicitOverride) {
   Policy::Options opt;
   opt.allow_kernel_mismatch = true;
   const auto policy = Policy::create(m, test::build_plugin("cosine"), opt);
-  EXPECT_EQ(policy->features().plugin().name(), "cosine");
+  EXPECT_EQ(policy->plugin().name(), "cosine");
 }
 
 TEST(PolicyTest, LoadFindsThePluginOfTheModelsKernel) {
   test::TempDir dir;
   write_model_file(dir.file("m.h5"), test::valid_model("gaussian3sigma"));
   const auto policy = Policy::load(dir.file("m.h5"));
-  EXPECT_EQ(policy->features().plugin().name(), "gaussian3sigma");
+  EXPECT_EQ(policy->plugin().name(), "gaussian3sigma");
   EXPECT_EQ(policy->total_actions(), 48u);
-  EXPECT_EQ(policy->row_stride(), 48u);
+  EXPECT_EQ(policy->view(0).row_stride(), 48u);
   EXPECT_EQ(policy->action_value(0, 15, 0), 120.0);
   EXPECT_EQ(policy->action_value(2, 0, 0), -30.0);
 }

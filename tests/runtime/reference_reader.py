@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """An independent reader of fsrl model files, written from docs/model-format.md with only h5py
 and numpy. It computes Q-values and greedy actions densely (equation 2 over every feature) and
-checks that `fsrl-runtime decide --q` prints the same, for every kernel and both normalisations.
+checks that `fsrl-runtime decide --q` prints the same, for every kernel and both normalisations,
+and for a version 2 model whose agents observe different dimensions.
 
 Invariant: |Q_runtime - Q_reference| <= 1e-5 * max(1, |Q_reference|); equal greedy actions
 except where two Q-values tie within that tolerance."""
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -32,7 +34,8 @@ def text(v):
 
 def load(path):
     f = h5py.File(path, "r")
-    assert text(f.attrs["schema"]) == "fsrl.policy" and int(f.attrs["schema_version"]) == 1
+    version = int(f.attrs["schema_version"])
+    assert text(f.attrs["schema"]) == "fsrl.policy" and version in (1, 2)
     st = f["state"]
     dims = [dict(name=text(n), kind=text(k), lo=float(a), hi=float(b), count=int(c))
             for n, k, a, b, c in zip(st["name"][()], st["kind"][()], st["min"][()], st["max"][()],
@@ -42,23 +45,31 @@ def load(path):
                  width=float(basis["width"]), normalised=int(basis["normalised"]) == 1, agents=[])
     for k in range(len(f["agents"])):
         g = f["agents"][str(k)]
+        # Version 2: the names of the dimensions the agent observes; version 1: all of them.
+        names = [text(n) for n in g["observes"][()]] if version == 2 else [d["name"] for d in dims]
+        observes = [i for i, d in enumerate(dims) if d["name"] in names]
         model["agents"].append(dict(name=text(g.attrs["name"]), values=g["action_values"][()],
-                                    weights=g["weights"][()].astype(np.float64)))
+                                    weights=g["weights"][()].astype(np.float64), observes=observes))
     return model
 
 
-def features(model, state):
-    """The full feature vector: row-major product over dimensions, last dimension fastest."""
+def features(model, state, observes):
+    """The full feature vector over the dimensions `observes`: row-major product over them, the
+    last fastest. Every value of the state must be valid, observed or not."""
     kernel, _ = KERNELS[model["kernel"]]
     phi = np.ones(1)
-    for d, s in zip(model["dims"], state):
+    for i, (d, s) in enumerate(zip(model["dims"], state)):
         if not np.isfinite(s):
             raise ValueError("a NaN or infinite state is invalid")
         if d["kind"] == "discrete":
             if s != int(s) or not 0 <= s < d["count"]:
                 raise ValueError(f"discrete value {s} not in 0..{d['count'] - 1}")
+            if i not in observes:
+                continue
             one = np.zeros(d["count"])
             one[int(s)] = 1.0
+        elif i not in observes:
+            continue
         else:
             # The position in units of the spacing, exactly as docs/model-format.md gives it.
             u = (np.clip(s, d["lo"], d["hi"]) - d["lo"]) * (1.0 / ((d["hi"] - d["lo"]) / (d["count"] - 1)))
@@ -71,8 +82,7 @@ def features(model, state):
 
 
 def reference(model, state):
-    phi = features(model, state)
-    return [phi @ a["weights"] for a in model["agents"]]
+    return [features(model, state, a["observes"]) @ a["weights"] for a in model["agents"]]
 
 
 def main():
@@ -84,15 +94,32 @@ def main():
     rng = np.random.default_rng(11)
     failures = 0
     checked = 0
+    # Version 2: the own-axis Mountain Car's agents (fx: x, vx; fy: y, vy, phase) beside one
+    # that observes everything.
+    own_axis = os.path.join(args.workdir, "own-axis.json")
+    with open(own_axis, "w") as out:
+        json.dump({"state": [{"name": "x", "min": -1.2, "max": 0.6, "cores": 9},
+                             {"name": "vx", "min": -0.07, "max": 0.07, "cores": 6},
+                             {"name": "y", "min": -1.2, "max": 0.6, "cores": 9},
+                             {"name": "vy", "min": -0.07, "max": 0.07, "cores": 6},
+                             {"name": "phase", "values": 2}],
+                   "agents": [{"name": "fx", "min": -1, "max": 1, "actions": 3, "observes": ["x", "vx"]},
+                              {"name": "fy", "min": -1, "max": 1, "actions": 3,
+                               "observes": ["y", "vy", "phase"]},
+                              {"name": "all", "min": -1, "max": 1, "actions": 5}]}, out)
     for kernel in KERNELS:
-        for layout in ("paper", "paper-crl"):
-            path = os.path.join(args.workdir, f"{kernel}-{layout}.h5")
+        for layout in ("paper", "paper-crl", own_axis):
+            path = os.path.join(args.workdir, f"{kernel}-{os.path.basename(layout)}.h5")
             subprocess.run([args.cli, "make-model", "-o", path, "--kernel", kernel, "--layout",
                             layout, "--seed", "4", "--golden", "2"], check=True,
                            stdout=subprocess.DEVNULL)
             model = load(path)
-            states = [[rng.uniform(-50, 850), rng.uniform(-80, 80), rng.uniform(-95, 95),
-                       float(rng.integers(0, 2))] for _ in range(8 if layout == "paper" else 3)]
+            if layout == own_axis:
+                states = [[rng.uniform(-1.3, 0.7), rng.uniform(-0.08, 0.08), rng.uniform(-1.3, 0.7),
+                           rng.uniform(-0.08, 0.08), float(rng.integers(0, 2))] for _ in range(8)]
+            else:
+                states = [[rng.uniform(-50, 850), rng.uniform(-80, 80), rng.uniform(-95, 95),
+                           float(rng.integers(0, 2))] for _ in range(8 if layout == "paper" else 3)]
             out = subprocess.run([args.cli, "decide", "--q", path],
                                  input="\n".join(",".join(repr(v) for v in s) for s in states),
                                  capture_output=True, text=True, check=True).stdout.splitlines()

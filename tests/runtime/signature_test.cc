@@ -182,7 +182,7 @@ TEST(SignatureTest, DeployingNeedsSignaturesBeforeAnythingRuns) {
               HasSubstr("not in the trusted keys"));
   sign_file(keys.secret, dir.file("cosine.so"));
   const auto policy = bind_untrusted(model, dir.file("cosine.so"), options);
-  EXPECT_EQ(policy->features().plugin().name(), "cosine");
+  EXPECT_EQ(policy->plugin().name(), "cosine");
 }
 
 // Policy::load with trusted keys: the model and the installed plugin both need signatures.

@@ -10,9 +10,11 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <map>
@@ -76,6 +78,40 @@ std::string test_plugin_path(const std::string& variant) {
   return std::string(FSRL_TEST_PLUGIN_DIR) + "/libbad_" + variant + ".so";
 }
 
+namespace {
+
+StateDim continuous_dim(const std::string& name, double lo, double hi, int cores) {
+  return {name, "", StateDim::Kind::kContinuous, lo, hi, cores};
+}
+
+Agent agent_observing(const std::string& name, std::vector<std::size_t> observes) {
+  Agent a;
+  a.name = name;
+  a.outputs = {name};
+  a.output_units = {""};
+  a.action_values = {-1, 0, 1};
+  a.observes = std::move(observes);
+  return a;
+}
+
+}  // namespace
+
+Model own_axis_model(const std::string& kernel) {
+  Model m;
+  m.state = {continuous_dim("x", -1.2, 0.6, 9), continuous_dim("vx", -0.07, 0.07, 6),
+             continuous_dim("y", -1.2, 0.6, 9), continuous_dim("vy", -0.07, 0.07, 6),
+             StateDim{"phase", "", StateDim::Kind::kDiscrete, 0.0, 1.0, 2}};
+  m.basis = BasisSpec{kernel, 0.5, 3.0, true};
+  m.agents = {agent_observing("fx", {0, 1}), agent_observing("fy", {2, 3, 4}), agent_observing("all", {})};
+  for (std::size_t k = 0; k < m.agents.size(); ++k) {
+    m.agents[k].weights.assign(m.num_features(k) * 3, 0.0f);
+  }
+  randomise_weights(m, 11, 1.0f);
+  add_golden_examples(m, build_plugin(kernel), 16, 5);
+  return m;
+}
+
+
 Model valid_model(const std::string& kernel, std::uint64_t seed) {
   Model m = make_paper_model(Decomposition::kDecentralized, kernel);
   randomise_weights(m, seed, 1.0f);
@@ -109,6 +145,39 @@ void set_int_attr(hid_t obj, const char* name, std::int64_t value) {
   H5Awrite(a, H5T_NATIVE_INT64, &value);
   H5Aclose(a);
   H5Sclose(space);
+}
+
+void replace_strings(hid_t file, const char* path, const std::vector<std::string>& values) {
+  if (H5Lexists(file, path, H5P_DEFAULT) > 0) H5Ldelete(file, path, H5P_DEFAULT);
+  std::size_t width = 1;
+  for (const auto& v : values) width = std::max(width, v.size() + 1);
+  std::vector<char> packed(width * values.size(), '\0');
+  for (std::size_t i = 0; i < values.size(); ++i) values[i].copy(packed.data() + i * width, values[i].size());
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, width);
+  const hsize_t n = values.size();
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t set = H5Dcreate2(file, path, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data());
+  H5Dclose(set);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+std::vector<std::string> read_strings(hid_t file, const char* path) {
+  const hid_t set = H5Dopen2(file, path, H5P_DEFAULT);
+  const hid_t type = H5Dget_type(set);
+  const std::size_t width = H5Tget_size(type);
+  const hid_t space = H5Dget_space(set);
+  const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+  std::vector<char> packed(width * n);
+  H5Dread(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data());
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n; ++i) out.emplace_back(packed.data() + i * width, strnlen(packed.data() + i * width, width));
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Dclose(set);
+  return out;
 }
 
 void set_string_attr(hid_t obj, const char* name, const std::string& value, bool variable) {

@@ -39,6 +39,11 @@ std::string test_plugin_path(const std::string& variant);
 // The paper's D-RL layout with random weights and golden examples for `kernel`.
 Model valid_model(const std::string& kernel = "epanechnikov", std::uint64_t seed = 7);
 
+// A model format v2 layout: the own-axis Mountain Car's state (x, vx, y, vy) and a discrete
+// phase; agent "fx" observes x and vx, "fy" y, vy and the phase, "all" everything; random
+// weights and golden examples.
+Model own_axis_model(const std::string& kernel = "epanechnikov");
+
 // The "action_index" member of serve's JSON answer for `state` under `m` with its kernel's
 // built plugin (the paper's three agents vx, vy, vtheta).
 std::string expected_action_index(const Model& m, const std::vector<double>& state);
@@ -50,6 +55,9 @@ void replace_f64(hid_t parent, const char* name, const std::vector<double>& v,
                  std::vector<hsize_t> dims);
 void set_int_attr(hid_t obj, const char* name, std::int64_t value);
 void set_string_attr(hid_t obj, const char* name, const std::string& value, bool variable = false);
+// A 1-D dataset of fixed-length strings at `path` (from `file`), replaced or read.
+void replace_strings(hid_t file, const char* path, const std::vector<std::string>& values);
+std::vector<std::string> read_strings(hid_t file, const char* path);
 
 // Runs a shell command; returns its exit status and captures stdout (and stderr if asked).
 struct CommandResult {

@@ -25,7 +25,7 @@ using testing_env::Countdown;
 const std::array<double, 1> kNoReward{0};
 
 TEST(ChoosersTest, RandomChooserDrawsEveryActionDimension) {
-  std::vector<ActionDim> actions = {{"a", "", {1, 2, 3}, 1.0}, {"b", "mm", {5, 6}, 1e-3}};
+  std::vector<ActionDim> actions = {{"a", "", {1, 2, 3}, 1.0, {}}, {"b", "mm", {5, 6}, 1e-3, {}}};
   Rng rng(7), copy(7);
   RandomChooser chooser(actions, rng);
   std::vector<double> command(2), state = {0};
@@ -78,7 +78,7 @@ TEST(ChoosersTest, SarsaChooserBootstrapsAtAnEndingWhereAsked) {
       LearningProblem p;
       p.state = {{"x", "", StateDim::Kind::kContinuous, 0, 2, 3}};
       p.basis = {"triangular", 0.5, 2.0, true};
-      p.actions = {{"a", "", {0, 1}, 1.0}};
+      p.actions = {{"a", "", {0, 1}, 1.0, {}}};
       p.learning.alpha = 0.5;
       p.learning.gamma = 0.9;
       (ending == Ending::kTerminal ? p.learning.bootstrap_at_terminal : p.learning.bootstrap_at_cap) = bootstrap;

@@ -57,7 +57,7 @@ inline LearningProblem mountain_car_problem(const std::string& kernel) {
              {"y", "", K::kContinuous, -1.2, 0.6, 9},
              {"vy", "", K::kContinuous, -0.07, 0.07, 6}};
   p.basis = {kernel, 0.5, 3.0, true};
-  p.actions = {{"fx", "", {-1, 0, 1}, 1.0}, {"fy", "", {-1, 0, 1}, 1.0}};
+  p.actions = {{"fx", "", {-1, 0, 1}, 1.0, {}}, {"fy", "", {-1, 0, 1}, 1.0, {}}};
   LearningParams& l = p.learning;  // the authors' (scripts/mountain_car_common.lua)
   l.alpha = 0.2;
   l.gamma = 0.99;

@@ -21,7 +21,7 @@ LearningProblem tiny(bool centralized = false, Traces traces = Traces::kReplacin
   s.state = {{"x", "", StateDim::Kind::kContinuous, 0, 2, 3}};
   s.basis = {"triangular", 0.5, 2.0, true};
   s.centralized = centralized;
-  s.actions = {{"a", "", {0, 1}, 1.0}, {"b", "", {10, 20, 30}, 0.5}};
+  s.actions = {{"a", "", {0, 1}, 1.0, {}}, {"b", "", {10, 20, 30}, 0.5, {}}};
   s.learning.alpha = 0.5;
   s.learning.gamma = 0.9;
   s.learning.lambda = 0.5;
@@ -84,6 +84,75 @@ TEST(LearnerTest, OneUpdateByHand) {
   EXPECT_EQ(l.trace_size(), 2u);
   l.begin_episode();
   EXPECT_EQ(l.trace_size(), 0u);
+}
+
+// Two dimensions, x and y, each as tiny()'s x; agent a observes x alone, agent b y alone: a view
+// each, with weights of their own (a's block first, then b's).
+LearningProblem own_axes() {
+  LearningProblem s = tiny();
+  s.state.push_back({"y", "", StateDim::Kind::kContinuous, 0, 2, 3});
+  s.actions[0].observes = {"x"};
+  s.actions[1].observes = {"y"};
+  return s;
+}
+
+TEST(LearnerTest, AgentsThatObserveTheirOwnAxisByHand) {
+  Learner l(own_axes(), triangular());
+  ASSERT_EQ(l.num_views(), 2u);
+  EXPECT_EQ(l.row_stride(0), 16u);
+  EXPECT_EQ(l.row_stride(1), 16u);
+  EXPECT_EQ(l.weight_base(1), 3u * 16u);
+  EXPECT_EQ(l.weights().size(), 2u * 3u * 16u);
+  auto s = l.make_step(), n = l.make_step();
+  l.evaluate(std::vector<double>{0.0, 2.0}, s);  // a: x core 0; b: y core 2
+  s.actions = {1, 2};
+  l.weights()[1 * 16 + 0] = 4.0f;       // Q_a(x core 1, action 0) = 4
+  l.weights()[48 + 1 * 16 + 0] = 2.0f;  // Q_b(y core 1, action 0) = 2
+  l.evaluate(std::vector<double>{1.0, 1.0}, n);
+  n.actions = {0, 0};
+  EXPECT_EQ(l.q_values(n, 0)[0], 4.0f);
+  EXPECT_EQ(l.q_values(n, 1)[0], 2.0f);
+  l.begin_episode();
+  const std::array<double, 2> rewards = {-1.0, 0.0};
+  l.update(s, rewards, &n);
+  // a: delta = -1 + 0.9 * 4 - 0 = 2.6, w_a(x core 0, action 1) = 0.5 * 2.6
+  EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 1], 1.3f);
+  // b: delta = 0 + 0.9 * 2 - 0 = 1.8, w_b(y core 2, action 2) = 0.5 * 1.8, in b's block
+  EXPECT_FLOAT_EQ(l.weights()[48 + 2 * 16 + 2], 0.9f);
+  float others = 0;
+  for (float w : l.weights()) others += std::abs(w);
+  EXPECT_FLOAT_EQ(others, 4.0f + 2.0f + 1.3f + 0.9f);  // nothing else moved
+  // The model: each agent over its own dimension (format v2).
+  const Model m = l.model();
+  EXPECT_EQ(m.schema_version(), 2);
+  EXPECT_EQ(m.agents[0].observes, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(m.agents[1].observes, (std::vector<std::size_t>{1}));
+  ASSERT_EQ(m.agents[0].weights.size(), 3u * 2u);
+  ASSERT_EQ(m.agents[1].weights.size(), 3u * 3u);
+  EXPECT_FLOAT_EQ(m.agents[0].weights[0 * 2 + 1], 1.3f);
+  EXPECT_FLOAT_EQ(m.agents[1].weights[2 * 3 + 2], 0.9f);
+  EXPECT_NO_THROW(m.validate());
+  // A state the runtime refuses is refused here too, whichever view would meet the flaw.
+  EXPECT_THAT([&] { l.evaluate(std::vector<double>{0.0, NAN}, n); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("the runtime refuses the state")));
+  EXPECT_THAT([&] { l.evaluate(std::vector<double>{0.0}, n); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("wrong number of values")));
+}
+
+TEST(LearnerTest, ObservedDimensionsMustBeTheStatesInItsOrder) {
+  LearningProblem unknown = own_axes();
+  unknown.actions[0].observes = {"z"};
+  EXPECT_THAT([&] { Learner(unknown, triangular()); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr(
+                  "agent 'a' observes 'z', which is not a state dimension")));
+  LearningProblem order = own_axes();
+  order.actions[0].observes = {"y", "x"};
+  EXPECT_THAT([&] { Learner(order, triangular()); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("agent 'a' observes 'x' out of the state's order")));
+  LearningProblem all = own_axes();
+  all.actions[0].observes = {"x", "y"};  // everything: the shared view
+  all.actions[1].observes = {};
+  EXPECT_EQ(Learner(all, triangular()).num_views(), 1u);
 }
 
 TEST(LearnerTest, ReplacingAndAccumulatingTraces) {
@@ -228,11 +297,11 @@ TEST(LearnerTest, UnnormalisedTraceFeaturesByHand) {
   ASSERT_EQ(raw_map.compute(x, raw), DecideStatus::kOk);
   auto s = l.make_step();
   l.evaluate(x, s);
-  ASSERT_EQ(s.features.count, raw.count);
+  ASSERT_EQ(s.views[0].features.count, raw.count);
   double sum = 0, raw_sum = 0;
   for (std::size_t j = 0; j < raw.count; ++j) {
-    ASSERT_EQ(s.features.index[j], raw.index[j]);
-    sum += s.features.value[j];
+    ASSERT_EQ(s.views[0].features.index[j], raw.index[j]);
+    sum += s.views[0].features.value[j];
     raw_sum += raw.value[j];
   }
   EXPECT_NEAR(sum, 1.0, 1e-6);          // Q sees the normalised features

@@ -51,6 +51,30 @@ TEST_F(ScenarioTest, BadDeclarationsAreRefused) {
               HasSubstr("s.lua:1: scenario: decision period must be in (0, 60] s"));
 }
 
+TEST_F(ScenarioTest, AnAgentObservesStateDimensionsByName) {
+  const char* vx = "agent { name = \"vx\", unit = \"mm/s\", min = 0, max = 120, count = 4 }";
+  auto with = [&](const std::string& observes) {
+    return replaced(vx, "agent { name = \"vx\", unit = \"mm/s\", min = 0, max = 120, count = 4, observes = " +
+                            observes + " }");
+  };
+  const auto scenario = Scenario::load(write(with("{ \"rho\" }")));
+  EXPECT_EQ(scenario->spec().actions[0].observes, (std::vector<std::string>{"rho"}));
+  EXPECT_TRUE(scenario->spec().actions[1].observes.empty());
+  EXPECT_THAT(load_error(with("{ \"speed\" }")),
+              HasSubstr("s.lua:7: agent 'vx' observes 'speed', which is not a state dimension (the state: rho, phaseType)"));
+  EXPECT_THAT(load_error(with("{ \"phaseType\", \"rho\" }")),
+              HasSubstr("s.lua:7: agent 'vx' observes 'rho' out of the state's order or twice"));
+  EXPECT_THAT(load_error(with("{ \"rho\", \"rho\" }")), HasSubstr("observes 'rho' out of the state's order or twice"));
+  EXPECT_THAT(load_error(with("{}")), HasSubstr("agent: 'observes' lists 0 names, expected 1 to 16"));
+  EXPECT_THAT(load_error(with("\"rho\"")), HasSubstr("agent: 'observes' must be a list of names, got string"));
+  EXPECT_THAT(load_error(with("{ 3 }")), HasSubstr("agent: observes[1] must be a name"));
+  EXPECT_THAT(load_error(with("{ \"a b\" }")), HasSubstr("agent: observes[1] must be a name (1 to 256 of [A-Za-z0-9_.-]), got 'a b'"));
+  std::string centralized = with("{ \"rho\" }");
+  centralized.replace(centralized.find("agents {"), 8, "agents { decomposition = \"centralized\",");
+  EXPECT_THAT(load_error(centralized),
+              HasSubstr("agents: agent 'vx' observes some dimensions, but a centralized agent observes them all"));
+}
+
 TEST_F(ScenarioTest, TracesAreNamed) {
   using Traces = LearningParams::Traces;
   const auto traces = [&](const char* name) {

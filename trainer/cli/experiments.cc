@@ -37,6 +37,7 @@ std::vector<Condition> conditions(const std::string& name) {
             {"sharp", "sharpened touch reward (the default)", "inwalk_kick_sharp.lua", ""}};
   }
   return {{"drl", "D-RL (2 agents x 3 actions)", "mountain_car_3d.lua", ""},
+          {"drl-own", "D-RL, each agent its own axis", "mountain_car_3d_own_axis.lua", ""},
           {"crl5", "C-RL (5 joint actions)", "mountain_car_3d_crl5.lua", ""},
           {"crl9", "C-RL (9 joint actions)", "mountain_car_3d_crl9.lua", ""}};
 }

@@ -16,18 +16,11 @@ double exploration_rate(const LearningParams& p, std::int64_t episode, std::int6
 }
 
 Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin> plugin)
-    : basis_(spec.basis), state_(spec.state), map_(spec.state, spec.basis, plugin),
-      outputs_(spec.actions.size()), params_(spec.learning) {
-  if (params_.trace_features == LearningParams::TraceFeatures::kUnnormalised) {
-    if (params_.traces == LearningParams::Traces::kTrueOnline) {
-      throw Error("unnormalised trace features do not go with true online traces (their dutch "
-                  "traces assume the features Q sees)");
-    }
-    if (basis_.normalised) {
-      BasisSpec raw = basis_;
-      raw.normalised = false;
-      unnormalised_map_ = std::make_unique<FeatureMap>(spec.state, raw, std::move(plugin));
-    }
+    : basis_(spec.basis), state_(spec.state), outputs_(spec.actions.size()), params_(spec.learning) {
+  if (params_.trace_features == LearningParams::TraceFeatures::kUnnormalised &&
+      params_.traces == LearningParams::Traces::kTrueOnline) {
+    throw Error("unnormalised trace features do not go with true online traces (their dutch "
+                "traces assume the features Q sees)");
   }
   if (spec.centralized) {
     Agent a;
@@ -71,42 +64,111 @@ Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin>
       agents_.push_back(std::move(a));
     }
   }
-  std::size_t offset = 0;
-  const std::size_t features = map_.num_features();
-  for (Agent& a : agents_) {
-    a.offset = offset;
+  add_views(spec, plugin);
+}
+
+// The dimensions each agent observes, by name in the state's order (all when none are named),
+// and one view per distinct set, in the order of the agents that first use it.
+void Learner::add_views(const LearningProblem& spec, const std::shared_ptr<const BasisPlugin>& plugin) {
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    Agent& a = agents_[k];
+    const std::vector<std::string> none;
+    const std::vector<std::string>& names = spec.centralized ? none : spec.actions[k].observes;
+    std::vector<std::size_t> dims;
+    for (const std::string& name : names) {
+      std::size_t i = 0;
+      while (i < state_.size() && state_[i].name != name) ++i;
+      if (i == state_.size()) {
+        throw Error("agent '" + a.layout.name + "' observes '" + name + "', which is not a state dimension");
+      }
+      if (!dims.empty() && i <= dims.back()) {
+        throw Error("agent '" + a.layout.name + "' observes '" + name +
+                    "' out of the state's order or twice (list the dimensions as the state declares them)");
+      }
+      dims.push_back(i);
+    }
+    if (dims.empty() || dims.size() == state_.size()) {
+      dims.resize(state_.size());
+      for (std::size_t i = 0; i < dims.size(); ++i) dims[i] = i;
+    }
+    std::size_t v = 0;
+    while (v < views_.size() && views_[v].dims != dims) ++v;
+    if (v == views_.size()) {
+      std::vector<StateDim> seen;
+      for (std::size_t i : dims) seen.push_back(state_[i]);
+      View view{dims, dims.size() == state_.size(), FeatureMap(seen, basis_, plugin), nullptr, 0, 0};
+      if (params_.trace_features == LearningParams::TraceFeatures::kUnnormalised && basis_.normalised) {
+        BasisSpec raw = basis_;
+        raw.normalised = false;
+        view.unnormalised_map = std::make_unique<FeatureMap>(seen, raw, plugin);
+      }
+      views_.push_back(std::move(view));
+    }
+    View& view = views_[v];
+    a.view = v;
+    a.offset = view.row_stride;  // the view's actions so far
     a.count = a.layout.num_actions();
-    offset += a.count;
-    a.slot.assign(features * a.count, -1);
+    view.row_stride += a.count;
+    a.slot.assign(view.map.num_features() * a.count, -1);
   }
-  row_stride_ = (offset + kRowAlign - 1) / kRowAlign * kRowAlign;
-  weights_.assign(features * row_stride_, 0.0f);
-  q_scratch_.assign(row_stride_, 0.0f);
+  std::size_t weights = 0;
+  for (View& view : views_) {
+    view.row_stride = (view.row_stride + kRowAlign - 1) / kRowAlign * kRowAlign;
+    view.weight_base = weights;
+    weights += view.map.num_features() * view.row_stride;
+    q_scratch_.emplace_back(view.row_stride, 0.0f);
+  }
+  weights_.assign(weights, 0.0f);
 }
 
 Learner::Step Learner::make_step() const {
   Step s;
-  s.features = map_.make_buffers();
-  if (unnormalised_map_) s.unnormalised = unnormalised_map_->make_buffers();
-  s.q.assign(row_stride_, 0.0f);
+  for (const View& view : views_) {
+    Step::View b;
+    b.features = view.map.make_buffers();
+    if (view.unnormalised_map) b.unnormalised = view.unnormalised_map->make_buffers();
+    b.q.assign(view.row_stride, 0.0f);
+    if (!view.all_dims) b.state.assign(view.dims.size(), 0.0);
+    s.views.push_back(std::move(b));
+  }
   s.actions.assign(agents_.size(), 0);
   return s;
 }
 
-void Learner::evaluate(std::span<const double> state, Step& step) const {
-  const DecideStatus status = map_.compute(state, step.features);
+namespace {
+
+void refuse(DecideStatus status) {
   if (status != DecideStatus::kOk) {
     throw Error(std::string("the runtime refuses the state: ") + to_string(status));
   }
-  accumulate_q(step.features, weights_.data(), row_stride_, step.q.data());
-  // The same windows in the same order: only the values differ.
-  if (unnormalised_map_) unnormalised_map_->compute(state, step.unnormalised);
+}
+
+}  // namespace
+
+void Learner::evaluate(std::span<const double> state, Step& step) const {
+  if (!views_[0].all_dims) {  // what decide() checks of a state whose dimensions are split
+    if (state.size() != state_.size()) refuse(DecideStatus::kWrongStateSize);
+    for (std::size_t i = 0; i < state_.size(); ++i) refuse(check_state_value(state_[i], state[i]));
+  }
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    const View& view = views_[v];
+    Step::View& b = step.views[v];
+    std::span<const double> seen = state;
+    if (!view.all_dims) {
+      for (std::size_t j = 0; j < view.dims.size(); ++j) b.state[j] = state[view.dims[j]];
+      seen = b.state;
+    }
+    refuse(view.map.compute(seen, b.features));
+    accumulate_q(b.features, weights_.data() + view.weight_base, view.row_stride, b.q.data());
+    // The same windows in the same order: only the values differ.
+    if (view.unnormalised_map) view.unnormalised_map->compute(seen, b.unnormalised);
+  }
 }
 
 void Learner::choose(Step& step, double epsilon, Rng& rng) const {
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     const Agent& a = agents_[k];
-    const float* q = step.q.data() + a.offset;
+    const float* q = step.views[a.view].q.data() + a.offset;
     if (rng.uniform() < epsilon) {
       step.actions[k] = static_cast<std::int32_t>(rng.below(a.count));
       continue;
@@ -131,7 +193,7 @@ void Learner::choose(Step& step, double epsilon, Rng& rng) const {
 void Learner::greedy(Step& step) const {
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     const Agent& a = agents_[k];
-    step.actions[k] = static_cast<std::int32_t>(greedy_action(step.q.data() + a.offset, a.count));
+    step.actions[k] = static_cast<std::int32_t>(greedy_action(step.views[a.view].q.data() + a.offset, a.count));
   }
 }
 
@@ -159,18 +221,25 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
     throw Error("the update got " + std::to_string(rewards.size()) + " rewards for " +
                 std::to_string(agents_.size()) + " agents");
   }
-  accumulate_q(s.features, weights_.data(), row_stride_, q_scratch_.data());  // current weights
-  // What the traces add: the features as Q sees them, or before normalising.
-  const float* trace_phi = unnormalised_map_ ? s.unnormalised.value.data() : s.features.value.data();
+  for (std::size_t v = 0; v < views_.size(); ++v) {  // Q with the current weights
+    accumulate_q(s.views[v].features, weights_.data() + views_[v].weight_base, views_[v].row_stride,
+                 q_scratch_[v].data());
+  }
   const auto decay = static_cast<float>(params_.gamma * params_.lambda);
   const auto cutoff = static_cast<float>(params_.trace_cutoff);
   const bool true_online = params_.traces == LearningParams::Traces::kTrueOnline;
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     Agent& a = agents_[k];
+    const View& view = views_[a.view];
+    const SparseFeatures& features = s.views[a.view].features;
+    // What the traces add: the features as Q sees them, or before normalising.
+    const float* trace_phi =
+        view.unnormalised_map ? s.views[a.view].unnormalised.value.data() : features.value.data();
     const auto action = static_cast<std::size_t>(s.actions[k]);
-    const double q = static_cast<double>(q_scratch_[a.offset + action]);
+    const double q = static_cast<double>(q_scratch_[a.view][a.offset + action]);
     const double q_next =
-        next ? static_cast<double>(next->q[a.offset + static_cast<std::size_t>(next->actions[k])]) : 0.0;
+        next ? static_cast<double>(next->views[a.view].q[a.offset + static_cast<std::size_t>(next->actions[k])])
+             : 0.0;
     double delta = rewards[k] - q;
     if (next) delta += params_.gamma * q_next;
     if (!std::isfinite(delta)) {
@@ -180,10 +249,10 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
     // True online: e.x with the traces before their decay.
     double e_dot_x = 0;
     if (true_online) {
-      for (std::size_t j = 0; j < s.features.count; ++j) {
-        const float phi = s.features.value[j];
+      for (std::size_t j = 0; j < features.count; ++j) {
+        const float phi = features.value[j];
         if (phi <= 0.0f) continue;
-        const std::int32_t slot = a.slot[static_cast<std::uint32_t>(s.features.index[j] * a.count + action)];
+        const std::int32_t slot = a.slot[static_cast<std::uint32_t>(features.index[j] * a.count + action)];
         if (slot >= 0) e_dot_x += static_cast<double>(a.traces[static_cast<std::size_t>(slot)].value * phi);
       }
     }
@@ -201,16 +270,16 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
       }
     }
     // The active features of (s, a).
-    for (std::size_t j = 0; j < s.features.count; ++j) {
+    for (std::size_t j = 0; j < features.count; ++j) {
       const float phi = trace_phi[j];
       if (phi <= 0.0f) continue;
-      const auto key = static_cast<std::uint32_t>(s.features.index[j] * a.count + action);
+      const auto key = static_cast<std::uint32_t>(features.index[j] * a.count + action);
       std::int32_t& slot = a.slot[key];
       const float add = true_online ? dutch * phi : phi;
       if (slot < 0) {
         slot = static_cast<std::int32_t>(a.traces.size());
         const auto weight = static_cast<std::uint32_t>(
-            static_cast<std::size_t>(s.features.index[j]) * row_stride_ + a.offset + action);
+            view.weight_base + static_cast<std::size_t>(features.index[j]) * view.row_stride + a.offset + action);
         a.traces.push_back({key, weight, add});
       } else {
         float& e = a.traces[static_cast<std::size_t>(slot)].value;
@@ -221,10 +290,10 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
     for (const auto& t : a.traces) weights_[t.weight] += step * t.value;
     if (true_online) {
       const auto correction = static_cast<float>(params_.alpha * (q - a.q_old));
-      for (std::size_t j = 0; j < s.features.count; ++j) {
-        const float phi = s.features.value[j];
+      for (std::size_t j = 0; j < features.count; ++j) {
+        const float phi = features.value[j];
         if (phi <= 0.0f) continue;
-        weights_[s.features.index[j] * row_stride_ + a.offset + action] -= correction * phi;
+        weights_[view.weight_base + features.index[j] * view.row_stride + a.offset + action] -= correction * phi;
       }
       a.q_old = q_next;
     }
@@ -241,12 +310,14 @@ Model Learner::model() const {
   Model m;
   m.state = state_;
   m.basis = basis_;
-  const std::size_t features = map_.num_features();
   for (const Agent& a : agents_) {
+    const View& view = views_[a.view];
+    const std::size_t features = view.map.num_features();
     fsrl::Agent out = a.layout;
+    if (!view.all_dims) out.observes = view.dims;
     out.weights.resize(features * a.count);
     for (std::size_t f = 0; f < features; ++f) {
-      std::copy_n(weights_.data() + f * row_stride_ + a.offset, a.count,
+      std::copy_n(weights_.data() + view.weight_base + f * view.row_stride + a.offset, a.count,
                   out.weights.data() + f * a.count);
     }
     m.agents.push_back(std::move(out));

@@ -85,6 +85,7 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
       throw ScriptError(path + ": missing declaration '" + section + " { ... }'");
     }
   }
+  s->check_observes();
   // The four functions, each kept with where it is defined.
   s->sandbox_->push_env();
   int* refs[] = {&s->reset_, &s->features_, &s->reward_, &s->terminal_};
@@ -128,14 +129,36 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
   return s;
 }
 
+// Each agent's observed dimensions: state dimensions, in the state's order, each once.
+void Scenario::check_observes() const {
+  std::string declared;
+  for (const StateDim& d : spec_.state) declared += (declared.empty() ? "" : ", ") + d.name;
+  for (const ActionDim& a : spec_.actions) {
+    const int line = agent_line(a.name);
+    std::size_t next = 0;
+    for (const std::string& name : a.observes) {
+      std::size_t i = 0;
+      while (i < spec_.state.size() && spec_.state[i].name != name) ++i;
+      if (i == spec_.state.size() || i < next) {
+        throw ScriptError(spec_.file + ":" + std::to_string(line) + ": agent '" + a.name + "' observes '" +
+                          name + (i == spec_.state.size() ? "', which is not a state dimension"
+                                                          : "' out of the state's order or twice") +
+                          " (the state: " + declared + ")");
+      }
+      next = i + 1;
+    }
+  }
+}
+
+int Scenario::agent_line(const std::string& name) const {
+  for (const auto& item : decl_->items) {
+    if (item.kind == "agent" && item.action.name == name) return item.line;
+  }
+  return 0;
+}
+
 void Scenario::bind(const Environment& env) {
   const auto& outputs = env.outputs();
-  auto line_of = [&](const std::string& name) {
-    for (const auto& item : decl_->items) {
-      if (item.kind == "agent" && item.action.name == name) return item.line;
-    }
-    return 0;
-  };
   std::vector<ActionDim> ordered;
   for (const auto& out : outputs) {
     const ActionDim* found = nullptr;
@@ -156,7 +179,7 @@ void Scenario::bind(const Environment& env) {
       }
     }
     if (!known) {
-      throw ScriptError(spec_.file + ":" + std::to_string(line_of(a.name)) + ": agent '" + a.name +
+      throw ScriptError(spec_.file + ":" + std::to_string(agent_line(a.name)) + ": agent '" + a.name +
                         "': unit '" + a.unit + "' is not one of " + units);
     }
     ordered.push_back(std::move(a));
@@ -166,7 +189,7 @@ void Scenario::bind(const Environment& env) {
       bool used = false;
       for (const auto& o : outputs) used = used || o.name == a.name;
       if (!used) {
-        throw ScriptError(spec_.file + ":" + std::to_string(line_of(a.name)) + ": agent '" +
+        throw ScriptError(spec_.file + ":" + std::to_string(agent_line(a.name)) + ": agent '" +
                           a.name + "': environment '" + spec_.environment + "' has no such output");
       }
     }

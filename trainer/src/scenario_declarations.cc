@@ -123,6 +123,31 @@ class DeclTable {
     lua_pop(L_, 1);
     return out;
   }
+  /// A list of 1 to `limit` names of the model format under `key`.
+  std::vector<std::string> names(const char* key, std::size_t limit) const {
+    push_field(key, LUA_TTABLE, "a list of names");
+    const auto n = lua_rawlen(L_, -1);
+    if (n == 0 || n > limit) {
+      lua_pop(L_, 1);
+      throw ScriptError(what_ + ": '" + key + "' lists " + std::to_string(n) + " names, expected 1 to " +
+                        std::to_string(limit));
+    }
+    std::vector<std::string> out;
+    for (lua_Integer i = 1; i <= static_cast<lua_Integer>(n); ++i) {
+      std::size_t len = 0;
+      const char* text = lua_rawgeti(L_, -1, i) == LUA_TSTRING ? lua_tolstring(L_, -1, &len) : nullptr;
+      std::string s = text ? std::string(text, len) : std::string();
+      lua_pop(L_, 1);
+      if (!text || !is_model_name(s)) {
+        lua_pop(L_, 1);
+        throw ScriptError(what_ + ": " + key + "[" + std::to_string(i) + "] must be a name (1 to 256 of "
+                          "[A-Za-z0-9_.-])" + (text ? ", got '" + fsrl::escape_text(s, 48) + "'" : ""));
+      }
+      out.push_back(std::move(s));
+    }
+    lua_pop(L_, 1);
+    return out;
+  }
   /// At most `limit` finite numbers (the limit is checked before anything is copied).
   std::vector<double> read_numbers(int index, const std::string& key,
                                    std::size_t limit = kMaxActions) const {
@@ -337,10 +362,11 @@ int decl_discrete(lua_State* L) {
 
 int decl_agent(lua_State* L) {
   return declaration(L, [L](int line) {
-    DeclTable t(L, "agent", {"name", "unit", "min", "max", "count", "values"});
+    DeclTable t(L, "agent", {"name", "unit", "min", "max", "count", "values", "observes"});
     Scenario::Declarations::Item item{"agent", line, {}, {}};
     item.action.name = t.name();
     item.action.unit = t.string("unit", "");
+    if (t.has("observes")) item.action.observes = t.names("observes", kMaxStateDims);
     if (t.has("values")) {
       if (t.has("min") || t.has("max") || t.has("count")) {
         throw ScriptError("agent: give either values or min, max and count");
@@ -396,6 +422,10 @@ int decl_agents(lua_State* L) {
     for (const auto* item : d.listed(L, "agents", {"agent"})) {
       if (!names.insert(item->action.name).second) {
         throw ScriptError("agents: '" + item->action.name + "' is declared twice");
+      }
+      if (d.spec->centralized && !item->action.observes.empty()) {
+        throw ScriptError("agents: agent '" + item->action.name +
+                          "' observes some dimensions, but a centralized agent observes them all");
       }
       d.spec->actions.push_back(item->action);
     }

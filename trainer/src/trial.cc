@@ -174,9 +174,10 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
     learner.evaluate(s, probe);
     learner.greedy(probe);  // the runtime's rule, what the model decides
     model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
-    // The agents' Q-values lie one after the other from the start of the fused row.
-    model.golden.q_values.insert(model.golden.q_values.end(), probe.q.begin(),
-                                 probe.q.begin() + static_cast<std::ptrdiff_t>(model.total_actions()));
+    for (std::size_t k = 0; k < learner.num_agents(); ++k) {
+      const std::span<const float> q = learner.q_values(probe, k);
+      model.golden.q_values.insert(model.golden.q_values.end(), q.begin(), q.end());
+    }
     model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
   }
   model.provenance = {

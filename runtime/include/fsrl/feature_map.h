@@ -32,6 +32,10 @@ struct SparseFeatures {
   std::vector<float> scratch_w;      ///< kernel values as float
 };
 
+/// Whether `value` is a value of dimension `d`: finite, and for a discrete dimension one of its
+/// integers (what compute() checks of every dimension it maps). Real-time safe.
+FSRL_API DecideStatus check_state_value(const StateDim& d, double value) noexcept;
+
 /// Immutable once built; compute() is thread-safe on a shared FeatureMap with per-thread
 /// SparseFeatures.
 class FSRL_API FeatureMap {

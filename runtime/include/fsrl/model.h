@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The in-memory form of a policy model (file format v1, docs/model-format.md): plain data that
+/// The in-memory form of a policy model (file format v1 and v2, docs/model-format.md): plain data that
 /// the trainer fills and the runtime validates. A Model says nothing about how to evaluate a
 /// kernel; a Policy (policy.h) binds it to a basis plugin.
 
@@ -14,7 +14,10 @@
 namespace fsrl {
 
 inline constexpr const char* kModelSchemaName = "fsrl.policy";
-inline constexpr std::int32_t kModelSchemaVersion = 1;
+/// The newest file format this build reads and writes. A model whose agents all observe every
+/// state dimension is written as version 1 (byte for byte what earlier builds wrote); version 2
+/// adds each agent's observed dimensions.
+inline constexpr std::int32_t kModelSchemaVersion = 2;
 
 /// One dimension of the state space.
 struct StateDim {
@@ -48,7 +51,12 @@ struct Agent {
   std::vector<std::string> output_units;  ///< one unit per output
   /// Action table, row-major [num_actions x P]: action a sets output p to values[a * P + p].
   std::vector<double> action_values;
-  /// Weights, row-major [num_features x num_actions], float32 as in the paper's Table 3.
+  /// The state dimensions this agent observes, as ascending indices into Model::state, fewer
+  /// than all of them (format v2: e.g. the authors' own-axis Mountain Car agents, x and vx only);
+  /// empty: every dimension (each agent of a v1 file). The agent's features are the product
+  /// over its observed dimensions alone.
+  std::vector<std::size_t> observes;
+  /// Weights, row-major [its features x num_actions], float32 as in the paper's Table 3.
   std::vector<float> weights;
 
   std::size_t num_outputs() const { return outputs.size(); }
@@ -85,9 +93,15 @@ struct FSRL_API Model {
   std::map<std::string, ProvenanceValue> provenance;
   GoldenExamples golden;
 
-  /// Number of features: the product over dimensions of their counts (row-major layout, the last
-  /// dimension varying fastest).
+  /// Number of features of an agent that observes every dimension: the product over dimensions
+  /// of their counts (row-major layout, the last dimension varying fastest).
   std::size_t num_features() const;
+  /// The dimensions agent k observes (all of them, in order, when Agent::observes is empty).
+  std::vector<std::size_t> observed(std::size_t agent) const;
+  /// Number of agent k's features: the product of its observed dimensions' counts.
+  std::size_t num_features(std::size_t agent) const;
+  /// 1 if every agent observes every dimension, else 2.
+  std::int32_t schema_version() const;
   /// Sum of the agents' action counts: the length of the fused Q-value vector.
   std::size_t total_actions() const;
 

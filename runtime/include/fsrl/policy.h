@@ -3,6 +3,11 @@
 /// A loaded policy (immutable snapshot: model + basis plugin + fused weights) and the
 /// per-caller Workspace that a decision writes into. The MuJoCo mjModel/mjData split.
 ///
+/// The agents that observe the same state dimensions form a view: one feature map and one fused
+/// weight matrix. Every agent of a v1 model observes every dimension, so such a policy has one
+/// view and a decision computes the features once for all agents (the paper's D-RL). A v2 model
+/// whose agents observe different dimensions (the own-axis Mountain Car) has one view per set.
+///
 /// Thread safety: a Policy is immutable after create(); any number of threads may decide() on
 /// one Policy at once, each with its own Workspace. A Workspace must not be shared between
 /// threads that decide at the same time.
@@ -66,8 +71,43 @@ class FSRL_API Policy {
   /// @throws Error naming the file and what is wrong with its signature.
   static std::shared_ptr<const Policy> load(const std::string& model_path, const TrustedKeys& trusted);
 
+  /// Agents that observe the same dimensions, with their features and fused weights.
+  class View {
+   public:
+    /// The observed dimensions, ascending indices into the model's state.
+    const std::vector<std::size_t>& dims() const { return dims_; }
+    /// True if dims() is the whole state (decide passes the state on without gathering it).
+    bool all_dims() const { return all_dims_; }
+    const FeatureMap& features() const { return features_; }
+    /// The view's agents, ascending.
+    const std::vector<std::size_t>& agents() const { return agents_; }
+    /// Agent agents()[i]'s first column in a row of weights().
+    std::size_t column(std::size_t i) const { return column_[i]; }
+    /// Row stride of weights(): the view's actions rounded up to kRowAlign floats.
+    std::size_t row_stride() const { return row_stride_; }
+    /// The fused weights [features().num_features() x row_stride()], 64-byte aligned.
+    const float* weights() const { return weights_.get(); }
+
+   private:
+    friend class Policy;
+    struct AlignedFree {
+      void operator()(float* p) const;
+    };
+    View(std::vector<std::size_t> dims, bool all_dims, FeatureMap features);
+    std::vector<std::size_t> dims_;
+    bool all_dims_;
+    FeatureMap features_;
+    std::vector<std::size_t> agents_, column_;
+    std::size_t row_stride_ = 0;
+    std::unique_ptr<float[], AlignedFree> weights_;
+  };
+
   const Model& model() const { return model_; }
-  const FeatureMap& features() const { return features_; }
+  const BasisPlugin& plugin() const { return *plugin_; }
+  std::size_t num_views() const { return views_.size(); }
+  const View& view(std::size_t v) const { return views_[v]; }
+  /// Active features x actions over all views: what one decision multiplies and adds.
+  std::size_t decision_cost() const { return decision_cost_; }
   std::size_t num_agents() const { return model_.agents.size(); }
   std::size_t total_actions() const { return total_actions_; }
   /// Offset of agent k's Q-values in the fused Q-value vector.
@@ -79,23 +119,20 @@ class FSRL_API Policy {
     const Agent& a = model_.agents[agent];
     return a.action_values[action * a.num_outputs() + output];
   }
-  /// Row stride of the fused weight matrix (total_actions rounded up to 16 floats).
-  std::size_t row_stride() const { return row_stride_; }
-  const float* fused_weights() const { return fused_.get(); }
+  /// The dimensions no agent observes (empty for a v1 model); decide still checks their values.
+  const std::vector<std::size_t>& unobserved() const { return unobserved_; }
 
  private:
   Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost);
   void verify_golden(double tolerance) const;
 
-  struct AlignedFree {
-    void operator()(float* p) const;
-  };
   Model model_;
-  FeatureMap features_;
+  std::shared_ptr<const BasisPlugin> plugin_;
+  std::vector<View> views_;
+  std::vector<std::size_t> unobserved_;
   std::size_t total_actions_;
-  std::size_t row_stride_;
+  std::size_t decision_cost_ = 0;
   std::vector<std::size_t> q_offset_, q_count_;
-  std::unique_ptr<float[], AlignedFree> fused_;  // [num_features x row_stride], 64-byte aligned
 };
 
 /// Caller-owned buffers of one decision. Construct once per thread (allocates), reuse forever.
@@ -108,24 +145,34 @@ class FSRL_API Workspace {
 
   /// Results of the last successful decide().
   std::span<const std::int32_t> actions() const { return actions_; }
-  std::span<const float> q_values() const { return {q_.data(), total_actions_}; }
+  /// Every agent's Q-values, agent after agent (Policy::q_offset).
+  std::span<const float> q_values() const { return {q_data(), total_actions_}; }
   std::span<const float> q_values(const Policy& policy, std::size_t agent) const {
-    return {q_.data() + policy.q_offset(agent), policy.num_actions(agent)};
+    return {q_data() + policy.q_offset(agent), policy.num_actions(agent)};
   }
-  const SparseFeatures& features() const { return features_; }
+  /// The active features of view `view` in the last decision.
+  const SparseFeatures& features(std::size_t view = 0) const { return views_[view].features; }
 
  private:
   friend DecideStatus decide(const Policy&, std::span<const double>, Workspace&) noexcept;
+  struct ViewBuffers {
+    SparseFeatures features;
+    std::vector<double> state;  // the observed values, gathered (empty when all are observed)
+    std::vector<float> q;       // the view's row_stride Q-values
+    std::size_t num_features;
+  };
+  // One view: its Q-values are the agents' (the v1 case, no copy); else they are packed here.
+  const float* q_data() const { return views_.size() == 1 ? views_[0].q.data() : packed_q_.data(); }
   std::size_t num_dims_;
-  std::size_t num_features_;
   std::size_t total_actions_;
   std::vector<std::int32_t> actions_;
-  std::vector<float> q_;
-  SparseFeatures features_;
+  std::vector<ViewBuffers> views_;
+  std::vector<float> packed_q_;
 };
 
-/// One decision: features once, Q-values of every agent in one fused sparse pass, the greedy
-/// action of each agent (lowest index among equal maxima). Results land in `ws`.
+/// One decision: per view the features once and the Q-values of its agents in one fused sparse
+/// pass (one view for a v1 model), then the greedy action of each agent (lowest index among
+/// equal maxima). Results land in `ws`.
 /// Real-time safe and thread-safe as stated at the top of this file.
 FSRL_API DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
 

@@ -26,6 +26,10 @@ struct ActionDim {
   std::string unit;  ///< e.g. "mm/s"
   std::vector<double> values;
   double to_si = 1;  ///< factor from `unit` to the environment's SI unit (set by bind())
+  /// Decentralized only: the state dimensions its agent observes, by name in the state's order;
+  /// empty: all of them. An agent that observes fewer has features of its own (model format v2;
+  /// e.g. the authors' own-axis Mountain Car agents, x and vx).
+  std::vector<std::string> observes;
 };
 
 /// Sarsa(lambda) parameters; the defaults are the paper's Table 2. The options after `traces`

@@ -2,7 +2,8 @@
 /// @file
 /// Sarsa(lambda) for one or several agents over shared sparse features (the paper's D-RL: one
 /// agent per action dimension, acting in parallel on the same reward; or C-RL: one agent over
-/// the joint actions).
+/// the joint actions). Agents that observe fewer state dimensions (ActionDim::observes) share
+/// features with the agents that observe the same ones: a view, as in Policy.
 ///
 /// Features and Q-values come from the runtime's own code (FeatureMap::compute and
 /// accumulate_q over a fused weight matrix laid out exactly as Policy lays it out), so a model
@@ -48,11 +49,15 @@ class Learner {
   /// @throws Error also for unnormalised trace features with true online traces.
   Learner(const LearningProblem& problem, std::shared_ptr<const BasisPlugin> plugin);
 
-  /// One decision: the state's features, every agent's Q-values, the chosen actions.
+  /// One decision: each view's features and its agents' Q-values, the chosen actions.
   struct Step {
-    SparseFeatures features;
-    SparseFeatures unnormalised;        ///< the same features before normalising (trace option)
-    std::vector<float> q;               ///< row_stride() values, agent after agent
+    struct View {
+      SparseFeatures features;
+      SparseFeatures unnormalised;  ///< the same features before normalising (trace option)
+      std::vector<float> q;         ///< row_stride(view) values, the view's agents in order
+      std::vector<double> state;    ///< the observed values (unused when all are observed)
+    };
+    std::vector<View> views;            ///< one per view; one when every agent sees everything
     std::vector<std::int32_t> actions;  ///< one per agent
   };
   Step make_step() const;
@@ -66,6 +71,11 @@ class Learner {
   /// Greedy per agent by the runtime's rule, whatever the learning options: what a model
   /// written from these weights decides.
   void greedy(Step& step) const;
+  /// Agent k's Q-values in `step`.
+  std::span<const float> q_values(const Step& step, std::size_t agent) const {
+    const Agent& a = agents_[agent];
+    return {step.views[a.view].q.data() + a.offset, a.count};
+  }
   /// The command of the step's actions in SI units, one value per output.
   void command(const Step& step, std::span<double> out) const;
 
@@ -79,9 +89,13 @@ class Learner {
   const LearningParams& params() const { return params_; }
   std::size_t num_agents() const { return agents_.size(); }
   std::size_t num_outputs() const { return outputs_; }
-  std::size_t row_stride() const { return row_stride_; }
-  const FeatureMap& features() const { return map_; }
-  /// The fused weights [num_features x row_stride] (padding columns stay 0).
+  std::size_t num_views() const { return views_.size(); }
+  std::size_t row_stride(std::size_t view = 0) const { return views_[view].row_stride; }
+  const FeatureMap& features(std::size_t view = 0) const { return views_[view].map; }
+  /// Where view `view`'s block starts in weights().
+  std::size_t weight_base(std::size_t view = 0) const { return views_[view].weight_base; }
+  /// Every view's fused weights [its features x its row stride] (padding columns stay 0), one
+  /// block after the other (one block when every agent observes every dimension).
   std::vector<float>& weights() { return weights_; }
   const std::vector<float>& weights() const { return weights_; }
   /// Trace entries held now, over all agents.
@@ -92,9 +106,17 @@ class Learner {
   Model model() const;
 
  private:
+  struct View {
+    std::vector<std::size_t> dims;                  // observed dimensions, ascending
+    bool all_dims = true;
+    FeatureMap map;
+    std::unique_ptr<FeatureMap> unnormalised_map;   // set for unnormalised trace features
+    std::size_t row_stride = 0, weight_base = 0;
+  };
   struct Agent {
     fsrl::Agent layout;                    // name, outputs, units, action values (no weights)
-    std::size_t offset = 0, count = 0;     // its Q-values in the fused row
+    std::size_t view = 0;                  // which view's features and weights it uses
+    std::size_t offset = 0, count = 0;     // its Q-values in the view's fused row
     std::vector<std::size_t> output_index; // which command each output fills
     std::vector<double> to_si;
     struct Trace {
@@ -106,16 +128,16 @@ class Learner {
     std::vector<std::int32_t> slot;        // key -> index in traces, -1 if none
     double q_old = 0;                      // true online: Q(s', a') of the last update
   };
+  void add_views(const LearningProblem& problem, const std::shared_ptr<const BasisPlugin>& plugin);
+
   BasisSpec basis_;
   std::vector<StateDim> state_;
-  FeatureMap map_;
-  std::unique_ptr<FeatureMap> unnormalised_map_;  // set for unnormalised trace features
+  std::vector<View> views_;
   std::vector<Agent> agents_;
   std::size_t outputs_ = 0;
-  std::size_t row_stride_ = 0;
   std::vector<float> weights_;
   LearningParams params_;
-  mutable std::vector<float> q_scratch_;
+  mutable std::vector<std::vector<float>> q_scratch_;  // per view
 };
 
 }  // namespace fsrl::trainer

@@ -72,6 +72,8 @@ class Scenario final : public Task {
   void call_function(int ref, const char* name, int nargs);
   std::string where(int ref, const char* name) const;
   std::string agent_names() const;
+  int agent_line(const std::string& name) const;  // where agent `name` is declared
+  void check_observes() const;
   ScenarioSpec spec_;
   std::unique_ptr<Sandbox> sandbox_;
   std::unique_ptr<Declarations> decl_;
