@@ -13,7 +13,8 @@ namespace fsrl::cli {
 namespace {
 
 void print_text(const std::string& path, const nlohmann::json& j) {
-  std::printf("model %s (%s v%d)\n", escape_text(path).c_str(), kModelSchemaName, kModelSchemaVersion);
+  std::printf("model %s (%s v%d)\n", escape_text(path).c_str(), kModelSchemaName,
+              j["schema_version"].get<int>());
   std::printf("state space: %zu dimensions, %zu features\n", j["state"].size(),
               j["features"].get<std::size_t>());
   for (const auto& s : j["state"]) {
@@ -40,6 +41,11 @@ void print_text(const std::string& path, const nlohmann::json& j) {
       std::printf(" %s %g..%g %s", a["outputs"][p].get<std::string>().c_str(),
                   a["ranges"][p][0].get<double>(), a["ranges"][p][1].get<double>(),
                   a["output_units"][p].get<std::string>().c_str());
+    }
+    if (a["observes"].size() < j["state"].size()) {  // version 2: its own features
+      std::string seen;
+      for (const auto& name : a["observes"]) seen += (seen.empty() ? "" : ", ") + name.get<std::string>();
+      std::printf("; observes %s (%zu features)", seen.c_str(), a["features"].get<std::size_t>());
     }
     std::printf("\n");
   }

@@ -11,7 +11,7 @@ nlohmann::json model_json(const Model& m) {
   using nlohmann::json;
   json j;
   j["schema"] = kModelSchemaName;
-  j["schema_version"] = kModelSchemaVersion;
+  j["schema_version"] = m.schema_version();
   for (const StateDim& d : m.state) {
     json s{{"name", d.name}, {"unit", d.unit}, {"count", d.count}};
     s["kind"] = d.kind == StateDim::Kind::kContinuous ? "continuous" : "discrete";
@@ -26,14 +26,16 @@ nlohmann::json model_json(const Model& m) {
                 {"width", m.basis.width},
                 {"normalised", m.basis.normalised}};
   std::size_t bytes = 0;
-  for (const Agent& a : m.agents) {
+  for (std::size_t k = 0; k < m.agents.size(); ++k) {
+    const Agent& a = m.agents[k];
     json aj{{"name", a.name}, {"outputs", a.outputs}, {"output_units", a.output_units},
-            {"actions", a.num_actions()}};
+            {"actions", a.num_actions()}, {"features", m.num_features(k)}};
+    for (std::size_t i : m.observed(k)) aj["observes"].push_back(m.state[i].name);
     for (std::size_t p = 0; p < a.num_outputs(); ++p) {
       double lo = a.action_values[p], hi = lo;
-      for (std::size_t k = 0; k < a.num_actions(); ++k) {
-        lo = std::min(lo, a.action_values[k * a.num_outputs() + p]);
-        hi = std::max(hi, a.action_values[k * a.num_outputs() + p]);
+      for (std::size_t r = 0; r < a.num_actions(); ++r) {
+        lo = std::min(lo, a.action_values[r * a.num_outputs() + p]);
+        hi = std::max(hi, a.action_values[r * a.num_outputs() + p]);
       }
       aj["ranges"].push_back({lo, hi});
     }

@@ -10,6 +10,6 @@ int main(int argc, char** argv) {
   const double state[] = {250.0, 0.0, 0.0, 0.0};
   if (fsrl::decide(*policy, state, ws) != fsrl::DecideStatus::kOk) return 1;
   std::printf("consumer decided vx action %d with kernel %s\n", ws.actions()[0],
-              policy->features().plugin().name().c_str());
+              policy->plugin().name().c_str());
   return 0;
 }

@@ -25,10 +25,18 @@ def make_seeds(cli, seeds, work):
         json.dump({"state": [{"name": "x", "unit": "m", "min": 0, "max": 1, "cores": 3},
                              {"name": "side", "values": 2}],
                    "agents": [{"name": "a", "min": -1, "max": 1, "actions": 2}]}, f)
+    # Version 2: agent "a" observes x alone.
+    own = os.path.join(work, "own.json")
+    with open(own, "w") as f:
+        json.dump({"state": [{"name": "x", "min": 0, "max": 1, "cores": 3},
+                             {"name": "side", "values": 2}],
+                   "agents": [{"name": "a", "min": -1, "max": 1, "actions": 2, "observes": ["x"]},
+                              {"name": "b", "min": -1, "max": 1, "actions": 2}]}, f)
     for kernel in ["epanechnikov", "gaussian"]:
-        subprocess.run([cli, "make-model", "-o", os.path.join(seeds, kernel + ".h5"), "--layout",
-                        tiny, "--kernel", kernel, "--golden", "1"], check=True,
-                       stdout=subprocess.DEVNULL)
+        for name, layout in (("", tiny), ("-v2", own)):
+            subprocess.run([cli, "make-model", "-o", os.path.join(seeds, kernel + name + ".h5"),
+                            "--layout", layout, "--kernel", kernel, "--golden", "1"], check=True,
+                           stdout=subprocess.DEVNULL)
 
 
 def whose_fault(report):

@@ -59,6 +59,35 @@ TEST(CliTest, MakeInspectCheckDecide) {
   EXPECT_THAT(bad_json.output, HasSubstr("missing state value 'gamma'"));
 }
 
+TEST(CliTest, AVersion2ModelFromALayoutShowsWhatEachAgentObserves) {
+  test::TempDir dir;
+  std::ofstream(dir.file("own.json"))
+      << R"({"state": [{"name": "x", "min": 0, "max": 1, "cores": 5}, {"name": "y", "min": 0, "max": 1, "cores": 4}],
+             "agents": [{"name": "a", "min": -1, "max": 1, "actions": 3, "observes": ["x"]},
+                        {"name": "b", "min": -1, "max": 1, "actions": 2}]})";
+  const std::string m = dir.file("m.h5");
+  ASSERT_EQ(test::run_command(kCli + " make-model -o " + m + " --layout " + dir.file("own.json") +
+                              " --kernel cosine").exit_code, 0);
+  const auto inspect = test::run_command(kCli + " inspect " + m);
+  EXPECT_THAT(inspect.output, HasSubstr("(fsrl.policy v2)"));
+  EXPECT_THAT(inspect.output, HasSubstr("observes x (5 features)"));
+  const auto json = test::run_command(kCli + " inspect --json " + m);
+  EXPECT_THAT(json.output, HasSubstr("\"schema_version\": 2"));
+  EXPECT_EQ(test::run_command(kCli + " check -q " + m).exit_code, 0);
+  const auto d = test::run_command("echo '0.5,0.25' | " + kCli + " decide " + m);
+  EXPECT_EQ(d.exit_code, 0);
+  std::ofstream(dir.file("bad.json"))
+      << R"({"state": [{"name": "x", "min": 0, "max": 1, "cores": 5}],
+             "agents": [{"name": "a", "min": -1, "max": 1, "actions": 3, "observes": ["z"]}]})";
+  const auto bad = test::run_command(kCli + " make-model -o " + dir.file("n.h5") + " --layout " +
+                                     dir.file("bad.json") + " 2>&1");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("agents[0].observes: \"z\" is not a state dimension"));
+  // v1 models still say so.
+  ASSERT_EQ(test::run_command(kCli + " make-model -o " + dir.file("p.h5") + " --kernel cosine").exit_code, 0);
+  EXPECT_THAT(test::run_command(kCli + " inspect " + dir.file("p.h5")).output, HasSubstr("(fsrl.policy v1)"));
+}
+
 TEST(CliTest, MakeModelTakesALayoutFile) {
   test::TempDir dir;
   std::ofstream(dir.file("layout.json"))

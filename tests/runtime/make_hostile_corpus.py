@@ -41,6 +41,15 @@ def main():
                    "agents": [{"name": "a", "unit": "m", "min": 0, "max": 1, "actions": 2}]}, layout)
     subprocess.run([args.cli, "make-model", "-o", small, "--layout", layout.name, "--kernel",
                     "epanechnikov", "--golden", "4"], check=True, stdout=subprocess.DEVNULL)
+    # Version 2: agent "a" observes x alone, "b" everything.
+    own = os.path.join(args.out, "own.h5")
+    with open(os.path.join(args.out, "own.json"), "w") as layout:
+        json.dump({"state": [{"name": "x", "min": 0, "max": 1, "cores": 5},
+                             {"name": "y", "min": 0, "max": 1, "cores": 4}],
+                   "agents": [{"name": "a", "min": -1, "max": 1, "actions": 3, "observes": ["x"]},
+                              {"name": "b", "min": -1, "max": 1, "actions": 2}]}, layout)
+    subprocess.run([args.cli, "make-model", "-o", own, "--layout", layout.name, "--kernel",
+                    "epanechnikov", "--golden", "4"], check=True, stdout=subprocess.DEVNULL)
     manifest = []
 
     def case(name, edit, expect, structured=True, start=base):
@@ -87,8 +96,10 @@ def main():
     # --- schema
     case("wrong_schema", lambda f, _: f.attrs.__setitem__("schema", np.bytes_("fsrl.value")),
          "'fsrl.value' is not 'fsrl.policy'")
-    case("schema_version_2", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(2)),
-         "unknown schema version 2")
+    case("schema_version_3", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(3)),
+         "unknown schema version 3")
+    case("schema_version_2_without_observes", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(2)),
+         "/agents/0/observes: missing dataset")
     case("schema_version_negative", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(-1)),
          "unknown schema version -1")
     case("schema_version_float", lambda f, _: f.attrs.__setitem__("schema_version", 1.0),
@@ -192,6 +203,21 @@ def main():
     case("action_values_bomb", action_values_bomb,
          r"/agents/0/action_values: (has no stored values|536870912 values do not fit in this machine's memory)",
          start=small)
+    def observes_bomb(f, _):
+        del f["agents/0/observes"]
+        f["agents/0"].create_dataset("observes", shape=(2**30,), dtype="S8")  # never written
+    case("observes_bomb", observes_bomb, r"/agents/0/observes: 1073741824 names, expected 1 to 2",
+         start=own)
+    case("observes_vlen", lambda f, _: replace(f["agents/0"], "observes", ["x"], h5py.string_dtype()),
+         "/agents/0/observes: variable-length strings are not allowed", start=own)
+    case("observes_as_numbers", lambda f, _: replace(f["agents/0"], "observes", np.array([0], dtype="<i4")),
+         "/agents/0/observes: must hold strings", start=own)
+    case("observes_log_injection",
+         lambda f, _: replace(f["agents/0"], "observes", fixed([b"x\n[info] deployed"])),
+         # escaped once in process, once more on its way out of the isolated check
+         r"/agents/0/observes\[0\]: 'x\\+n\[info\] deployed' is not a state dimension", start=own)
+    case("observes_in_version_1", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(1)),
+         "/agents/0/observes: unexpected dataset", start=own)
     case("range_overflow", lambda f, _: (f["state/min"].__setitem__(0, -1e308), f["state/max"].__setitem__(0, 1e308)),
          r"/state/max\[0\]: the range -1e\+308 \.\. 1e\+308 over 15 cores has no finite, positive spacing")
     # --- untrusted text: every reader must see the same strings, and no log line or JSON breaks
