@@ -96,27 +96,33 @@ TEST(DecideAllocTest, CountersSeeAllocationsAndLocks) {
   EXPECT_GE(locks, 1);
 }
 
-class DecideAllocKernelTest : public testing::TestWithParam<const char*> {};
-
-TEST_P(DecideAllocKernelTest, DecideAllocatesNothingAndLocksNothing) {
-  const auto policy = Policy::create(test::valid_model(GetParam()), test::build_plugin(GetParam()));
-  Workspace ws(*policy);
-  const auto states = random_states(policy->model(), 200, 3);
+// 200 random decisions and one refused state (`bad`, the error path) under the counters: every
+// decision as expected, and no allocation or lock among them.
+void expect_decisions_allocate_nothing(const Policy& policy, std::vector<double> bad) {
+  Workspace ws(policy);
+  const std::size_t dims = policy.model().state.size();
+  const auto states = random_states(policy.model(), 200, 3);
   long allocations, locks;
   int failures = 0;
   {
     Guard g;
     for (std::size_t r = 0; r < 200; ++r) {
-      failures += decide(*policy, {states.data() + 4 * r, 4}, ws) != DecideStatus::kOk;
+      failures += decide(policy, {states.data() + dims * r, dims}, ws) != DecideStatus::kOk;
     }
-    const double bad[] = {NAN, 0, 0, 0};  // error paths too
-    failures += decide(*policy, bad, ws) == DecideStatus::kOk;
+    failures += decide(policy, bad, ws) == DecideStatus::kOk;
     allocations = g_allocations;
     locks = g_locks;
   }
   EXPECT_EQ(failures, 0);
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(locks, 0);
+}
+
+class DecideAllocKernelTest : public testing::TestWithParam<const char*> {};
+
+TEST_P(DecideAllocKernelTest, DecideAllocatesNothingAndLocksNothing) {
+  const auto policy = Policy::create(test::valid_model(GetParam()), test::build_plugin(GetParam()));
+  expect_decisions_allocate_nothing(*policy, {NAN, 0, 0, 0});
 }
 
 INSTANTIATE_TEST_SUITE_P(Kernels, DecideAllocKernelTest,
@@ -127,23 +133,7 @@ INSTANTIATE_TEST_SUITE_P(Kernels, DecideAllocKernelTest,
 TEST(DecideAllocTest, DecideOverSeveralViewsAllocatesNothing) {
   const auto policy = Policy::create(test::own_axis_model("cosine"), test::build_plugin("cosine"));
   ASSERT_EQ(policy->num_views(), 3u);
-  Workspace ws(*policy);
-  const auto states = random_states(policy->model(), 200, 3);
-  long allocations, locks;
-  int failures = 0;
-  {
-    Guard g;
-    for (std::size_t r = 0; r < 200; ++r) {
-      failures += decide(*policy, {states.data() + 5 * r, 5}, ws) != DecideStatus::kOk;
-    }
-    const double bad[] = {0, 0, NAN, 0, 0};
-    failures += decide(*policy, bad, ws) == DecideStatus::kOk;
-    allocations = g_allocations;
-    locks = g_locks;
-  }
-  EXPECT_EQ(failures, 0);
-  EXPECT_EQ(allocations, 0);
-  EXPECT_EQ(locks, 0);
+  expect_decisions_allocate_nothing(*policy, {0, 0, NAN, 0, 0});
 }
 
 TEST(DecideAllocTest, CApiDecideAllocatesNothing) {
