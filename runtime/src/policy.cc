@@ -1,5 +1,6 @@
 #include "fsrl/policy.h"
 
+#include <atomic>
 #include <cfloat>
 
 #include <cmath>
@@ -16,13 +17,23 @@
 
 namespace fsrl {
 
+namespace {
+
+std::uint64_t next_policy_id() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
+}  // namespace
+
 void Policy::View::AlignedFree::operator()(float* p) const { std::free(p); }
 
 Policy::View::View(std::vector<std::size_t> dims, bool all_dims, FeatureMap features)
     : dims_(std::move(dims)), all_dims_(all_dims), features_(std::move(features)) {}
 
 Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost)
-    : model_(std::move(model)), plugin_(std::move(plugin)), total_actions_(model_.total_actions()) {
+    : model_(std::move(model)), plugin_(std::move(plugin)), id_(next_policy_id()),
+      total_actions_(model_.total_actions()) {
   const std::size_t dims = model_.state.size();
   std::vector<bool> observed(dims, false);
   for (std::size_t k = 0; k < model_.agents.size(); ++k) {
@@ -60,6 +71,11 @@ Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size
                 " multiply-adds (" + what + ", kernel '" + plugin_->name() +
                 "'), more than the budget of " + std::to_string(max_decision_cost) +
                 " (Policy::Options::max_decision_cost; serve --max-decision-cost)");
+  }
+  layout_ = {dims, total_actions_, model_.agents.size(), views_.size()};
+  for (const View& view : views_) {
+    layout_.insert(layout_.end(), {view.features_.num_features(), view.features_.max_active(),
+                                   view.row_stride_, view.all_dims_ ? 0 : view.dims_.size()});
   }
   for (View& view : views_) {
     const std::size_t rows = view.features_.num_features();
@@ -167,7 +183,8 @@ void Policy::verify_golden(double tolerance) const {
 }
 
 Workspace::Workspace(const Policy& policy)
-    : num_dims_(policy.model().state.size()),
+    : layout_(policy.layout()),
+      made_for_(policy.id()),
       total_actions_(policy.total_actions()),
       actions_(policy.num_agents(), 0),
       packed_q_(policy.num_views() > 1 ? policy.total_actions() : 0, 0.0f) {
@@ -175,27 +192,8 @@ Workspace::Workspace(const Policy& policy)
     const Policy::View& view = policy.view(v);
     views_.push_back({view.features().make_buffers(),
                       std::vector<double>(view.all_dims() ? 0 : view.dims().size(), 0.0),
-                      std::vector<float>(view.row_stride(), 0.0f), view.features().num_features()});
+                      std::vector<float>(view.row_stride(), 0.0f)});
   }
-}
-
-bool Workspace::fits(const Policy& policy) const {
-  if (num_dims_ != policy.model().state.size() || total_actions_ != policy.total_actions() ||
-      actions_.size() != policy.num_agents() || views_.size() != policy.num_views() ||
-      packed_q_.size() != (policy.num_views() > 1 ? total_actions_ : 0)) {
-    return false;
-  }
-  for (std::size_t v = 0; v < views_.size(); ++v) {
-    const Policy::View& view = policy.view(v);
-    const ViewBuffers& b = views_[v];
-    if (b.num_features != view.features().num_features() ||
-        b.features.index.size() < view.features().max_active() ||
-        b.q.size() != view.row_stride() ||
-        b.state.size() != (view.all_dims() ? 0 : view.dims().size())) {
-      return false;
-    }
-  }
-  return true;
 }
 
 DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept {

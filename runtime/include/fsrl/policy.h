@@ -121,6 +121,11 @@ class FSRL_API Policy {
   }
   /// The dimensions no agent observes (empty for a v1 model); decide still checks their values.
   const std::vector<std::size_t>& unobserved() const { return unobserved_; }
+  /// The sizes a Workspace is made from (dimensions, actions, agents, views and each view's
+  /// features, window, row stride and gathered values): equal layouts take the same workspace.
+  const std::vector<std::size_t>& layout() const { return layout_; }
+  /// This policy's number, unique in the process (never reused, unlike an address).
+  std::uint64_t id() const { return id_; }
 
  private:
   Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size_t max_decision_cost);
@@ -130,6 +135,8 @@ class FSRL_API Policy {
   std::shared_ptr<const BasisPlugin> plugin_;
   std::vector<View> views_;
   std::vector<std::size_t> unobserved_;
+  std::vector<std::size_t> layout_;
+  std::uint64_t id_;
   std::size_t total_actions_;
   std::size_t decision_cost_ = 0;
   std::vector<std::size_t> q_offset_, q_count_;
@@ -141,7 +148,9 @@ class FSRL_API Workspace {
   explicit Workspace(const Policy& policy);
 
   /// True if this workspace was sized for a policy with the same layout as `policy`.
-  bool fits(const Policy& policy) const;
+  bool fits(const Policy& policy) const {
+    return made_for_ == policy.id() || layout_ == policy.layout();  // the first: one comparison
+  }
 
   /// Results of the last successful decide().
   std::span<const std::int32_t> actions() const { return actions_; }
@@ -159,11 +168,11 @@ class FSRL_API Workspace {
     SparseFeatures features;
     std::vector<double> state;  // the observed values, gathered (empty when all are observed)
     std::vector<float> q;       // the view's row_stride Q-values
-    std::size_t num_features;
   };
   // One view: its Q-values are the agents' (the v1 case, no copy); else they are packed here.
   const float* q_data() const { return views_.size() == 1 ? views_[0].q.data() : packed_q_.data(); }
-  std::size_t num_dims_;
+  std::vector<std::size_t> layout_;  // Policy::layout() of the policy it was made for
+  std::uint64_t made_for_;           // and its Policy::id()
   std::size_t total_actions_;
   std::vector<std::int32_t> actions_;
   std::vector<ViewBuffers> views_;
