@@ -199,6 +199,12 @@ TEST(ObservesTest, AWorkspaceFitsOnlyTheViewsItWasMadeFor) {
   EXPECT_FALSE(ws.fits(*split));
   const std::vector<double> s = {-0.5, 0.01, 0.1, 0.0, 1};
   EXPECT_EQ(decide(*split, s, ws), DecideStatus::kWorkspaceMismatch);
+  // Another policy of the same layout (its own id) takes the workspace.
+  const auto again = Policy::create(test::own_axis_model(), test::build_plugin("epanechnikov"));
+  ASSERT_NE(again->id(), split->id());
+  Workspace split_ws(*split);
+  EXPECT_TRUE(split_ws.fits(*again));
+  EXPECT_EQ(decide(*again, s, split_ws), DecideStatus::kOk);
 }
 
 TEST(ObservesTest, TheCostBudgetCountsEveryView) {
