@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "fsrl/error.h"
+#include "fsrl/policy.h"
 #include "fsrl/text.h"
 #include "h5.h"
 
@@ -186,6 +187,7 @@ std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, s
   h5::expect_exactly(links, expected, p, "group");
 
   std::vector<Agent> agents(links.size());
+  std::vector<hsize_t> rows(links.size());  // each agent's features
   hsize_t total_weights = 0;  // each term bounded by kMaxWeights before it is added
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const std::string ap = p + "/" + std::to_string(k);
@@ -227,7 +229,19 @@ std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, s
                   " weights");
     }
     a.action_values = h5::read_f64(ag.get(), "action_values", ap, {actions, outputs});
-    a.weights = h5::read_f32(ag.get(), "weights", ap, {features, actions});
+    rows[k] = features;
+  }
+  // What a policy would lay out, before the weights are read: many views of few actions each
+  // would pad their rows far beyond the weights themselves.
+  Model layout;
+  layout.state = state;
+  layout.agents = std::move(agents);
+  check_fused_weight_floats(layout);
+  agents = std::move(layout.agents);
+  for (std::size_t k = 0; k < agents.size(); ++k) {
+    const std::string ap = p + "/" + std::to_string(k);
+    Id ag = h5::open_group(g.get(), std::to_string(k), p);
+    agents[k].weights = h5::read_f32(ag.get(), "weights", ap, {rows[k], agents[k].num_actions()});
   }
   return agents;
 }

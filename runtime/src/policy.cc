@@ -95,9 +95,43 @@ Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size
   }
 }
 
+std::uint64_t fused_weight_floats(const Model& model) {
+  std::vector<std::vector<std::size_t>> sets;
+  std::vector<std::size_t> features, actions;  // per set
+  for (std::size_t k = 0; k < model.agents.size(); ++k) {
+    const std::vector<std::size_t> seen = model.observed(k);
+    std::size_t v = 0;
+    while (v < sets.size() && sets[v] != seen) ++v;
+    if (v == sets.size()) {
+      sets.push_back(seen);
+      features.push_back(model.num_features(k));
+      actions.push_back(0);
+    }
+    actions[v] += model.agents[k].num_actions();
+  }
+  // With the agents' weights within kMaxWeights, well below 2^64.
+  std::uint64_t floats = 0;
+  for (std::size_t v = 0; v < sets.size(); ++v) {
+    const std::uint64_t stride = (actions[v] + kRowAlign - 1) / kRowAlign * kRowAlign;
+    floats += static_cast<std::uint64_t>(features[v]) * stride;
+  }
+  return floats;
+}
+
+void check_fused_weight_floats(const Model& model) {
+  const std::uint64_t floats = fused_weight_floats(model);
+  if (floats > kMaxFusedWeights) {
+    throw Error("/agents: the fused weights of the agents' views would take " +
+                std::to_string(floats) + " floats with each view's rows padded to " +
+                std::to_string(kRowAlign) + ", more than the limit of " +
+                std::to_string(kMaxFusedWeights) + " (agents that observe the same dimensions share a view)");
+  }
+}
+
 std::shared_ptr<const Policy> Policy::create(Model model, std::shared_ptr<const BasisPlugin> plugin,
                                              const Options& options) {
   model.validate();
+  check_fused_weight_floats(model);
   if (plugin == nullptr) throw Error("policy: no basis plugin given");
   const bool mismatch = plugin->name() != model.basis.kernel;
   if (mismatch && !options.allow_kernel_mismatch) {

@@ -13,6 +13,7 @@ padding or in a weight's low mantissa bits and leave a valid model ("may_pass": 
 then still end in time, and loading must agree with it).
 """
 import argparse
+import itertools
 import json
 import os
 import random
@@ -216,6 +217,35 @@ def main():
          lambda f, _: replace(f["agents/0"], "observes", fixed([b"x\n[info] deployed"])),
          # escaped once in process, once more on its way out of the isolated check
          r"/agents/0/observes\[0\]: 'x\\+n\[info\] deployed' is not a state dimension", start=own)
+    def padded_views(f, _):
+        # 8 dimensions of 8 cores and 64 one-action agents on the largest subsets: 2^25.3
+        # weights (within the format's 2^28) whose views' rows, padded to 16 floats, would take
+        # 2.5 GiB. The weights have no storage: the check must come before they are read.
+        st = f["state"]
+        for key, value in (("name", fixed([f"d{i}" for i in range(8)])), ("unit", fixed([""] * 8)),
+                           ("kind", fixed(["continuous"] * 8)), ("min", np.zeros(8)),
+                           ("max", np.ones(8)), ("count", np.full(8, 8, dtype="<i4"))):
+            replace(st, key, value)
+        del f["agents"]
+        agents = f.create_group("agents")
+        subsets = [list(range(8))]
+        for drop in range(1, 4):
+            for gone in itertools.combinations(range(8), drop):
+                subsets.append([i for i in range(8) if i not in gone])
+        for k, seen in enumerate(subsets[:64]):
+            g = agents.create_group(str(k))
+            g.attrs["name"] = np.bytes_(f"a{k}")
+            g.create_dataset("outputs", data=fixed([f"a{k}"]))
+            g.create_dataset("output_units", data=fixed([""]))
+            g.create_dataset("action_values", data=np.zeros((1, 1)))
+            g.create_dataset("observes", data=fixed([f"d{i}" for i in seen]))
+            g.create_dataset("weights", shape=(8 ** len(seen), 1), dtype="<f4")  # never written
+        replace(f["golden"], "states", np.zeros((1, 8)))
+        replace(f["golden"], "q_values", np.zeros((1, 64)))
+        replace(f["golden"], "actions", np.zeros((1, 64), dtype="<i4"))
+    case("padded_views_bomb", padded_views,
+         r"/agents: the fused weights of the agents' views would take 668467200 floats with each "
+         r"view's rows padded to 16, more than the limit of 536870912", start=own)
     case("observes_in_version_1", lambda f, _: f.attrs.__setitem__("schema_version", np.int32(1)),
          "/agents/0/observes: unexpected dataset", start=own)
     case("range_overflow", lambda f, _: (f["state/min"].__setitem__(0, -1e308), f["state/max"].__setitem__(0, 1e308)),

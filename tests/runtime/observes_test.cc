@@ -207,6 +207,62 @@ TEST(ObservesTest, AWorkspaceFitsOnlyTheViewsItWasMadeFor) {
   EXPECT_EQ(decide(*again, s, split_ws), DecideStatus::kOk);
 }
 
+// Eight dimensions of 8 cores (2^24 features) and 64 one-action agents on the largest subsets:
+// 2^24 + 8 x 2^21 + 28 x 2^18 + 27 x 2^15 weights (within kMaxWeights), but each view's rows
+// padded to 16 floats would take 2.5 GiB.
+Model many_padded_views() {
+  Model m;
+  for (int i = 0; i < 8; ++i) m.state.push_back({"d" + std::to_string(i), "", StateDim::Kind::kContinuous, 0, 1, 8});
+  m.basis = BasisSpec{"epanechnikov", 0.5, 3.0, true};
+  std::vector<std::vector<std::size_t>> sets = {{}};  // everything
+  for (std::size_t leave = 0; leave < 8; ++leave) {
+    std::vector<std::size_t> s;
+    for (std::size_t i = 0; i < 8; ++i) if (i != leave) s.push_back(i);
+    sets.push_back(s);
+  }
+  for (std::size_t a = 0; a < 8 && sets.size() < 64; ++a) {
+    for (std::size_t b = a + 1; b < 8 && sets.size() < 64; ++b) {
+      std::vector<std::size_t> s;
+      for (std::size_t i = 0; i < 8; ++i) if (i != a && i != b) s.push_back(i);
+      sets.push_back(s);
+    }
+  }
+  for (std::size_t a = 0; a < 8 && sets.size() < 64; ++a) {
+    for (std::size_t b = a + 1; b < 8 && sets.size() < 64; ++b) {
+      for (std::size_t c = b + 1; c < 8 && sets.size() < 64; ++c) {
+        std::vector<std::size_t> s;
+        for (std::size_t i = 0; i < 8; ++i) if (i != a && i != b && i != c) s.push_back(i);
+        sets.push_back(s);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    Agent a;
+    a.name = "a" + std::to_string(k);
+    a.outputs = {a.name};
+    a.output_units = {""};
+    a.action_values = {0};
+    a.observes = sets[k];
+    m.agents.push_back(a);
+  }
+  return m;
+}
+
+TEST(ObservesTest, ViewsThatWouldPadBeyondTheLimitAreRefusedBeforeAnyWeight) {
+  EXPECT_EQ(fused_weight_floats(test::valid_model()), 4290u * 48u);  // v1: one view
+  EXPECT_EQ(fused_weight_floats(test::own_axis_model()), 54u * 16u + 108u * 16u + 5832u * 16u);
+  const Model m = many_padded_views();
+  ASSERT_EQ(m.agents.size(), 64u);
+  const std::uint64_t weights = (1u << 24) + 8u * (1u << 21) + 28u * (1u << 18) + 27u * (1u << 15);
+  EXPECT_LE(weights, kMaxWeights);
+  EXPECT_EQ(fused_weight_floats(m), 16 * weights);
+  EXPECT_THAT([&] { check_fused_weight_floats(m); },
+              testing::ThrowsMessage<Error>(HasSubstr(
+                  "/agents: the fused weights of the agents' views would take " +
+                  std::to_string(16 * weights) + " floats with each view's rows padded to 16, more "
+                  "than the limit of 536870912")));
+}
+
 TEST(ObservesTest, TheCostBudgetCountsEveryView) {
   Policy::Options small;
   small.max_decision_cost = 100;

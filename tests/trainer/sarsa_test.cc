@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -153,6 +154,34 @@ TEST(LearnerTest, ObservedDimensionsMustBeTheStatesInItsOrder) {
   all.actions[0].observes = {"x", "y"};  // everything: the shared view
   all.actions[1].observes = {};
   EXPECT_EQ(Learner(all, triangular()).num_views(), 1u);
+}
+
+// 64 one-action agents on the largest subsets of 8 dimensions of 8 cores: their views' padded
+// rows would take 2.5 GiB, refused before anything is allocated from them.
+TEST(LearnerTest, ViewsThatWouldPadBeyondTheLimitAreRefused) {
+  LearningProblem p;
+  for (int i = 0; i < 8; ++i) p.state.push_back({"d" + std::to_string(i), "", StateDim::Kind::kContinuous, 0, 1, 8});
+  p.basis = {"triangular", 0.5, 2.0, true};
+  std::vector<std::vector<std::string>> subsets = {{}};
+  for (int drop = 1; drop <= 3; ++drop) {
+    std::vector<bool> gone(8, false);
+    std::fill(gone.begin(), gone.begin() + drop, true);  // every combination, in lexicographic order
+    do {
+      std::vector<std::string> seen;
+      for (int i = 0; i < 8; ++i) {
+        if (!gone[static_cast<std::size_t>(i)]) seen.push_back("d" + std::to_string(i));
+      }
+      subsets.push_back(seen);
+    } while (std::prev_permutation(gone.begin(), gone.end()));
+  }
+  subsets.resize(64);
+  for (std::size_t k = 0; k < 64; ++k) {
+    p.actions.push_back({"a" + std::to_string(k), "", {0}, 1.0, subsets[k]});
+  }
+  EXPECT_THAT([&] { Learner(p, triangular()); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr(
+                  "the agents' views would take 668467200 weights with each view's rows padded to "
+                  "16, more than the limit of 536870912")));
 }
 
 TEST(LearnerTest, ReplacingAndAccumulatingTraces) {

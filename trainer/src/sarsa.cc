@@ -109,16 +109,22 @@ void Learner::add_views(const LearningProblem& spec, const std::shared_ptr<const
     a.offset = view.row_stride;  // the view's actions so far
     a.count = a.layout.num_actions();
     view.row_stride += a.count;
-    a.slot.assign(view.map.num_features() * a.count, -1);
   }
-  std::size_t weights = 0;
+  std::uint64_t weights = 0;  // 64 bits: counted before anything is allocated from it
   for (View& view : views_) {
     view.row_stride = (view.row_stride + kRowAlign - 1) / kRowAlign * kRowAlign;
-    view.weight_base = weights;
-    weights += view.map.num_features() * view.row_stride;
-    q_scratch_.emplace_back(view.row_stride, 0.0f);
+    view.weight_base = static_cast<std::size_t>(weights);
+    weights += static_cast<std::uint64_t>(view.map.num_features()) * view.row_stride;
   }
-  weights_.assign(weights, 0.0f);
+  if (weights > kMaxFusedWeights) {
+    throw Error("the agents' views would take " + std::to_string(weights) +
+                " weights with each view's rows padded to " + std::to_string(kRowAlign) +
+                ", more than the limit of " + std::to_string(kMaxFusedWeights) +
+                " (agents that observe the same dimensions share a view)");
+  }
+  for (Agent& a : agents_) a.slot.assign(views_[a.view].map.num_features() * a.count, -1);
+  for (const View& view : views_) q_scratch_.emplace_back(view.row_stride, 0.0f);
+  weights_.assign(static_cast<std::size_t>(weights), 0.0f);
 }
 
 Learner::Step Learner::make_step() const {

@@ -117,6 +117,10 @@ inline constexpr std::size_t kMaxFeatures = std::size_t{1} << 24;
 inline constexpr std::size_t kMaxWeights = std::size_t{1} << 28;  // 1 GiB of float32
 inline constexpr std::size_t kMaxGolden = 1024;
 inline constexpr std::size_t kMaxStringLength = 256;
+/// Largest size of the fused weight blocks a Policy lays out for a model (each view's rows
+/// padded to 16 floats, fsrl/policy.h): 2 GiB of float32, which no version 1 model within
+/// kMaxWeights reaches; agents split over many views with few actions each could pad far more.
+inline constexpr std::size_t kMaxFusedWeights = std::size_t{2} * kMaxWeights;
 /// Largest magnitude of a weight, action value, golden state or Q-value: far above anything a
 /// bounded reward produces, low enough that 2^24 features cannot overflow a float32 sum.
 inline constexpr double kMaxMagnitude = 1e15;

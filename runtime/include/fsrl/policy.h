@@ -185,6 +185,13 @@ class FSRL_API Workspace {
 /// Real-time safe and thread-safe as stated at the top of this file.
 FSRL_API DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
 
+/// Floats of the fused weight blocks a Policy lays out for `model`: per view (the agents that
+/// observe the same dimensions) its features x its actions rounded up to kRowAlign. Needs only
+/// the state, the agents' observed dimensions and action tables, not their weights.
+FSRL_API std::uint64_t fused_weight_floats(const Model& model);
+/// Throws Error if fused_weight_floats(model) exceeds kMaxFusedWeights, naming both.
+FSRL_API void check_fused_weight_floats(const Model& model);
+
 /// Golden examples for `states` ([G x dims]) as `policy` computes them, for model producers.
 /// @throws Error if a state is invalid.
 FSRL_API GoldenExamples compute_golden_examples(const Policy& policy, std::span<const double> states);
