@@ -283,6 +283,18 @@ std::size_t Model::num_features(std::size_t agent) const {
   return n;
 }
 
+std::vector<Model::ObservedSet> Model::observed_sets() const {
+  std::vector<ObservedSet> sets;
+  for (std::size_t k = 0; k < agents.size(); ++k) {
+    std::vector<std::size_t> dims = observed(k);
+    std::size_t v = 0;
+    while (v < sets.size() && sets[v].dims != dims) ++v;
+    if (v == sets.size()) sets.push_back({std::move(dims), {}});
+    sets[v].agents.push_back(k);
+  }
+  return sets;
+}
+
 std::int32_t Model::schema_version() const {
   for (const Agent& a : agents) {
     if (!a.observes.empty()) return 2;

@@ -1,6 +1,5 @@
 #include "fsrl/model_file.h"
 
-#include <algorithm>
 #include <cstring>
 #include <filesystem>
 
@@ -186,8 +185,11 @@ std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, s
   for (std::size_t k = 0; k < links.size(); ++k) expected.push_back(std::to_string(k));
   h5::expect_exactly(links, expected, p, "group");
 
-  std::vector<Agent> agents(links.size());
-  std::vector<hsize_t> rows(links.size());  // each agent's features
+  // Filled in a Model so that each agent's features follow Model::num_features.
+  Model layout;
+  layout.state = state;
+  layout.agents.resize(links.size());
+  std::vector<Agent>& agents = layout.agents;
   hsize_t total_weights = 0;  // each term bounded by kMaxWeights before it is added
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const std::string ap = p + "/" + std::to_string(k);
@@ -204,12 +206,7 @@ std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, s
     Agent& a = agents[k];
     a.name = h5::read_string_attr(ag.get(), "name", ap);
     if (version == 2) a.observes = read_observes(ag.get(), ap, state);
-    hsize_t features = 1;  // at most kMaxFeatures: the state is validated
-    for (std::size_t i = 0; i < state.size(); ++i) {
-      const bool seen = a.observes.empty() ||
-                        std::find(a.observes.begin(), a.observes.end(), i) != a.observes.end();
-      if (seen) features *= static_cast<hsize_t>(state[i].count);
-    }
+    const hsize_t features = layout.num_features(k);  // at most kMaxFeatures: the state is valid
     const hsize_t outputs = h5::dataset_dims(ag.get(), "outputs", ap, 1)[0];
     if (outputs == 0 || outputs > kMaxStateDims) {
       throw Error(ap + "/outputs: " + std::to_string(outputs) + " outputs, expected 1 to " +
@@ -229,21 +226,17 @@ std::vector<Agent> read_agents(hid_t file, const std::vector<StateDim>& state, s
                   " weights");
     }
     a.action_values = h5::read_f64(ag.get(), "action_values", ap, {actions, outputs});
-    rows[k] = features;
   }
   // What a policy would lay out, before the weights are read: many views of few actions each
   // would pad their rows far beyond the weights themselves.
-  Model layout;
-  layout.state = state;
-  layout.agents = std::move(agents);
   check_fused_weight_floats(layout);
-  agents = std::move(layout.agents);
   for (std::size_t k = 0; k < agents.size(); ++k) {
     const std::string ap = p + "/" + std::to_string(k);
     Id ag = h5::open_group(g.get(), std::to_string(k), p);
-    agents[k].weights = h5::read_f32(ag.get(), "weights", ap, {rows[k], agents[k].num_actions()});
+    agents[k].weights = h5::read_f32(ag.get(), "weights", ap,
+                                     {layout.num_features(k), agents[k].num_actions()});
   }
-  return agents;
+  return std::move(layout.agents);
 }
 
 std::map<std::string, ProvenanceValue> read_provenance(hid_t file) {

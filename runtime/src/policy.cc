@@ -36,22 +36,22 @@ Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size
       total_actions_(model_.total_actions()) {
   const std::size_t dims = model_.state.size();
   std::vector<bool> observed(dims, false);
-  for (std::size_t k = 0; k < model_.agents.size(); ++k) {
-    const std::vector<std::size_t> seen = model_.observed(k);
-    std::size_t v = 0;
-    while (v < views_.size() && views_[v].dims_ != seen) ++v;
-    if (v == views_.size()) {
-      std::vector<StateDim> state;
-      for (std::size_t i : seen) {
-        state.push_back(model_.state[i]);
-        observed[i] = true;
-      }
-      views_.push_back(View(seen, seen.size() == dims, FeatureMap(state, model_.basis, plugin_)));
+  for (Model::ObservedSet& set : model_.observed_sets()) {
+    std::vector<StateDim> state;
+    for (std::size_t i : set.dims) {
+      state.push_back(model_.state[i]);
+      observed[i] = true;
     }
-    View& view = views_[v];
-    view.agents_.push_back(k);
-    view.column_.push_back(view.row_stride_);  // the view's actions so far
-    view.row_stride_ += model_.agents[k].num_actions();
+    const bool all = set.dims.size() == dims;
+    View view(std::move(set.dims), all, FeatureMap(state, model_.basis, plugin_));
+    for (std::size_t k : set.agents) {
+      view.column_.push_back(view.row_stride_);  // the view's actions so far
+      view.row_stride_ += model_.agents[k].num_actions();
+    }
+    view.agents_ = std::move(set.agents);
+    views_.push_back(std::move(view));
+  }
+  for (std::size_t k = 0; k < model_.agents.size(); ++k) {
     q_offset_.push_back(k == 0 ? 0 : q_offset_[k - 1] + q_count_[k - 1]);
     q_count_.push_back(model_.agents[k].num_actions());
   }
@@ -96,24 +96,12 @@ Policy::Policy(Model model, std::shared_ptr<const BasisPlugin> plugin, std::size
 }
 
 std::uint64_t fused_weight_floats(const Model& model) {
-  std::vector<std::vector<std::size_t>> sets;
-  std::vector<std::size_t> features, actions;  // per set
-  for (std::size_t k = 0; k < model.agents.size(); ++k) {
-    const std::vector<std::size_t> seen = model.observed(k);
-    std::size_t v = 0;
-    while (v < sets.size() && sets[v] != seen) ++v;
-    if (v == sets.size()) {
-      sets.push_back(seen);
-      features.push_back(model.num_features(k));
-      actions.push_back(0);
-    }
-    actions[v] += model.agents[k].num_actions();
-  }
-  // With the agents' weights within kMaxWeights, well below 2^64.
-  std::uint64_t floats = 0;
-  for (std::size_t v = 0; v < sets.size(); ++v) {
-    const std::uint64_t stride = (actions[v] + kRowAlign - 1) / kRowAlign * kRowAlign;
-    floats += static_cast<std::uint64_t>(features[v]) * stride;
+  std::uint64_t floats = 0;  // with the agents' weights within kMaxWeights, well below 2^64
+  for (const Model::ObservedSet& set : model.observed_sets()) {
+    std::uint64_t actions = 0;
+    for (std::size_t k : set.agents) actions += model.agents[k].num_actions();
+    const std::uint64_t stride = (actions + kRowAlign - 1) / kRowAlign * kRowAlign;
+    floats += static_cast<std::uint64_t>(model.num_features(set.agents[0])) * stride;
   }
   return floats;
 }

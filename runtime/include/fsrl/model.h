@@ -102,6 +102,13 @@ struct FSRL_API Model {
   std::size_t num_features(std::size_t agent) const;
   /// 1 if every agent observes every dimension, else 2.
   std::int32_t schema_version() const;
+  /// The agents that observe the same dimensions (a Policy's views), each set once, in the order
+  /// of the first agent that observes it; the agents of a set ascending.
+  struct ObservedSet {
+    std::vector<std::size_t> dims;
+    std::vector<std::size_t> agents;
+  };
+  std::vector<ObservedSet> observed_sets() const;
   /// Sum of the agents' action counts: the length of the fused Q-value vector.
   std::size_t total_actions() const;
 
