@@ -24,6 +24,8 @@ Job sample_job() {
   j.options.kernel = "gaussian3sigma";
   j.options.checkpoint = "/shared/out/checkpoints/trial-42.ckpt.h5";
   j.options.checkpoint_every = 25;
+  j.options.models_every = 250;
+  j.options.models_prefix = "/shared/out/intermediate/trial-42";
   j.options.resume = true;
   j.options.limits.memory_bytes = std::size_t{3} << 30;
   j.options.limits.instructions = 123'456'789;
@@ -42,6 +44,8 @@ TEST(TrialMessagesTest, EveryKindComesBackAsItWent) {
   EXPECT_EQ(j.options.kernel, e.options.kernel);
   EXPECT_EQ(j.options.checkpoint, e.options.checkpoint);
   EXPECT_EQ(j.options.checkpoint_every, e.options.checkpoint_every);
+  EXPECT_EQ(j.options.models_every, e.options.models_every);
+  EXPECT_EQ(j.options.models_prefix, e.options.models_prefix);
   EXPECT_TRUE(j.options.resume);
   EXPECT_EQ(j.options.limits.memory_bytes, e.options.limits.memory_bytes);
   EXPECT_EQ(j.options.limits.instructions, e.options.limits.instructions);

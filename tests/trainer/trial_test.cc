@@ -123,6 +123,39 @@ TEST(TrialTest, StopAndResumeGiveTheUninterruptedModel) {
   EXPECT_EQ(resumed.model.golden.states, reference.model.golden.states);
 }
 
+TEST(TrialTest, IntermediateModelsHoldTheLearnerAtTheirEpisode) {
+  test::TempDir dir;
+  const TrialResult reference = run_trial(short_trial());
+  // Stopped after 8 episodes: the checkpoint holds the learner's weights at that point.
+  std::atomic<bool> stop{false};
+  TrialOptions stopped = short_trial(dir.file("ckpt.h5"));
+  stopped.stop = &stop;
+  stopped.on_episode = [&](std::int64_t ep, const std::vector<double>&) { stop = ep == 7; };
+  ASSERT_FALSE(run_trial(stopped).complete);
+  const Checkpoint c = read_checkpoint(stopped.checkpoint);
+  ASSERT_EQ(c.next_episode, 8);
+
+  TrialOptions o = short_trial();
+  o.models_every = 4;
+  o.models_prefix = dir.file("trial-01");
+  const TrialResult r = run_trial(o);
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(all_weights(r.model), all_weights(reference.model));  // writing them changes nothing
+  EXPECT_EQ(r.curve, reference.curve);
+  EXPECT_TRUE(fs::exists(dir.file("trial-01-episode-000004.h5")));
+  EXPECT_FALSE(fs::exists(dir.file("trial-01-episode-000012.h5")));  // the final model is the trial's
+  // The runtime loads the model after 8 episodes (its golden examples checked against its own
+  // decisions), and its fused weights are the checkpoint's.
+  auto policy = Policy::load(dir.file("trial-01-episode-000008.h5"));
+  EXPECT_EQ(std::get<std::int64_t>(policy->model().provenance.at("trained_episodes")), 8);
+  EXPECT_EQ(std::get<std::int64_t>(policy->model().provenance.at("episodes")), 12);
+  ASSERT_EQ(policy->num_views(), 1u);
+  const Policy::View& view = policy->view(0);
+  ASSERT_EQ(view.features().num_features() * view.row_stride(), c.weights.size());
+  EXPECT_TRUE(std::equal(c.weights.begin(), c.weights.end(), view.weights()));
+  EXPECT_NE(all_weights(policy->model()), all_weights(r.model));
+}
+
 TEST(TrialTest, ResumeRefusesAChangedScenario) {
   test::TempDir dir;
   const std::string script = dir.file("kick.lua");

@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", run.episodes, "episodes per trial (default: the scenario's)")->check(CLI::Range(1, 100000000));
   train->add_option("--kernel", run.kernel, "basis kernel plugin (default: the scenario's)");
   train->add_option("--checkpoint-every", run.checkpoint_every, "episodes between checkpoints")->capture_default_str()->check(CLI::Range(1, 100000000));
+  train->add_option("--models-every", run.models_every, "also write each trial's model after every N episodes (OUT/intermediate/trial-01-episode-000250.h5 ...), to evaluate what it knew then")->check(CLI::Range(1, 100000000));
   run.validation_episodes = 100;
   train->add_option("--validate", run.validation_episodes,
                     "greedy episodes per trial on validation starts to pick model.h5 by (0: by the "

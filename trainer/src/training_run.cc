@@ -105,9 +105,10 @@ RunResult run_training(const RunOptions& o) {
   namespace fs = std::filesystem;
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(fs::path(o.out) / "checkpoints");
+  if (o.models_every > 0) fs::create_directories(fs::path(o.out) / "intermediate");
   // A process killed while writing a checkpoint or an output leaves its temporary file.
-  for (const auto& folder : {fs::path(o.out), fs::path(o.out) / "checkpoints"}) {
-    h5::remove_stale_temporaries(folder.string());
+  for (const auto& folder : {fs::path(o.out), fs::path(o.out) / "checkpoints", fs::path(o.out) / "intermediate"}) {
+    if (fs::is_directory(folder)) h5::remove_stale_temporaries(folder.string());
   }
   RunResult result;
   std::vector<TrialOptions> trials(static_cast<std::size_t>(o.trials));
@@ -119,6 +120,8 @@ RunResult run_training(const RunOptions& o) {
     to.kernel = o.kernel;
     to.checkpoint = (fs::path(o.out) / "checkpoints" / trial_name(t, ".ckpt.h5")).string();
     to.checkpoint_every = o.checkpoint_every;
+    to.models_every = o.models_every;
+    to.models_prefix = (fs::path(o.out) / "intermediate" / trial_name(t, "")).string();
     to.resume = o.resume;
     to.stop = o.stop;
     to.limits = o.limits;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <sstream>
 
 #include "fsrl/error.h"
+#include "fsrl/model_file.h"
 #include "fsrl/trainer/checkpoint.h"
 #include "fsrl/trainer/choosers.h"
 #include "fsrl/trainer/environment.h"
@@ -50,6 +52,13 @@ std::string creation_date() {
 }
 
 constexpr std::size_t kGolden = 32;
+
+// "<prefix>-episode-000750.h5"
+std::string intermediate_model_path(const std::string& prefix, std::int64_t episodes) {
+  char suffix[40];
+  std::snprintf(suffix, sizeof suffix, "-episode-%06lld.h5", static_cast<long long>(episodes));
+  return prefix + suffix;
+}
 
 }  // namespace
 
@@ -135,6 +144,38 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
     write_checkpoint(o.checkpoint, c);
   };
 
+  // The model: the learner's weights, its own Q-values for the last states it decided on.
+  auto current_model = [&] {
+    Model model = learner.model();
+    Learner::Step probe = learner.make_step();
+    for (const auto& s : recent) {
+      learner.evaluate(s, probe);
+      learner.greedy(probe);  // the runtime's rule, what the model decides
+      model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
+      for (std::size_t k = 0; k < learner.num_agents(); ++k) {
+        const std::span<const float> q = learner.q_values(probe, k);
+        model.golden.q_values.insert(model.golden.q_values.end(), q.begin(), q.end());
+      }
+      model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
+    }
+    model.provenance = {
+        {"scenario", std::filesystem::path(o.scenario).filename().string()},
+        {"scenario_name", spec.name},
+        {"scenario_hash", spec.hash},
+        {"kernel", spec.basis.kernel},
+        {"plugin_hash", plugin_hash},
+        {"seed", static_cast<std::int64_t>(o.seed)},
+        {"episodes", episodes},
+        {"decomposition", std::string(spec.centralized ? "centralized" : "decentralized")},
+        {"decision", spec.decision_period > 0 ? std::to_string(spec.decision_period) + " s"
+                                              : std::string("half_step")},
+        {"trainer", std::string("fsrl ") + FSRL_VERSION},
+        {"date", creation_date()},
+    };
+    model.validate();
+    return model;
+  };
+
   std::vector<double> metrics(env->metric_names().size());
   SarsaChooser chooser(learner, explore_rng);
   EpisodeTimes times;
@@ -161,41 +202,20 @@ TrialResult run_trial_uninterrupted(const TrialOptions& o) {
     result.curve.push_back(row);
     result.decisions += episode.decisions;
     if (o.on_episode) o.on_episode(ep, row);
+    // The intermediate model before the checkpoint: a trial killed between the two writes
+    // resumes from the checkpoint before and writes the same model again.
+    if (o.models_every > 0 && (ep + 1) % o.models_every == 0 && ep + 1 < episodes) {
+      Model model = current_model();
+      model.provenance["trained_episodes"] = ep + 1;
+      write_model_file(intermediate_model_path(o.models_prefix, ep + 1), model);
+    }
     if (o.checkpoint_every > 0 && (ep + 1) % o.checkpoint_every == 0 && ep + 1 < episodes) {
       save(ep + 1);
     }
   }
 
   save(episodes);  // resuming a finished trial rebuilds its outputs without training again
-  // The model: the learner's weights, its own Q-values for the last states it decided on.
-  Model model = learner.model();
-  Learner::Step probe = learner.make_step();
-  for (const auto& s : recent) {
-    learner.evaluate(s, probe);
-    learner.greedy(probe);  // the runtime's rule, what the model decides
-    model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
-    for (std::size_t k = 0; k < learner.num_agents(); ++k) {
-      const std::span<const float> q = learner.q_values(probe, k);
-      model.golden.q_values.insert(model.golden.q_values.end(), q.begin(), q.end());
-    }
-    model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
-  }
-  model.provenance = {
-      {"scenario", std::filesystem::path(o.scenario).filename().string()},
-      {"scenario_name", spec.name},
-      {"scenario_hash", spec.hash},
-      {"kernel", spec.basis.kernel},
-      {"plugin_hash", plugin_hash},
-      {"seed", static_cast<std::int64_t>(o.seed)},
-      {"episodes", episodes},
-      {"decomposition", std::string(spec.centralized ? "centralized" : "decentralized")},
-      {"decision", spec.decision_period > 0 ? std::to_string(spec.decision_period) + " s"
-                                            : std::string("half_step")},
-      {"trainer", std::string("fsrl ") + FSRL_VERSION},
-      {"date", creation_date()},
-  };
-  model.validate();
-  result.model = std::move(model);
+  result.model = current_model();
   result.complete = true;
   result.seconds_sim = times.environment;
   result.seconds_lua = times.task;

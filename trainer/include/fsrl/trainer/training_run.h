@@ -12,6 +12,8 @@
 ///   curves.h5         every trial's learning curves (curves.h), with a uniformly random
 ///                     policy's level on the validation starts
 ///   checkpoints/      one checkpoint per trial; --resume continues from them
+///   intermediate/     with models_every: trial-01-episode-000250.h5 ..., each trial's model
+///                     after every models_every episodes (TrialOptions::models_every)
 /// Outputs are written atomically once every trial is complete. A run removes the temporary
 /// files a killed run left in the folder (h5::remove_stale_temporaries).
 /// Thread safety: one run at a time per folder.
@@ -42,6 +44,7 @@ struct RunOptions {
   std::string kernel;              ///< empty: the scenario's
   std::string label;               ///< for plots; default the scenario's name and kernel
   std::int64_t checkpoint_every = 100;
+  std::int64_t models_every = 0;   ///< 0: no intermediate models
   bool resume = false;
   const std::atomic<bool>* stop = nullptr;
   /// The sandbox limits of every trial (TrialOptions::limits); `stop` above takes precedence.

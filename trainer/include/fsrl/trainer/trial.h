@@ -9,6 +9,10 @@
 /// generator (both in the checkpoint). Decisions follow the scenario's timing; an episode ends
 /// when terminal() says so or the environment ends it.
 ///
+/// The model records its provenance (scenario, its hash, kernel, plugin hash, seed, planned
+/// episodes, decomposition, decision, trainer, date; an intermediate model also
+/// `trained_episodes`).
+///
 /// Errors: a script error (ScriptError) or a diverging learner stops the trial; the last
 /// checkpoint stays as it was, and nothing else is written.
 /// Thread safety: trials share nothing but the (immutable) plugin; run them on any threads.
@@ -35,6 +39,12 @@ struct TrialOptions {
   std::string checkpoint;             ///< checkpoint file; empty: none
   std::int64_t checkpoint_every = 100;  ///< episodes between checkpoints
   bool resume = false;                ///< continue from `checkpoint` if it exists
+  /// With models_every > 0: the learner's model after every `models_every` episodes (before the
+  /// last) is written to `<models_prefix>-episode-<episodes, 6 digits>.h5`, as the final model is
+  /// made (golden examples, provenance with `trained_episodes`), so that what the greedy policy
+  /// knew at each point can be evaluated afterwards. Writing them changes nothing in training.
+  std::int64_t models_every = 0;
+  std::string models_prefix;
   SandboxLimits limits;
   /// Set from another thread (Ctrl-C): the trial checkpoints at the next episode boundary and
   /// returns incomplete; a script call still running kStopSeconds later is interrupted, and the
