@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "fsrl/model_file.h"
 #include "fsrl/trainer/curves.h"
 #include "fsrl/trainer/environment.h"
 #include "fsrl/trainer/evaluate.h"
@@ -119,8 +120,9 @@ TEST(TrainingRunTest, ARunRemovesTheTemporaryFilesOfAKilledOne) {
   test::TempDir dir;
   namespace fs = std::filesystem;
   fs::create_directories(dir.path() / "checkpoints");
+  fs::create_directories(dir.path() / "intermediate");
   const std::vector<std::string> stale = {"checkpoints/.trial-01.ckpt.h5.tmp-4242-0", ".model.h5.tmp-17-3",
-                                          ".curves.h5.tmp-1-12"};
+                                          ".curves.h5.tmp-1-12", "intermediate/.trial-01-episode-000001.h5.tmp-9-1"};
   const std::vector<std::string> kept = {"notes.txt", ".hidden", ".plan.tmp-", ".plan.tmp-12", ".plan.tmp-1-x",
                                          "checkpoints/.tmp-1-2x", "checkpoints/trial-01.ckpt.h5.tmp-1-2"};
   for (const auto& f : stale) std::ofstream(dir.file(f)) << "partial";
@@ -134,6 +136,30 @@ TEST(TrainingRunTest, ARunRemovesTheTemporaryFilesOfAKilledOne) {
   for (const auto& f : stale) EXPECT_FALSE(fs::exists(dir.file(f))) << f;
   for (const auto& f : kept) EXPECT_EQ(test::read_file(dir.file(f)), "mine") << f;
   EXPECT_TRUE(fs::exists(dir.file("model.h5")));
+}
+
+// --models-every: every trial's model after every N episodes, in intermediate/, before the last.
+TEST(TrainingRunTest, IntermediateModelsOfEveryTrial) {
+  test::TempDir dir;
+  namespace fs = std::filesystem;
+  RunOptions o;
+  o.scenario = kKick;
+  o.out = dir.path().string();
+  o.trials = 2;
+  o.jobs = 2;
+  o.episodes = 5;
+  o.models_every = 2;
+  o.random_policy_episodes = 0;
+  run_training(o);
+  std::vector<std::string> names;
+  for (const auto& f : fs::directory_iterator(dir.path() / "intermediate")) names.push_back(f.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"trial-01-episode-000002.h5", "trial-01-episode-000004.h5",
+                                             "trial-02-episode-000002.h5", "trial-02-episode-000004.h5"}));
+  const Model m = read_model_file(dir.file("intermediate/trial-02-episode-000004.h5"));
+  EXPECT_EQ(std::get<std::int64_t>(m.provenance.at("seed")), 2);
+  EXPECT_EQ(std::get<std::int64_t>(m.provenance.at("trained_episodes")), 4);
+  EXPECT_FALSE(read_model_file(dir.file("trial-01.h5")).provenance.contains("trained_episodes"));
 }
 
 }  // namespace
