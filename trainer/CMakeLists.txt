@@ -74,7 +74,7 @@ if(FSRL_MPI)
 endif()
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scripts)
-install(PROGRAMS plot_curves.py plot_reliability.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
+install(PROGRAMS plot_curves.py plot_reliability.py greedy_progress.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
 
 if(FSRL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
