@@ -91,6 +91,8 @@ def main():
     p.add_argument("--reference", help="a run whose final trial models give the level to reach")
     p.add_argument("-r", "--reference-scenario")
     p.add_argument("--title", default="")
+    p.add_argument("--label", help="the run's name in the legend (default: its folder's)")
+    p.add_argument("--reference-label", help="the reference's name in the legend (default: its folder's)")
     a = p.parse_args()
 
     models = models_of(a.run, a.up_to)
@@ -131,15 +133,15 @@ def main():
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for ax, m, label in zip(axes, METRICS, ("goal rate", "DistanceError", "AngleError")):
         mu, se = np.array(mean[m]), np.array(err[m])
-        ax.plot(episodes, mu, marker="o", ms=3, label=os.path.basename(os.path.normpath(a.run)))
+        ax.plot(episodes, mu, marker="o", ms=3, label=a.label or os.path.basename(os.path.normpath(a.run)))
         ax.fill_between(episodes, mu - se, mu + se, alpha=0.25)
         if level is not None:
             ax.axhline(level[m], color="k", ls="--", lw=1,
-                       label=f"{os.path.basename(os.path.normpath(a.reference))}, final")
+                       label=a.reference_label or f"{os.path.basename(os.path.normpath(a.reference))}, final")
         ax.set_xlabel("episodes trained")
         ax.set_title(f"{label}, greedy, held-out starts")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper left")  # the goal rate rises: that corner stays free
     fig.suptitle(a.title or f"{a.scenario}: the greedy policy during training (mean over trials, band: standard error)")
     fig.tight_layout()
     fig.savefig(a.out, dpi=110)
