@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <thread>
 
 #include "fsrl/trainer/checkpoint.h"
+#include "fsrl/trainer/curves.h"
 #include "scripts.h"
 #include "test_util.h"
 
@@ -58,6 +60,34 @@ TEST(TrainCliTest, TrialsRunOnTheCoresUnlessToldOtherwise) {
   EXPECT_THAT(by_default.output, HasSubstr(" on " + std::to_string(cores) + (cores == 1 ? " thread\n" : " threads\n")));
   const auto one = test::run_command(train + dir.file("b") + " -j 1 2>&1");
   EXPECT_THAT(one.output, HasSubstr(" on 1 thread\n"));
+}
+
+// An experiment's table takes each condition's first and last tenth of its own episodes, also
+// when its conditions train for different lengths (kick-reliability: 1,500 and 6,000).
+TEST(TrainCliTest, ExperimentTableTakesEachConditionsOwnLastTenth) {
+  test::TempDir dir;
+  fs::copy(kScripts, dir.file("scripts"));
+  std::ofstream(dir.file("scripts/inwalk_kick_k500.lua"), std::ios::trunc)
+      << "local kick = import 'inwalk_kick_common'\nkick.K = 500\n"
+         "kick.proposed { name = 'inwalk_kick_k500', episodes = 10 }\nreturn kick\n";
+  std::ofstream(dir.file("scripts/inwalk_kick_sharp.lua"), std::ios::trunc)
+      << "local kick = import 'inwalk_kick_common'\nkick.K = 500\n"
+         "kick.proposed { name = 'inwalk_kick_sharp', episodes = 30 }\nreturn kick\n";
+  const auto r = test::run_command(std::string(FSRL_TRAIN_CLI) + " experiment kick-reliability -q --trials 2 " +
+                                   "--held-out-episodes 2 --scripts " + dir.file("scripts") + " -o " + dir.file("out") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string table = test::read_file(dir.file("out/table.csv"));
+  for (const auto& [slug, episodes] : {std::pair{"k500", 10}, std::pair{"sharp", 30}}) {
+    const Curves c = read_curves(dir.file(std::string("out/") + slug + "/curves.h5"));
+    ASSERT_EQ(c.episodes(), static_cast<std::size_t>(episodes));
+    const int de = c.column("distance_error");
+    char row[160];
+    std::snprintf(row, sizeof row, "%s,2,%d,%.6g,%.6g,%.6g,%.6g", slug, episodes, c.mean(de, 0, episodes / 10),
+                  c.standard_error(de, 0, episodes / 10), c.mean(de, episodes - episodes / 10, episodes),
+                  c.standard_error(de, episodes - episodes / 10, episodes));
+    EXPECT_THAT(table, HasSubstr(row)) << table;
+  }
+  EXPECT_THAT(test::read_file(dir.file("out/table.md")), HasSubstr("| distance_error first tenth | distance_error last tenth |"));
 }
 
 }  // namespace

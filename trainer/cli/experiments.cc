@@ -151,25 +151,26 @@ bool run_experiment(const ExperimentOptions& o) {
     plotted.push_back({c.label, run.out + "/curves.h5"});
     done.push_back({c, r.curves});
   }
-  // Tables: the first and the last tenth of the episodes, mean and standard error over trials.
+  // Tables: the first and the last tenth of each condition's episodes (conditions may train
+  // for different lengths), mean and standard error over trials.
   const Curves& any = done.front().second;
   std::vector<std::string> cols = headline(any.headline_metrics);
-  const std::size_t n = any.episodes(), tenth = std::max<std::size_t>(1, n / 10);
   std::ofstream md(fs::path(o.out) / "table.md"), csv(fs::path(o.out) / "table.csv");
-  md << "| condition | trials |";
-  csv << "condition,trials";
+  md << "| condition | trials | episodes |";
+  csv << "condition,trials,episodes";
   for (const auto& col : cols) {
-    md << " " << col << " first " << tenth << " | " << col << " last " << tenth << " |";
+    md << " " << col << " first tenth | " << col << " last tenth |";
     csv << "," << col << "_first_mean," << col << "_first_se," << col << "_last_mean," << col << "_last_se";
   }
-  md << "\n|---|---|";
+  md << "\n|---|---|---|";
   for (std::size_t i = 0; i < cols.size(); ++i) md << "---|---|";
   md << "\n";
   csv << "\n";
   char buf[128];
   for (const auto& [c, curves] : done) {
-    md << "| " << c.label << " | " << curves.trials.size() << " |";
-    csv << c.slug << "," << curves.trials.size();
+    const std::size_t n = curves.episodes(), tenth = std::max<std::size_t>(1, n / 10);
+    md << "| " << c.label << " | " << curves.trials.size() << " | " << n << " |";
+    csv << c.slug << "," << curves.trials.size() << "," << n;
     for (const auto& col : cols) {
       const int k = curves.column(col);
       for (const auto& [first, last] : {std::pair{std::size_t{0}, tenth}, std::pair{n - tenth, n}}) {
