@@ -154,6 +154,8 @@ TEST(TrialTest, IntermediateModelsHoldTheLearnerAtTheirEpisode) {
   ASSERT_EQ(view.features().num_features() * view.row_stride(), c.weights.size());
   EXPECT_TRUE(std::equal(c.weights.begin(), c.weights.end(), view.weights()));
   EXPECT_NE(all_weights(policy->model()), all_weights(r.model));
+  o.models_prefix.clear();  // nowhere to write them: refused before any episode
+  EXPECT_THAT([&] { run_trial(o); }, ::testing::ThrowsMessage<Error>(HasSubstr("models_every = 4 needs models_prefix")));
 }
 
 TEST(TrialTest, ResumeRefusesAChangedScenario) {

@@ -72,6 +72,10 @@ namespace {
 
 TrialResult run_trial_uninterrupted(const TrialOptions& o) {
   const auto t_start = Clock::now();
+  if (o.models_every > 0 && o.models_prefix.empty()) {
+    throw Error("trial: models_every = " + std::to_string(o.models_every) +
+                " needs models_prefix, where the intermediate models go");
+  }
   SandboxLimits limits = o.limits;
   if (!limits.stop) limits.stop = o.stop;
   auto scenario = Scenario::load(o.scenario, limits);

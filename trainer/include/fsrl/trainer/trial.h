@@ -43,6 +43,7 @@ struct TrialOptions {
   /// last) is written to `<models_prefix>-episode-<episodes, 6 digits>.h5`, as the final model is
   /// made (golden examples, provenance with `trained_episodes`), so that what the greedy policy
   /// knew at each point can be evaluated afterwards. Writing them changes nothing in training.
+  /// run_trial throws Error before training if models_every > 0 and models_prefix is empty.
   std::int64_t models_every = 0;
   std::string models_prefix;
   SandboxLimits limits;
