@@ -108,7 +108,7 @@ RunResult run_training(const RunOptions& o) {
   if (o.models_every > 0) fs::create_directories(fs::path(o.out) / "intermediate");
   // A process killed while writing a checkpoint or an output leaves its temporary file.
   for (const auto& folder : {fs::path(o.out), fs::path(o.out) / "checkpoints", fs::path(o.out) / "intermediate"}) {
-    if (fs::is_directory(folder)) h5::remove_stale_temporaries(folder.string());
+    h5::remove_stale_temporaries(folder.string());  // a folder that is not there has none
   }
   RunResult result;
   std::vector<TrialOptions> trials(static_cast<std::size_t>(o.trials));
