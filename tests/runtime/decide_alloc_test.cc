@@ -5,6 +5,9 @@
 #include <dlfcn.h>
 #include <malloc.h>
 #include <pthread.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -118,7 +121,47 @@ void expect_decisions_allocate_nothing(const Policy& policy, std::vector<double>
   EXPECT_EQ(locks, 0);
 }
 
+// Page faults (minor and major) this thread took so far.
+long page_faults() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return u.ru_minflt + u.ru_majflt;
+}
+
+TEST(DecideAllocTest, PageFaultCounterSeesFaults) {
+  const long page = sysconf(_SC_PAGESIZE);
+  const std::size_t bytes = 64 * static_cast<std::size_t>(page);
+  void* m = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(m, MAP_FAILED);
+  const long before = page_faults();
+  for (std::size_t at = 0; at < bytes; at += static_cast<std::size_t>(page)) static_cast<volatile char*>(m)[at] = 1;
+  EXPECT_GE(page_faults() - before, 64);
+  munmap(m, bytes);
+}
+
+// A policy's memory is touched when it is made (the weights are read from the file and its
+// golden examples decided) and a workspace's when it is made, so no decision, not even the
+// first of a fresh workspace, waits for the kernel to map a page.
+void expect_decisions_take_no_page_fault(const Policy& policy) {
+  const std::size_t dims = policy.model().state.size();
+  const auto states = random_states(policy.model(), 200, 5);
+  Workspace ws(policy);
+  const long before = page_faults();
+  int failures = 0;
+  for (std::size_t r = 0; r < 200; ++r) {
+    failures += decide(policy, {states.data() + dims * r, dims}, ws) != DecideStatus::kOk;
+  }
+  const long faults = page_faults() - before;
+  EXPECT_EQ(failures, 0);
+  EXPECT_EQ(faults, 0);
+}
+
 class DecideAllocKernelTest : public testing::TestWithParam<const char*> {};
+
+TEST_P(DecideAllocKernelTest, DecisionsTakeNoPageFault) {
+  expect_decisions_take_no_page_fault(
+      *Policy::create(test::valid_model(GetParam()), test::build_plugin(GetParam())));
+}
 
 TEST_P(DecideAllocKernelTest, DecideAllocatesNothingAndLocksNothing) {
   const auto policy = Policy::create(test::valid_model(GetParam()), test::build_plugin(GetParam()));
