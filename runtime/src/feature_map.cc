@@ -14,10 +14,12 @@ constexpr std::int64_t kTruncationOffsetInt = 1024;
 
 // One step of the in-place product expansion: entry j becomes entries j*n .. j*n+n-1, written
 // from the back so that nothing is overwritten before it is read. N > 0 fixes n at compile time
-// (small counts unrolled: a vectorised loop of 3 costs more than it saves); N = 0 reads n.
-template <typename T, std::size_t N>
+// (small counts unrolled: a vectorised loop of 3 costs more than it saves), C > 0 the count;
+// 0 reads them.
+template <typename T, std::size_t N, std::size_t C = 0>
 inline void expand(T* v, std::size_t count, std::size_t n, const T* w) noexcept {
   if constexpr (N > 0) n = N;
+  if constexpr (C > 0) count = C;
   for (std::size_t j = count; j-- > 0;) {
     const T vj = v[j];
     for (std::size_t k = n; k-- > 0;) v[j * n + k] = vj * w[k];
@@ -32,6 +34,20 @@ void expand_any(T* v, std::size_t count, std::size_t n, const T* w) noexcept {
     case 3: expand<T, 3>(v, count, n, w); break;
     case 4: expand<T, 4>(v, count, n, w); break;
     default: expand<T, 0>(v, count, n, w); break;
+  }
+}
+
+constexpr std::size_t power(std::size_t base, std::size_t exponent) {
+  return exponent == 0 ? 1 : base * power(base, exponent - 1);
+}
+
+// The expansion over continuous dimensions I .. NC - 1, each a window of W (at kw + I * W),
+// every count known at compile time: the same products in the same order as expand_any's.
+template <std::size_t W, std::size_t I, std::size_t NC>
+inline void expand_windows(float* v, const float* kw) noexcept {
+  if constexpr (I < NC) {
+    expand<float, W, power(W, I)>(v, 0, W, kw + I * W);
+    expand_windows<W, I + 1, NC>(v, kw);
   }
 }
 
@@ -102,6 +118,12 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
     pattern_ = std::move(grown);
   }
   window_features_ = pattern_.size();
+  std::size_t continuous = 0;
+  for (const Dim& d : dims_) continuous += d.continuous;
+  const bool windows_of_3 = std::all_of(dims_.begin(), dims_.end(), [](const Dim& d) {
+    return !d.continuous || d.window == 3;
+  });
+  windows_of_3_ = windows_of_3 && continuous == 3 ? 3 : 0;
 }
 
 SparseFeatures FeatureMap::make_buffers() const {
@@ -115,6 +137,13 @@ SparseFeatures FeatureMap::make_buffers() const {
 }
 
 DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
+  // Three continuous dimensions with windows of 3 cores (the paper's layout under any finite
+  // kernel of width 3 spacings): every loop of the computation unrolled.
+  return windows_of_3_ == 3 ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
+}
+
+template <std::size_t W, std::size_t NC>
+DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
   if (state.size() != dims_.size()) return DecideStatus::kWrongStateSize;
   if (out.index.size() < window_features_ || out.value.size() < window_features_ ||
       out.scratch_x.size() < scratch_size_ || out.scratch_k.size() < scratch_size_ ||
@@ -150,7 +179,7 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
       k0 = std::min<std::int64_t>(k0, d.count - static_cast<std::int64_t>(d.window));
     }
     base += static_cast<std::size_t>(k0) * d.stride;
-    for (std::size_t t = 0; t < d.window; ++t) {
+    for (std::size_t t = 0; t < (W > 0 ? W : d.window); ++t) {
       x[d.offset + t] = pos - static_cast<double>(k0 + static_cast<std::int64_t>(t));
     }
   }
@@ -165,7 +194,7 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
   for (const Dim& d : dims_) {
     if (!d.continuous) continue;
     double sum = 0.0;
-    for (std::size_t t = 0; t < d.window; ++t) {
+    for (std::size_t t = 0; t < (W > 0 ? W : d.window); ++t) {
       sum += kv[d.offset + t];
       kw[d.offset + t] = static_cast<float>(kv[d.offset + t]);
     }
@@ -174,16 +203,22 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
   }
   float* val = out.value.data();
   val[0] = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
-  std::size_t count = 1;
-  for (const Dim& d : dims_) {
-    if (!d.continuous) continue;
-    expand_any(val, count, d.window, kw + d.offset);
-    count *= d.window;
+  if constexpr (W > 0) {
+    expand_windows<W, 0, NC>(val, kw);
+  } else {
+    std::size_t count = 1;
+    for (const Dim& d : dims_) {
+      if (!d.continuous) continue;
+      expand_any(val, count, d.window, kw + d.offset);
+      count *= d.window;
+    }
   }
+  const std::size_t features = W > 0 ? power(W, NC) : window_features_;
   const auto b = static_cast<std::uint32_t>(base);
-  std::uint32_t* idx = out.index.data();
-  for (std::size_t f = 0; f < window_features_; ++f) idx[f] = b + pattern_[f];
-  out.count = window_features_;
+  std::uint32_t* __restrict idx = out.index.data();
+  const std::uint32_t* __restrict pattern = pattern_.data();
+  for (std::size_t f = 0; f < features; ++f) idx[f] = b + pattern[f];
+  out.count = features;
   return DecideStatus::kOk;
 }
 

@@ -173,5 +173,119 @@ TEST(FeatureMapTest, OutOfRangeValuesAreClampedToTheRange) {
   }
 }
 
+// The features of `s` as the header documents them, computed here one by one: per continuous
+// dimension the window of cores from the lowest k with pos - k < radius (moved down where it
+// would run past the last core), the kernel at pos - k through the plugin, the window's sum in
+// double; the value of a feature is the float product (1 / product of the sums) x k_1 x k_2 ...
+// in the dimensions' order, the first dimension varying slowest.
+void expect_documented_features(const std::vector<StateDim>& state, const BasisSpec& basis,
+                                std::span<const double> s, const SparseFeatures& got,
+                                const std::string& what) {
+  const auto plugin = test::build_plugin(basis.kernel);
+  const fsrl_basis_shape shape{basis.sigma, basis.width};
+  const double radius = plugin->support_radius(shape);
+  std::vector<std::uint32_t> index{0};
+  std::vector<float> value{1.0f};
+  std::vector<std::vector<float>> kernel_values;
+  double product_of_sums = 1.0;
+  std::size_t stride = 1;
+  std::vector<std::size_t> strides(state.size());
+  for (std::size_t i = state.size(); i-- > 0;) {
+    strides[i] = stride;
+    stride *= static_cast<std::size_t>(state[i].count);
+  }
+  std::uint32_t base = 0;
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    const StateDim& d = state[i];
+    if (d.kind == StateDim::Kind::kDiscrete) {
+      base += static_cast<std::uint32_t>(s[i] * static_cast<double>(strides[i]));
+      continue;
+    }
+    const double pos = (std::clamp(s[i], d.min, d.max) - d.min) * (1.0 / d.spacing());
+    const int window = std::isfinite(radius) ? std::min(d.count, static_cast<int>(std::ceil(2.0 * radius))) : d.count;
+    int k0 = 0;
+    if (std::isfinite(radius)) {
+      while (!(pos - k0 < radius)) ++k0;
+      k0 = std::min(k0, d.count - window);
+    }
+    double sum = 0.0;
+    std::vector<float> k(static_cast<std::size_t>(window));
+    for (int t = 0; t < window; ++t) {
+      const double x = pos - static_cast<double>(k0 + t);
+      double kv = 0.0;
+      plugin->evaluate(shape, &x, &kv, 1);
+      sum += kv;
+      k[static_cast<std::size_t>(t)] = static_cast<float>(kv);
+    }
+    product_of_sums *= sum;
+    std::vector<std::uint32_t> next_index;
+    std::vector<float> next_value;
+    for (std::size_t f = 0; f < index.size(); ++f) {
+      for (int t = 0; t < window; ++t) {
+        next_index.push_back(index[f] + static_cast<std::uint32_t>(static_cast<std::size_t>(k0 + t) * strides[i]));
+        next_value.push_back(value[f]);
+      }
+    }
+    index = std::move(next_index);
+    value = std::move(next_value);
+    kernel_values.push_back(std::move(k));
+  }
+  ASSERT_EQ(got.count, index.size()) << what;
+  for (std::size_t f = 0; f < index.size(); ++f) {
+    // Decompose f into the window offsets, the last continuous dimension fastest.
+    std::vector<std::size_t> t(kernel_values.size());
+    std::size_t rest = f;
+    for (std::size_t c = kernel_values.size(); c-- > 0;) {
+      t[c] = rest % kernel_values[c].size();
+      rest /= kernel_values[c].size();
+    }
+    float v = basis.normalised ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
+    for (std::size_t c = 0; c < kernel_values.size(); ++c) v = v * kernel_values[c][t[c]];
+    EXPECT_EQ(got.index[f], base + index[f]) << what << " feature " << f;
+    EXPECT_EQ(got.value[f], v) << what << " feature " << f;  // the same bits
+  }
+}
+
+// compute() unrolls the paper's layout (three continuous dimensions with windows of 3) and runs
+// a general loop for every other: both give the documented features bit for bit.
+TEST(FeatureMapTest, FeaturesAreTheDocumentedProductsOnEveryLayout) {
+  const Model paper = make_paper_model(Decomposition::kDecentralized, "epanechnikov");
+  const StateDim phase = paper.state[3];
+  const std::vector<std::pair<std::string, std::vector<StateDim>>> layouts = {
+      {"paper", paper.state},
+      {"four continuous", {paper.state[0], paper.state[1], paper.state[2],
+                           StateDim{"v", "", StateDim::Kind::kContinuous, -1.0, 1.0, 6}}},
+      {"phase in the middle", {paper.state[0], phase, paper.state[2]}},
+      {"one continuous", {phase, paper.state[1]}},
+  };
+  for (const char* kernel : {"epanechnikov", "gaussian3sigma", "triangular"}) {
+    for (const double width : {3.0, 4.0}) {
+      for (const bool normalised : {true, false}) {
+        const BasisSpec basis{kernel, 0.5, width, normalised};
+        for (const auto& [name, state] : layouts) {
+          FeatureMap fm(state, basis, test::build_plugin(kernel));
+          auto buf = fm.make_buffers();
+          Model m;
+          m.state = state;
+          auto states = random_states(m, 60, 11);
+          // Centres, support edges, the range's first core and values outside the range.
+          for (const double at : {0.0, 1.0, 1.5, 2.0, 0.25, -3.0, 1000.0}) {
+            for (const StateDim& d : state) {
+              states.push_back(d.kind == StateDim::Kind::kDiscrete ? 1.0 : d.min + at * d.spacing());
+            }
+          }
+          for (std::size_t r = 0; r < states.size() / state.size(); ++r) {
+            const std::span<const double> s{states.data() + r * state.size(), state.size()};
+            ASSERT_EQ(fm.compute(s, buf), DecideStatus::kOk);
+            expect_documented_features(state, basis, s, buf,
+                                       name + ", " + kernel + ", width " + std::to_string(width) +
+                                           (normalised ? ", normalised" : "") + ", state " + std::to_string(r));
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fsrl

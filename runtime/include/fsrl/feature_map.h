@@ -69,6 +69,11 @@ class FSRL_API FeatureMap {
     std::size_t window;  // cores a state can activate (1 for a discrete dimension)
     std::size_t offset;  // offset into the scratch buffers (continuous dimensions)
   };
+  // compute() for NC continuous dimensions with windows of W cores (its loops unrolled), or
+  // for any layout (W = NC = 0).
+  template <std::size_t W, std::size_t NC>
+  DecideStatus compute_with(std::span<const double> state, SparseFeatures& out) const noexcept;
+
   std::vector<Dim> dims_;
   fsrl_basis_shape shape_;
   double radius_;
@@ -77,6 +82,7 @@ class FSRL_API FeatureMap {
   std::size_t num_features_ = 1;
   std::size_t window_features_ = 1;
   std::size_t scratch_size_ = 0;
+  std::size_t windows_of_3_ = 0;  // 3 where compute_with<3, 3> fits the layout, else 0
   std::vector<std::uint32_t> pattern_;  // feature offsets within the window product
   std::shared_ptr<const BasisPlugin> plugin_;
 };
