@@ -139,9 +139,8 @@ TEST(DecideAllocTest, PageFaultCounterSeesFaults) {
   munmap(m, bytes);
 }
 
-// A policy's memory is touched when it is made (the weights are read from the file and its
-// golden examples decided) and a workspace's when it is made, so no decision, not even the
-// first of a fresh workspace, waits for the kernel to map a page.
+// A policy's data is written when it is made and a workspace's when it is made, so no
+// decision, not even the first of a fresh workspace, waits for the kernel to map a page.
 void expect_decisions_take_no_page_fault(const Policy& policy) {
   const std::size_t dims = policy.model().state.size();
   const auto states = random_states(policy.model(), 200, 5);

@@ -13,8 +13,10 @@
 /// threads that decide at the same time.
 ///
 /// Real-time safety: decide() allocates nothing, takes no lock, throws nothing and performs no
-/// I/O (tests/runtime/decide_alloc_test.cc counts malloc and mutex calls to prove it). Loading
-/// and create() are not real-time safe.
+/// I/O; the data it reads and writes was written by create() and Workspace's constructor, so it
+/// takes no page fault unless memory was paged out (tests/runtime/decide_alloc_test.cc counts
+/// malloc and mutex calls and the thread's page faults). Loading and create() are not real-time
+/// safe.
 
 #include <cstdint>
 #include <memory>
