@@ -39,6 +39,21 @@ def test_train_writes_what_the_command_line_writes(tmp_path):
     assert p.num_agents == 3
 
 
+def test_intermediate_models_are_the_command_lines(tmp_path):
+    fsrl.train(KICK, str(tmp_path / "py"), trials=2, seed=3, episodes=5, jobs=2, validate=0, models_every=2)
+    subprocess.run([os.environ["FSRL_TRAIN_CLI"], "train", KICK, "-o", str(tmp_path / "cli"), "--trials", "2",
+                    "--seed", "3", "--episodes", "5", "-j", "1", "--validate", "0", "--models-every", "2", "-q",
+                    "--no-plot"], check=True, capture_output=True)
+    names = sorted(os.listdir(tmp_path / "py" / "intermediate"))
+    assert names == ["trial-01-episode-000002.h5", "trial-01-episode-000004.h5",
+                     "trial-02-episode-000002.h5", "trial-02-episode-000004.h5"]
+    for name in names:
+        assert read(tmp_path / "py" / "intermediate" / name) == read(tmp_path / "cli" / "intermediate" / name), name
+    assert fsrl.Policy.load(str(tmp_path / "py" / "intermediate" / names[-1])).num_agents == 3
+    with pytest.raises(ValueError, match="models_every must be 0"):
+        fsrl.train(KICK, str(tmp_path / "o"), models_every=-1)
+
+
 def test_a_bad_scenario_raises_script_error_naming_file_and_line(tmp_path):
     bad = tmp_path / "bad.lua"
     bad.write_text("scenario { name = 'x', environment = 'inwalk_kick' }\nstate {\n"
