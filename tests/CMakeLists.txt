@@ -62,6 +62,11 @@ gtest_discover_tests(fsrl_concurrency_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABE
 if(NOT FSRL_SANITIZE)
   add_executable(fsrl_decide_alloc_test runtime/decide_alloc_test.cc)
   target_link_libraries(fsrl_decide_alloc_test PRIVATE fsrl_test_util GTest::gtest_main)
+  # Under qemu-user the guest's thread also runs the translator, whose own page faults the
+  # thread's counters include: the page-fault tests then skip.
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    target_compile_definitions(fsrl_decide_alloc_test PRIVATE FSRL_TESTS_UNDER_EMULATOR=1)
+  endif()
   gtest_discover_tests(fsrl_decide_alloc_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()
 

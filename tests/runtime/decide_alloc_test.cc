@@ -142,6 +142,9 @@ TEST(DecideAllocTest, PageFaultCounterSeesFaults) {
 // A policy's data is written when it is made and a workspace's when it is made, so no
 // decision, not even the first of a fresh workspace, waits for the kernel to map a page.
 void expect_decisions_take_no_page_fault(const Policy& policy) {
+#ifdef FSRL_TESTS_UNDER_EMULATOR
+  GTEST_SKIP() << "under qemu-user the thread's page faults include the translator's";
+#endif
   const std::size_t dims = policy.model().state.size();
   const auto states = random_states(policy.model(), 200, 5);
   Workspace ws(policy);
