@@ -8,6 +8,8 @@
 // eviction, (a) the weight block is read again (the decision's data is warm but for a few small
 // structures, its code is cold), or (b) a second policy of the same kernel decides once (the code
 // of the runtime, the plugin and libm is warm, this policy's weights and workspace are cold).
+// And a smaller eviction: streaming twice the level-2 cache (the core's private caches emptied,
+// the last level kept), as where the work between decisions is small or the last level is large.
 //
 // Run: build/bin/fsrl_bench_cold_decide [DECISIONS]   (default 3000 per kernel and mode)
 #include <algorithm>
@@ -18,16 +20,22 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "fsrl/model_builder.h"
 #include "fsrl/policy.h"
 
 namespace {
 
-// The last-level cache's size from sysfs (the highest index), 32 MiB if it cannot be read.
-std::size_t last_level_cache_bytes() {
+// The size of cpu0's largest cache of `level` (0: any level) from sysfs, 0 if none can be read.
+std::size_t cache_bytes(int level) {
   std::size_t best = 0;
   for (int i = 0; i < 8; ++i) {
-    std::ifstream in("/sys/devices/system/cpu/cpu0/cache/index" + std::to_string(i) + "/size");
+    const std::string dir = "/sys/devices/system/cpu/cpu0/cache/index" + std::to_string(i);
+    int this_level = 0;
+    std::ifstream(dir + "/level") >> this_level;
+    if (level != 0 && this_level != level) continue;
+    std::ifstream in(dir + "/size");
     std::string text;
     if (!(in >> text) || text.empty()) continue;
     std::size_t v = std::strtoull(text.c_str(), nullptr, 10);
@@ -35,7 +43,7 @@ std::size_t last_level_cache_bytes() {
     if (text.back() == 'M') v <<= 20;
     best = std::max(best, v);
   }
-  return best > 0 ? best : std::size_t{32} << 20;
+  return best;
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -47,16 +55,23 @@ double quantile(std::vector<double> v, double q) {
 
 int main(int argc, char** argv) {
   const std::size_t decisions = argc > 1 ? std::max(100ul, std::strtoul(argv[1], nullptr, 10)) : 3000;
-  const std::size_t llc = last_level_cache_bytes();
+  // Where sysfs has no cache information (some virtual machines), 32 MiB are assumed for the
+  // last level and the C library's figure (from CPUID) is taken for the second.
+  const std::size_t llc_sysfs = cache_bytes(0);
+  const std::size_t llc = llc_sysfs > 0 ? llc_sysfs : std::size_t{32} << 20;
+  const long l2_libc = sysconf(_SC_LEVEL2_CACHE_SIZE);
+  const std::size_t l2 = cache_bytes(2) > 0 ? cache_bytes(2)
+                         : l2_libc > 0    ? static_cast<std::size_t>(l2_libc)
+                                          : std::size_t{512} << 10;
   std::vector<unsigned char> buffer(std::max<std::size_t>(2 * llc, std::size_t{64} << 20), 1);
   volatile unsigned sink = 0;
-  auto evict = [&] {
+  auto evict = [&](std::size_t bytes) {
     unsigned s = 0;
-    for (std::size_t i = 0; i < buffer.size(); i += 64) s += buffer[i];
+    for (std::size_t i = 0; i < bytes; i += 64) s += buffer[i];
     sink = sink + s;
   };
-  std::printf("cold: %zu MiB streamed before each decision (last-level cache %zu KiB); %zu decisions per row\n\n",
-              buffer.size() >> 20, llc >> 10, decisions);
+  std::printf("cold: %zu MiB streamed before each decision (last-level cache %zu KiB%s); %zu decisions per row\n\n",
+              buffer.size() >> 20, llc >> 10, llc_sysfs > 0 ? "" : ", not in sysfs: assumed", decisions);
   std::printf("| kernel | hot median | hot p99 | hot p99.9 | cold median | cold p99 | cold p99.9 | cold / hot (median) |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   std::string where;  // the second table's rows
@@ -74,11 +89,12 @@ int main(int argc, char** argv) {
     fsrl::Workspace other_ws(*other);
     const float* weights = policy->view(0).weights();
     const std::size_t weight_floats = policy->view(0).features().num_features() * policy->view(0).row_stride();
-    std::vector<double> hot, cold, data_warm, code_warm;
-    for (int mode = 0; mode < 4; ++mode) {
-      std::vector<double>& out = mode == 0 ? hot : mode == 1 ? cold : mode == 2 ? data_warm : code_warm;
+    std::vector<double> hot, cold, data_warm, code_warm, l2_cold;
+    for (int mode = 0; mode < 5; ++mode) {
+      std::vector<double>& out =
+          mode == 0 ? hot : mode == 1 ? cold : mode == 2 ? data_warm : mode == 3 ? code_warm : l2_cold;
       for (std::size_t i = 0; i < decisions; ++i) {
-        if (mode >= 1) evict();
+        if (mode >= 1) evict(mode == 4 ? 2 * l2 : buffer.size());
         if (mode == 2) {
           float s = 0;
           for (std::size_t k = 0; k < weight_floats; k += 16) s += weights[k];
@@ -99,12 +115,15 @@ int main(int argc, char** argv) {
                 quantile(hot, 0.5), quantile(hot, 0.99), quantile(hot, 0.999), quantile(cold, 0.5),
                 quantile(cold, 0.99), quantile(cold, 0.999), quantile(cold, 0.5) / quantile(hot, 0.5));
     char row[256];
-    std::snprintf(row, sizeof row, "| %s | %.0f ns | %.0f ns | %.0f ns | %.0f ns |\n", kernel,
-                  quantile(hot, 0.5), quantile(cold, 0.5), quantile(data_warm, 0.5), quantile(code_warm, 0.5));
+    std::snprintf(row, sizeof row, "| %s | %.0f ns | %.0f ns | %.0f ns | %.0f ns | %.0f ns, p99 %.0f ns, p99.9 %.0f ns |\n",
+                  kernel, quantile(hot, 0.5), quantile(cold, 0.5), quantile(data_warm, 0.5),
+                  quantile(code_warm, 0.5), quantile(l2_cold, 0.5), quantile(l2_cold, 0.99),
+                  quantile(l2_cold, 0.999));
     where += row;
   }
-  std::printf("\nwhere a cold decision waits (medians)\n\n");
-  std::printf("| kernel | hot | cold | cold, weights read again | cold, code warm (another policy decided) |\n");
-  std::printf("|---|---|---|---|---|\n%s", where.c_str());
+  std::printf("\nwhere a cold decision waits (medians; the last column streams %zu KiB, twice the level-2 cache)\n\n",
+              (2 * l2) >> 10);
+  std::printf("| kernel | hot | cold | cold, weights read again | cold, code warm (another policy decided) | private caches emptied |\n");
+  std::printf("|---|---|---|---|---|---|\n%s", where.c_str());
   return 0;
 }
