@@ -59,10 +59,11 @@ int main(int argc, char** argv) {
   // last level and the C library's figure (from CPUID) is taken for the second.
   const std::size_t llc_sysfs = cache_bytes(0);
   const std::size_t llc = llc_sysfs > 0 ? llc_sysfs : std::size_t{32} << 20;
+  const std::size_t l2_sysfs = cache_bytes(2);
   const long l2_libc = sysconf(_SC_LEVEL2_CACHE_SIZE);
-  const std::size_t l2 = cache_bytes(2) > 0 ? cache_bytes(2)
-                         : l2_libc > 0    ? static_cast<std::size_t>(l2_libc)
-                                          : std::size_t{512} << 10;
+  const std::size_t l2 = l2_sysfs > 0  ? l2_sysfs
+                         : l2_libc > 0 ? static_cast<std::size_t>(l2_libc)
+                                       : std::size_t{512} << 10;
   std::vector<unsigned char> buffer(std::max<std::size_t>(2 * llc, std::size_t{64} << 20), 1);
   volatile unsigned sink = 0;
   auto evict = [&](std::size_t bytes) {

@@ -118,12 +118,12 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
     pattern_ = std::move(grown);
   }
   window_features_ = pattern_.size();
-  std::size_t continuous = 0;
-  for (const Dim& d : dims_) continuous += d.continuous;
-  const bool windows_of_3 = std::all_of(dims_.begin(), dims_.end(), [](const Dim& d) {
-    return !d.continuous || d.window == 3;
-  });
-  windows_of_3_ = windows_of_3 && continuous == 3 ? 3 : 0;
+  std::size_t windows_of_3 = 0, continuous = 0;
+  for (const Dim& d : dims_) {
+    continuous += d.continuous;
+    windows_of_3 += d.continuous && d.window == 3;
+  }
+  three_windows_of_3_ = continuous == 3 && windows_of_3 == 3;
 }
 
 SparseFeatures FeatureMap::make_buffers() const {
@@ -139,7 +139,7 @@ SparseFeatures FeatureMap::make_buffers() const {
 DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
   // Three continuous dimensions with windows of 3 cores (the paper's layout under any finite
   // kernel of width 3 spacings): every loop of the computation unrolled.
-  return windows_of_3_ == 3 ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
+  return three_windows_of_3_ ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
 }
 
 template <std::size_t W, std::size_t NC>

@@ -82,7 +82,7 @@ class FSRL_API FeatureMap {
   std::size_t num_features_ = 1;
   std::size_t window_features_ = 1;
   std::size_t scratch_size_ = 0;
-  std::size_t windows_of_3_ = 0;  // 3 where compute_with<3, 3> fits the layout, else 0
+  bool three_windows_of_3_ = false;  // compute_with<3, 3> fits the layout
   std::vector<std::uint32_t> pattern_;  // feature offsets within the window product
   std::shared_ptr<const BasisPlugin> plugin_;
 };
