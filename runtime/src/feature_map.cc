@@ -136,6 +136,9 @@ SparseFeatures FeatureMap::make_buffers() const {
   return f;
 }
 
+#if defined(__x86_64__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
   // Three continuous dimensions with windows of 3 cores (the paper's layout under any finite
   // kernel of width 3 spacings): every loop of the computation unrolled.
@@ -143,7 +146,7 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
 }
 
 template <std::size_t W, std::size_t NC>
-DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
+__attribute__((always_inline)) inline DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
   if (state.size() != dims_.size()) return DecideStatus::kWrongStateSize;
   if (out.index.size() < window_features_ || out.value.size() < window_features_ ||
       out.scratch_x.size() < scratch_size_ || out.scratch_k.size() < scratch_size_ ||

@@ -77,13 +77,11 @@ FSRL_SIMD_CLONES void accumulate_q(
 }
 
 namespace {
-
 typedef float Float4 __attribute__((vector_size(16)));
+}  // namespace
 
 // Lowest index among the maxima. The maximum is found four lanes at a time (exact: Q-values
 // are finite), then its first occurrence; the answer equals a sequential scan's.
-}  // namespace
-
 std::size_t greedy_action(const float* q, std::size_t n) noexcept {
   float best = q[0];
   std::size_t a = 0;
