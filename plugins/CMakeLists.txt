@@ -4,8 +4,9 @@ function(fsrl_add_basis_plugin name)
   target_include_directories(fsrl_basis_${name} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
   target_link_libraries(fsrl_basis_${name} PRIVATE fsrl_warnings m)
   # No fused multiply-add (GCC contracts by default where the ISA has one, e.g. arm64): a
-  # kernel's value has the same bits on every architecture (docs/robots.md).
-  target_compile_options(fsrl_basis_${name} PRIVATE -ffp-contract=off)
+  # kernel's value has the same bits on every architecture (docs/robots.md). No trapping maths:
+  # changes no value, and lets the batched loop be vectorised (docs/plugin-abi.md).
+  target_compile_options(fsrl_basis_${name} PRIVATE -ffp-contract=off -fno-trapping-math)
   # Strict ISO C11 (no GNU extensions): what a plugin author's compiler is sure to accept.
   set_target_properties(fsrl_basis_${name} PROPERTIES
     C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <vector>
 
 #include "fsrl/basis_abi.h"
 #include "fsrl/error.h"
@@ -56,6 +58,34 @@ TEST(BasisPluginTest, FiniteKernelsMatchTheirFormulas) {
     EXPECT_DOUBLE_EQ(p->support_radius(kPaper), 1.5) << k;
     EXPECT_EQ(eval(*p, 1.5), 0.0) << k;
     EXPECT_EQ(eval(*p, 3.0), 0.0) << k;
+  }
+}
+
+// The batched loop is vectorised (and has an AVX2 clone on x86-64); its lanes must give the bits
+// of the same kernel evaluated one value at a time, at every batch size and alignment, for any
+// argument: the support's edges, tiny and huge values, infinities and NaN.
+TEST(BasisPluginTest, BatchesGiveTheBitsOfOneValueAtATime) {
+  std::vector<double> x = {0.0, -0.0, 1.5, -1.5, std::nextafter(1.5, 0.0), std::nextafter(1.5, 2.0),
+                           -std::nextafter(1.5, 0.0), 1.0, -1.0, 0.5, 5e-324, -1e-300, 1e308, -1e308,
+                           HUGE_VAL, -HUGE_VAL, std::nan("")};
+  for (int i = 0; i < 2000; ++i) x.push_back(-2.0 + 4.0 * (i * 0.6180339887498949 - std::floor(i * 0.6180339887498949)));
+  for (const char* k : {"gaussian", "gaussian3sigma", "epanechnikov", "cosine", "triangular"}) {
+    const auto p = test::build_plugin(k);
+    for (const fsrl_basis_shape shape : {kPaper, fsrl_basis_shape{0.3, 2.0}, fsrl_basis_shape{1.0, 4.5}}) {
+      std::vector<double> one(x.size());
+      for (std::size_t i = 0; i < x.size(); ++i) ASSERT_EQ(p->evaluate(shape, &x[i], &one[i], 1), 0);
+      for (std::size_t n = 2; n <= 37; ++n) {
+        for (std::size_t start = 0; start + n <= x.size(); start += 97) {
+          std::vector<double> batch(n);
+          ASSERT_EQ(p->evaluate(shape, x.data() + start, batch.data(), n), 0);
+          for (std::size_t i = 0; i < n; ++i) {
+            const double want = one[start + i];
+            ASSERT_TRUE(std::memcmp(&batch[i], &want, sizeof want) == 0)
+                << k << " at x = " << x[start + i] << ", batch of " << n << ": " << batch[i] << " against " << want;
+          }
+        }
+      }
+    }
   }
 }
 
