@@ -136,7 +136,9 @@ SparseFeatures FeatureMap::make_buffers() const {
   return f;
 }
 
-#if defined(__x86_64__)
+// An AVX2 clone as accumulate_q has, with GCC only: clang 14 (Debian 12's) names a cloned
+// function's entry so that no other file can call it.
+#if defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {

@@ -5,12 +5,13 @@
 
 #include "fsrl/basis_abi.h"
 
-/* On x86-64 the batched loop gets an AVX2 clone beside the baseline one, picked at load time where
- * the CPU has AVX2 (GCC and Clang). Either computes the same bits as long as the plugin is built
- * without floating-point contraction (-ffp-contract=off; plugins/CMakeLists.txt). The loop is
- * vectorised only where the compiler may evaluate both sides of a kernel's condition, e.g. under
- * -fno-trapping-math, which changes no value. */
-#if defined(__x86_64__) && defined(__has_attribute)
+/* On x86-64 with GCC the batched loop gets an AVX2 clone beside the baseline one, picked at load
+ * time where the CPU has AVX2 (not with clang: clang 14 exports the clone's resolver from the
+ * plugin). Either computes the same bits as long as the plugin is built without floating-point
+ * contraction (-ffp-contract=off; plugins/CMakeLists.txt). The loop is vectorised only where the
+ * compiler may evaluate both sides of a kernel's condition, e.g. under -fno-trapping-math, which
+ * changes no value. */
+#if defined(__x86_64__) && defined(__has_attribute) && !defined(__clang__)
 #if __has_attribute(target_clones)
 #define FSRL_BASIS_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #endif
