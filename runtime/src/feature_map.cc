@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "fsrl/error.h"
+#include "simd_clones.h"
 
 namespace fsrl {
 namespace {
@@ -136,12 +137,8 @@ SparseFeatures FeatureMap::make_buffers() const {
   return f;
 }
 
-// An AVX2 clone as accumulate_q has, with GCC only: clang 14 (Debian 12's) names a cloned
-// function's entry so that no other file can call it.
-#if defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
+// An AVX2 clone on x86-64, as accumulate_q has (simd_clones.h).
+FSRL_SIMD_CLONES DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
   // Three continuous dimensions with windows of 3 cores (the paper's layout under any finite
   // kernel of width 3 spacings): every loop of the computation unrolled.
   return three_windows_of_3_ ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);

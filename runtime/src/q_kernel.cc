@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "simd_clones.h"
+
 namespace fsrl {
 
 namespace {
@@ -39,15 +41,7 @@ inline void accumulate_tile(const std::uint32_t* index, const float* value, std:
 
 }  // namespace
 
-// On x86-64 an AVX2 clone is picked at load time where the CPU has it (else SSE2); elsewhere the
-// vector extension compiles to the build's baseline (NEON on arm64, SSE2 on i686: the toolchain
-// files in cmake/toolchains/). The file is compiled without floating-point contraction, so every
-// clone and every architecture computes the same bits (IEEE multiply, then add; no FMA).
-#if defined(__x86_64__)
-#define FSRL_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define FSRL_SIMD_CLONES
-#endif
+// An AVX2 clone on x86-64 (simd_clones.h).
 FSRL_SIMD_CLONES void accumulate_q(
     const SparseFeatures& features, const float* weights, std::size_t row_stride,
     float* q) noexcept {

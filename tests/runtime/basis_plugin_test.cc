@@ -61,7 +61,7 @@ TEST(BasisPluginTest, FiniteKernelsMatchTheirFormulas) {
   }
 }
 
-// The batched loop is vectorised (and has an AVX2 clone on x86-64); its lanes must give the bits
+// The batched loop is vectorised (and has an AVX2 clone on x86-64 with GCC); its lanes must give the bits
 // of the same kernel evaluated one value at a time, at every batch size and alignment, for any
 // argument: the support's edges, tiny and huge values, infinities and NaN.
 TEST(BasisPluginTest, BatchesGiveTheBitsOfOneValueAtATime) {

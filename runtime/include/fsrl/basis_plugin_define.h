@@ -23,8 +23,8 @@
 /* KERNEL_FN: double f(const fsrl_basis_shape*, double x), x in units of delta.
  * RADIUS_FN: double r(const fsrl_basis_shape*). */
 #define FSRL_DEFINE_BASIS_PLUGIN(NAME, VERSION, RADIUS_FN, KERNEL_FN)                            \
-  FSRL_BASIS_SIMD_CLONES static int fsrl_plugin_evaluate_(const fsrl_basis_shape* shape, const double* x, double* out, \
-                                   size_t n) {                                                  \
+  FSRL_BASIS_SIMD_CLONES static int fsrl_plugin_evaluate_(const fsrl_basis_shape* shape,        \
+                                                          const double* x, double* out, size_t n) { \
     /* A local copy cannot alias out[], so shape-only terms are hoisted out of the loop. */     \
     const fsrl_basis_shape local = *shape;                                                      \
     for (size_t i = 0; i < n; ++i) out[i] = KERNEL_FN(&local, x[i]);                            \
