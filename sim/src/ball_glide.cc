@@ -87,15 +87,13 @@ bool World::Impl::try_start_glide(const BallParams& b) {
 void World::Impl::end_glide(double time) {
   const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
   glide.on = false;
-  SimTK::State s = integrator.getState();
+  SimTK::State& s = integrator.updAdvancedState();
   s.setTime(time);
   ball.setQToFitTranslation(s, glide.p0 + glide.dir * p.distance);
   const Vec3 axis(-glide.dir[1], glide.dir[0], 0);
   ball.setUToFitVelocity(
       s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z), glide.dir * p.speed));
-  system.realize(s, SimTK::Stage::Time);
-  system.prescribe(s);
-  integrator.initialize(s);
+  restart_here();
 }
 
 }  // namespace fsrl::sim

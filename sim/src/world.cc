@@ -37,14 +37,22 @@ Observation World::Impl::observe_at(double time) const {
 // Puts the live state at `time` with the prescribed motion of the current phase and restarts the
 // integrator there. A ball that was left asleep is put at rest exactly.
 void World::Impl::restart_at(double time) {
-  SimTK::State s = integrator.getState();
+  SimTK::State& s = integrator.updAdvancedState();
   if (s.getTime() != time) {
     s.setTime(time);
     ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
   }
+  restart_here();
+}
+
+// Restarts the integrator from its own advanced state as changed in place: the state the
+// integrator would have copied, without copying it twice (a Simbody State's copy is about half
+// a million instructions, several per episode).
+void World::Impl::restart_here() {
+  SimTK::State& s = integrator.updAdvancedState();
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
-  integrator.initialize(s);
+  integrator.initialize(s);  // copies nothing: a State assigned to itself stays as it is
 }
 
 World::World(const WorldParams& params) : params_(params) {
@@ -82,6 +90,7 @@ Observation World::reset(const EpisodeStart& s) {
     }
   }
   Impl& w = *impl_;
+  w.started = false;  // until the reset is complete
   w.engine.emplace(params_.walk, s.robot);
   w.forget_motions();
   w.start = s;
@@ -93,12 +102,16 @@ Observation World::reset(const EpisodeStart& s) {
   w.clock = 0;
   w.glide.on = false;
   w.phase_length = params_.walk.half_step;
-  w.state = w.fresh_state;
-  w.ball.setQToFitTranslation(w.state, Vec3(s.ball_x, s.ball_y, w.rest_height));
-  w.ball.setUToFitVelocity(w.state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
-  w.system.realize(w.state, SimTK::Stage::Time);
-  w.system.prescribe(w.state);
-  w.integrator.initialize(w.state);
+  // The fresh state's time and variables on the integrator's own state (nothing else in a
+  // State changes while the world runs), which the first reset makes.
+  if (w.integrator.getAdvancedState().getNumSubsystems() == 0) w.integrator.initialize(w.fresh_state);
+  SimTK::State& state = w.integrator.updAdvancedState();
+  state.setTime(w.fresh_state.getTime());
+  w.ball.setQFromVector(state, w.ball.getQAsVector(w.fresh_state));  // the robot's: prescribed
+  w.ball.setUFromVector(state, w.ball.getUAsVector(w.fresh_state));
+  w.ball.setQToFitTranslation(state, Vec3(s.ball_x, s.ball_y, w.rest_height));
+  w.ball.setUToFitVelocity(state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
+  w.restart_here();
   w.started = true;
   return w.observe();
 }

@@ -85,7 +85,6 @@ struct World::Impl {
   const SimTK::MobilizedBody::Free& ball;
   SimTK::RungeKuttaMersonIntegrator integrator;  // restarted by each reset
   SimTK::State fresh_state;  // the system's default state, its model realized, at time 0
-  SimTK::State state;        // scratch for resets; the live state is integrator.getState()
   bool started = false;
   bool ball_asleep = true;  // resting since the reset, never touched
   // Simulated time. While phases are skipped the integrator's state stays behind; it is moved
@@ -135,6 +134,7 @@ struct World::Impl {
   // Puts the analytic ball into Simbody at `time` and restarts there.
   void end_glide(double time);
   void restart_at(double time);
+  void restart_here();
 };
 
 // The Simbody parts that read the world's state; Simbody takes ownership of what these return.

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace fsrl::sim {
 namespace {
@@ -92,6 +93,40 @@ TEST(WorldTest, SameInputsGiveTheSameBits) {
   EXPECT_EQ(a.ball.x, b.ball.x);
   EXPECT_EQ(a.ball.y, b.ball.y);
   EXPECT_EQ(a.robot.x, b.robot.x);
+}
+
+// A reset restarts the integrator from its own state changed in place (no State copy): a world
+// that has kicked, glided and rolled before gives the bits of a fresh one, on both paths.
+TEST(WorldTest, AReusedWorldGivesTheBitsOfAFreshOne) {
+  for (const bool fast : {true, false}) {
+    SCOPED_TRACE(fast ? "fast path" : "full integration");
+    WorldParams p;
+    p.fast_path = fast;
+    auto episode = [](World& world, const EpisodeStart& start) {
+      std::vector<double> bits;
+      const Observation first = world.reset(start);
+      bits.insert(bits.end(), {first.time, first.ball.x, first.ball.y, first.ball.z});
+      for (int i = 0; i < 40; ++i) {
+        const StepResult r = world.step({0.12, 0.01 * (i % 3) - 0.01, 0.02});
+        const Observation& o = r.observation;
+        bits.insert(bits.end(), {o.time, o.ball.x, o.ball.y, o.ball.z, o.ball_velocity.x,
+                                 o.ball_velocity.y, o.robot.x, o.robot.theta});
+        if (r.events.touched) {
+          const Outcome out = world.outcome();
+          bits.insert(bits.end(), {out.distance, out.direction, out.rest_position.x});
+          break;
+        }
+      }
+      return bits;
+    };
+    World used(p);
+    const std::vector<double> kicked = episode(used, straight_start(0.04));
+    ASSERT_GT(kicked.size(), 8u * 20);
+    EXPECT_EQ(kicked.size() % 8, 7u) << "the first episode must end with a kick";
+    const std::vector<double> again = episode(used, straight_start(-0.02));
+    World fresh(p);
+    EXPECT_EQ(again, episode(fresh, straight_start(-0.02)));
+  }
 }
 
 TEST(WorldTest, BadInputIsRejectedAndChangesNothing) {
