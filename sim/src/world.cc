@@ -150,7 +150,12 @@ StepResult World::step(const WalkCommand& command) {
                               std::abs(o.ball.x - cx) > params_.field.length / 2 ||
                               std::abs(o.ball.y) > params_.field.width / 2;
   };
-  Vec3d ball_before = w.observe_at(w.phase_start).ball;
+  Vec3d ball_before;  // where the ball was at the last report
+  {
+    Vec3 c, unused;
+    w.ball_at(w.phase_start, c, unused);
+    ball_before = {c[0], c[1], c[2]};
+  }
   for (double t = w.phase_start; t < end - 1e-12;) {
     t = std::min(end, t + params_.report_interval);
     if (skip || w.glide.on || t <= w.phase_start + integrate_from) {
