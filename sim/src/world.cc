@@ -179,8 +179,9 @@ StepResult World::step(const WalkCommand& command) {
     ball_before = o.ball;
   }
   w.clock = end;
+  r.observation = w.observe_at(w.clock);
   if (skip || w.glide.on) {
-    const Observation o = w.observe_at(end);
+    const Observation& o = r.observation;
     check_field(o);
     if (w.touched) {
       r.events.ball_at_rest = std::hypot(o.ball_velocity.x, o.ball_velocity.y) < params_.rest_speed;
@@ -192,7 +193,6 @@ StepResult World::step(const WalkCommand& command) {
     r.events.touch_time = w.touch_time;
   }
   r.events.stepped_on_ball = w.stepped_on;
-  r.observation = w.observe_at(w.clock);
   r.events.timeout = r.observation.time >= params_.timeout;
   return r;
 }
