@@ -9,7 +9,7 @@
 /// See docs/simulator.md for the model, the calibration and the fast path.
 ///
 /// Determinism: the same parameters, reset and commands give the same results bit for bit on
-/// the same build. Thread safety: one World per thread. Not real-time: this is the trainer's.
+/// the same build, whatever episodes the World ran before. Thread safety: one World per thread. Not real-time: this is the trainer's.
 
 #include <array>
 #include <functional>
@@ -131,7 +131,8 @@ class World {
   World& operator=(const World&) = delete;
 
   /// Starts an episode. @throws fsrl::Error for a non-finite or off-carpet start, or
-  /// a ball under the robot's feet; the world is left as it was.
+  /// a ball under the robot's feet; the world is left as it was. If Simbody fails after those
+  /// checks, the world refuses step() (fsrl::UsageError) until a reset succeeds.
   Observation reset(const EpisodeStart& start);
 
   /// Runs one walk phase with `command` (clipped by the walk engine's documented rule).
