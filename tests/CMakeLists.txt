@@ -138,6 +138,13 @@ target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock 
                       fsrl_warnings)
 gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# fsrl-sim names the line of a commands file whose value overflows in SI units.
+add_test(NAME sim_cli_names_an_overflowing_command
+  COMMAND fsrl_sim_cli episode --commands ${CMAKE_CURRENT_SOURCE_DIR}/sim/commands_out_of_range.txt
+          --svg ${CMAKE_CURRENT_BINARY_DIR}/never_written.svg)
+set_tests_properties(sim_cli_names_an_overflowing_command PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "commands_out_of_range.txt:3: vtheta 1e\\+308 deg/s is out of range")
+
 # Full integration as the reference for the fast path: slow, so not run in sanitizer builds.
 add_executable(fsrl_sim_fast_path_test sim/fast_path_test.cc)
 target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTest::gtest_main

@@ -29,7 +29,13 @@ std::vector<WalkCommand> read_commands(const std::string& path) {
     if (!(ss >> c[0] >> sep1 >> c[1] >> sep2 >> c[2]) || sep1 != ',' || sep2 != ',') {
       throw std::runtime_error(path + ":" + std::to_string(n) + ": expected vx,vy,vtheta");
     }
-    out.push_back({c[0] / 1000, c[1] / 1000, c[2] * M_PI / 180});
+    const WalkCommand command{c[0] / 1000, c[1] / 1000, c[2] * M_PI / 180};
+    if (!std::isfinite(command.vtheta)) {  // vx and vy cannot overflow; vtheta * pi can
+      std::ostringstream m;
+      m << path << ":" << n << ": vtheta " << c[2] << " deg/s is out of range";
+      throw std::runtime_error(m.str());
+    }
+    out.push_back(command);
   }
   return out;
 }
