@@ -102,12 +102,13 @@ Observation World::reset(const EpisodeStart& s) {
   w.clock = 0;
   w.glide.on = false;
   w.phase_length = params_.walk.half_step;
-  // The fresh state's time and variables on the integrator's own state (nothing else in a
-  // State changes while the world runs), which the first reset makes.
+  // The fresh state's time and the ball's variables on the integrator's own state, which the
+  // first reset makes (nothing else in a State changes while the world runs; the robot's q and
+  // u are prescribed at every restart).
   if (w.integrator.getAdvancedState().getNumSubsystems() == 0) w.integrator.initialize(w.fresh_state);
   SimTK::State& state = w.integrator.updAdvancedState();
   state.setTime(w.fresh_state.getTime());
-  w.ball.setQFromVector(state, w.ball.getQAsVector(w.fresh_state));  // the robot's: prescribed
+  w.ball.setQFromVector(state, w.ball.getQAsVector(w.fresh_state));
   w.ball.setUFromVector(state, w.ball.getUAsVector(w.fresh_state));
   w.ball.setQToFitTranslation(state, Vec3(s.ball_x, s.ball_y, w.rest_height));
   w.ball.setUToFitVelocity(state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
