@@ -43,12 +43,22 @@ constexpr std::size_t power(std::size_t base, std::size_t exponent) {
 }
 
 // The expansion over continuous dimensions I .. NC - 1, each a window of W (at kw + I * W),
-// every count known at compile time: the same products in the same order as expand_any's.
+// every count known at compile time: the same products in the same order as expand_any's, each
+// level into a new array (kept in registers) instead of in place. `v` holds the W^I products
+// of the dimensions before I; the W^NC products land in `out`.
 template <std::size_t W, std::size_t I, std::size_t NC>
-inline void expand_windows(float* v, const float* kw) noexcept {
-  if constexpr (I < NC) {
-    expand<float, W, power(W, I)>(v, 0, W, kw + I * W);
-    expand_windows<W, I + 1, NC>(v, kw);
+inline void expand_windows(const float* v, const float* kw, float* out) noexcept {
+  constexpr std::size_t n = power(W, I);
+  if constexpr (I + 1 == NC) {
+    for (std::size_t j = 0; j < n; ++j) {
+      for (std::size_t k = 0; k < W; ++k) out[j * W + k] = v[j] * kw[I * W + k];
+    }
+  } else {
+    float next[n * W];
+    for (std::size_t j = 0; j < n; ++j) {
+      for (std::size_t k = 0; k < W; ++k) next[j * W + k] = v[j] * kw[I * W + k];
+    }
+    expand_windows<W, I + 1, NC>(next, kw, out);
   }
 }
 
@@ -82,49 +92,46 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
   plugin_->validate_shape(shape_);
   radius_ = plugin_->support_radius(shape_);
   finite_radius_ = std::isfinite(radius_);
-  dims_.resize(state.size());
+  std::vector<std::size_t> strides(state.size());
   std::size_t stride = 1;
   for (std::size_t i = state.size(); i-- > 0;) {
-    const StateDim& s = state[i];
-    Dim& d = dims_[i];
-    d.continuous = s.kind == StateDim::Kind::kContinuous;
-    d.min = s.min;
-    d.max = s.max;
-    d.count = s.count;
-    d.inv_spacing = d.continuous ? 1.0 / s.spacing() : 1.0;
-    d.stride = stride;
-    stride *= static_cast<std::size_t>(s.count);
-    // The window of cores a state can activate: an open interval of length 2r holds at most
-    // ceil(2r) integers; all of them for a full-support kernel.
-    d.window = !d.continuous ? 1
-               : finite_radius_
-                   ? std::min<std::size_t>(static_cast<std::size_t>(s.count),
-                                           static_cast<std::size_t>(std::ceil(2.0 * radius_)))
-                   : static_cast<std::size_t>(s.count);
+    strides[i] = stride;
+    stride *= static_cast<std::size_t>(state[i].count);
   }
   num_features_ = stride;
   // Index offsets of every feature of the window product relative to the window's first core:
   // the same for every state, so a decision only adds its base index.
   pattern_.assign(1, 0);
-  for (Dim& d : dims_) {
-    if (!d.continuous) continue;
-    d.offset = scratch_size_;
-    scratch_size_ += d.window;
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    const StateDim& s = state[i];
+    if (s.kind == StateDim::Kind::kDiscrete) {
+      discrete_count_.push_back(static_cast<double>(s.count));
+      indicators_.push_back({i, strides[i], static_cast<double>(s.count)});
+      continue;
+    }
+    discrete_count_.push_back(0.0);
+    // The window of cores a state can activate: an open interval of length 2r holds at most
+    // ceil(2r) integers; all of them for a full-support kernel.
+    const std::size_t window =
+        finite_radius_ ? std::min<std::size_t>(static_cast<std::size_t>(s.count),
+                                               static_cast<std::size_t>(std::ceil(2.0 * radius_)))
+                       : static_cast<std::size_t>(s.count);
+    windows_.push_back({s.min, s.max, 1.0 / s.spacing(),
+                        static_cast<std::int64_t>(s.count) - static_cast<std::int64_t>(window), i,
+                        strides[i], window, scratch_size_});
+    scratch_size_ += window;
     std::vector<std::uint32_t> grown;
     for (std::uint32_t p : pattern_) {
-      for (std::size_t t = 0; t < d.window; ++t) {
-        grown.push_back(p + static_cast<std::uint32_t>(t * d.stride));
+      for (std::size_t t = 0; t < window; ++t) {
+        grown.push_back(p + static_cast<std::uint32_t>(t * strides[i]));
       }
     }
     pattern_ = std::move(grown);
   }
   window_features_ = pattern_.size();
-  std::size_t windows_of_3 = 0, continuous = 0;
-  for (const Dim& d : dims_) {
-    continuous += d.continuous;
-    windows_of_3 += d.continuous && d.window == 3;
-  }
-  three_windows_of_3_ = continuous == 3 && windows_of_3 == 3;
+  three_windows_of_3_ =
+      windows_.size() == 3 && std::all_of(windows_.begin(), windows_.end(),
+                                          [](const Window& w) { return w.window == 3; });
 }
 
 SparseFeatures FeatureMap::make_buffers() const {
@@ -137,37 +144,59 @@ SparseFeatures FeatureMap::make_buffers() const {
   return f;
 }
 
+bool FeatureMap::fits(const SparseFeatures& out) const noexcept {
+  return out.index.size() >= window_features_ && out.value.size() >= window_features_ &&
+         out.scratch_x.size() >= scratch_size_ && out.scratch_k.size() >= scratch_size_ &&
+         out.scratch_w.size() >= scratch_size_;
+}
+
+DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
+  if (state.size() != discrete_count_.size()) return DecideStatus::kWrongStateSize;
+  if (!fits(out)) return DecideStatus::kWorkspaceMismatch;
+  return compute_fitting(state, out);
+}
+
+DecideStatus FeatureMap::first_flaw(std::span<const double> state) const noexcept {
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    const double s = state[i];
+    if (!std::isfinite(s)) return DecideStatus::kNonFiniteState;
+    if (discrete_count_[i] > 0.0 && (!(s >= 0.0 && s < discrete_count_[i]) || s != std::floor(s))) {
+      return DecideStatus::kBadDiscreteValue;
+    }
+  }
+  return DecideStatus::kOk;
+}
+
 // An AVX2 clone on x86-64, as accumulate_q has (simd_clones.h).
-FSRL_SIMD_CLONES DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& out) const noexcept {
+FSRL_SIMD_CLONES DecideStatus FeatureMap::compute_fitting(std::span<const double> state, SparseFeatures& out) const noexcept {
   // Three continuous dimensions with windows of 3 cores (the paper's layout under any finite
   // kernel of width 3 spacings): every loop of the computation unrolled.
   return three_windows_of_3_ ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
 }
 
 template <std::size_t W, std::size_t NC>
-__attribute__((always_inline)) inline DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
-  if (state.size() != dims_.size()) return DecideStatus::kWrongStateSize;
-  if (out.index.size() < window_features_ || out.value.size() < window_features_ ||
-      out.scratch_x.size() < scratch_size_ || out.scratch_k.size() < scratch_size_ ||
-      out.scratch_w.size() < scratch_size_) {
-    return DecideStatus::kWorkspaceMismatch;
+inline DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
+  const std::size_t dims = discrete_count_.size();
+  if (state.size() != dims) return DecideStatus::kWrongStateSize;
+  // Every value finite and each discrete one one of its integers, tested without branches; a
+  // refused state is looked at again for its first flaw. (A value out of a discrete range is
+  // replaced by 0 before the integer conversion, which is then defined.)
+  bool ok = true;
+  for (std::size_t i = 0; i < dims; ++i) ok &= std::isfinite(state[i]);
+  for (const Indicator& d : indicators_) {
+    const double s = state[d.dim];
+    const double in = s >= 0.0 && s < d.count ? s : 0.0;
+    ok &= (in == s) & (in == static_cast<double>(static_cast<std::int64_t>(in)));
   }
-  double* x = out.scratch_x.data();
+  if (!ok) return first_flaw(state);
   std::size_t base = 0;  // index of the window's first feature
-  for (std::size_t i = 0; i < dims_.size(); ++i) {
-    const Dim& d = dims_[i];
-    const double s = state[i];
-    if (!std::isfinite(s)) return DecideStatus::kNonFiniteState;
-    if (!d.continuous) {
-      // Range first, so that the integer conversion below is defined.
-      if (!(s >= 0.0 && s < static_cast<double>(d.count)) ||
-          s != static_cast<double>(static_cast<std::int64_t>(s))) {
-        return DecideStatus::kBadDiscreteValue;
-      }
-      base += static_cast<std::size_t>(s) * d.stride;
-      continue;
-    }
-    const double pos = (std::clamp(s, d.min, d.max) - d.min) * d.inv_spacing;
+  for (const Indicator& d : indicators_) base += static_cast<std::size_t>(state[d.dim]) * d.stride;
+  const Window* win = windows_.data();
+  const std::size_t nc = NC > 0 ? NC : windows_.size();
+  double* x = out.scratch_x.data();
+  for (std::size_t j = 0; j < nc; ++j) {
+    const Window& d = win[j];
+    const double pos = (std::clamp(state[d.dim], d.min, d.max) - d.min) * d.inv_spacing;
     // First core of the window: the lowest k with pos - k < radius, guessed by truncation of a
     // value made positive (no floor() in SSE2) and settled with the very comparison the
     // kernel's support makes, then moved down if the window would run past the last core.
@@ -178,41 +207,41 @@ __attribute__((always_inline)) inline DecideStatus FeatureMap::compute_with(std:
       k0 = guess > kTruncationOffset ? static_cast<std::int64_t>(guess) - kTruncationOffsetInt : 0;
       if (k0 > 0 && pos - static_cast<double>(k0 - 1) < radius_) --k0;
       if (pos - static_cast<double>(k0) >= radius_) ++k0;
-      k0 = std::min<std::int64_t>(k0, d.count - static_cast<std::int64_t>(d.window));
+      k0 = std::min(k0, d.last_first);
     }
     base += static_cast<std::size_t>(k0) * d.stride;
+    double* xd = x + (W > 0 ? j * W : d.offset);
     for (std::size_t t = 0; t < (W > 0 ? W : d.window); ++t) {
-      x[d.offset + t] = pos - static_cast<double>(k0 + static_cast<std::int64_t>(t));
+      xd[t] = pos - static_cast<double>(k0 + static_cast<std::int64_t>(t));
     }
   }
   // One batched plugin call for all continuous dimensions.
+  const std::size_t scratch = W > 0 ? W * NC : scratch_size_;
   double* kv = out.scratch_k.data();
   float* kw = out.scratch_w.data();
-  if (scratch_size_ > 0 && plugin_->evaluate(shape_, x, kv, scratch_size_) != 0) {
+  if (scratch > 0 && plugin_->evaluate(shape_, x, kv, scratch) != 0) {
     return DecideStatus::kPluginFailed;
   }
+  for (std::size_t i = 0; i < scratch; ++i) kw[i] = static_cast<float>(kv[i]);
   // Equation 3's normaliser is the product of the per-dimension sums: one division.
   double product_of_sums = 1.0;
-  for (const Dim& d : dims_) {
-    if (!d.continuous) continue;
+  for (std::size_t j = 0; j < nc; ++j) {
+    const double* kd = kv + (W > 0 ? j * W : win[j].offset);
     double sum = 0.0;
-    for (std::size_t t = 0; t < (W > 0 ? W : d.window); ++t) {
-      sum += kv[d.offset + t];
-      kw[d.offset + t] = static_cast<float>(kv[d.offset + t]);
-    }
+    for (std::size_t t = 0; t < (W > 0 ? W : win[j].window); ++t) sum += kd[t];
     if (!(sum > 0.0) || !std::isfinite(sum)) return DecideStatus::kPluginFailed;
     product_of_sums *= sum;
   }
   float* val = out.value.data();
-  val[0] = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
+  const float norm = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
   if constexpr (W > 0) {
-    expand_windows<W, 0, NC>(val, kw);
+    expand_windows<W, 0, NC>(&norm, kw, val);
   } else {
-    std::size_t count = 1;
-    for (const Dim& d : dims_) {
-      if (!d.continuous) continue;
-      expand_any(val, count, d.window, kw + d.offset);
-      count *= d.window;
+    val[0] = norm;
+    std::size_t features = 1;
+    for (std::size_t j = 0; j < nc; ++j) {
+      expand_any(val, features, win[j].window, kw + win[j].offset);
+      features *= win[j].window;
     }
   }
   const std::size_t features = W > 0 ? power(W, NC) : window_features_;

@@ -223,7 +223,7 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
   if (policy.num_views() == 1 && policy.view(0).all_dims()) {  // every v1 model
     const Policy::View& view = policy.view(0);
     Workspace::ViewBuffers& b = ws.views_[0];
-    const DecideStatus st = view.features().compute(state, b.features);
+    const DecideStatus st = view.features().compute_fitting(state, b.features);  // the workspace fits
     if (st != DecideStatus::kOk) return st;
     accumulate_q(b.features, view.weights(), view.row_stride(), b.q.data());
     for (std::size_t k = 0; k < policy.num_agents(); ++k) {
@@ -242,7 +242,7 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
       for (std::size_t j = 0; j < view.dims().size(); ++j) b.state[j] = state[view.dims()[j]];
       seen = b.state;
     }
-    const DecideStatus st = view.features().compute(seen, b.features);
+    const DecideStatus st = view.features().compute_fitting(seen, b.features);
     if (st != DecideStatus::kOk) return st;
   }
   // A value of a dimension that no agent observes must still be one the state space allows.

@@ -157,6 +157,52 @@ TEST(FeatureMapTest, BadStatesGiveAStatusNotACrash) {
   EXPECT_STREQ(to_string(DecideStatus::kNonFiniteState), "state value is NaN or infinite");
 }
 
+// The values a decision refuses, as an attacker would send them, and which flaw a state with
+// several is refused for: the first in the state's order. Both of the map's paths: the paper's
+// layout (three windows of 3, unrolled) and a layout with the discrete dimension first and
+// two continuous ones (the generic loops).
+TEST(FeatureMapTest, HostileValuesAreRefusedForTheFirstFlawInTheStatesOrder) {
+  auto plugin = test::build_plugin("epanechnikov");
+  const BasisSpec basis{"epanechnikov", 0.5, 3.0, true};
+  Model paper = make_paper_model(Decomposition::kDecentralized, "epanechnikov");
+  const FeatureMap unrolled(paper.state, basis, plugin);
+  const StateDim phase{"phase", "", StateDim::Kind::kDiscrete, 0, 2, 3};
+  const StateDim a{"a", "m", StateDim::Kind::kContinuous, -1, 1, 5};
+  const StateDim b{"b", "m", StateDim::Kind::kContinuous, 0, 10, 11};
+  const FeatureMap generic({phase, a, b}, basis, plugin);
+  auto ub = unrolled.make_buffers();
+  auto gb = generic.make_buffers();
+  auto paper_with = [](double phase_value) { return std::vector<double>{400, 0, 0, phase_value}; };
+  auto generic_with = [](double phase_value) { return std::vector<double>{phase_value, 0, 5}; };
+  // Discrete values: accepted where they are one of the values (-0 is 0), else refused.
+  for (double v : {0.0, -0.0, 1.0}) {
+    EXPECT_EQ(unrolled.compute(paper_with(v), ub), DecideStatus::kOk) << v;
+    EXPECT_EQ(generic.compute(generic_with(v), gb), DecideStatus::kOk) << v;
+  }
+  EXPECT_EQ(generic.compute(generic_with(2.0), gb), DecideStatus::kOk);
+  for (double v : {2.0, 0.5, -1e-300, 1e-300, -1.0, 1e19, -1e19, 9.3e18, 1e300, -1e300, 0x1p63}) {
+    EXPECT_EQ(unrolled.compute(paper_with(v), ub), DecideStatus::kBadDiscreteValue) << v;
+    if (v != 2.0) {
+      EXPECT_EQ(generic.compute(generic_with(v), gb), DecideStatus::kBadDiscreteValue) << v;
+    }
+  }
+  for (double v : {NAN, INFINITY, -INFINITY}) {
+    EXPECT_EQ(unrolled.compute(paper_with(v), ub), DecideStatus::kNonFiniteState) << v;
+    EXPECT_EQ(generic.compute(generic_with(v), gb), DecideStatus::kNonFiniteState) << v;
+  }
+  // Several flaws: the first one names the status.
+  EXPECT_EQ(generic.compute(std::vector<double>{0.5, NAN, 5}, gb), DecideStatus::kBadDiscreteValue);
+  EXPECT_EQ(generic.compute(std::vector<double>{NAN, 0, 5}, gb), DecideStatus::kNonFiniteState);
+  EXPECT_EQ(generic.compute(std::vector<double>{1e300, 0, INFINITY}, gb), DecideStatus::kBadDiscreteValue);
+  EXPECT_EQ(unrolled.compute(std::vector<double>{NAN, 0, 0, 0.5}, ub), DecideStatus::kNonFiniteState);
+  EXPECT_EQ(unrolled.compute(std::vector<double>{0, 0, INFINITY, 7}, ub), DecideStatus::kNonFiniteState);
+  // Out-of-range continuous values are clamped, not refused, however extreme.
+  for (double v : {1e308, -1e308, 4.9e-324, -4.9e-324}) {
+    EXPECT_EQ(unrolled.compute(std::vector<double>{v, v, v, 1}, ub), DecideStatus::kOk) << v;
+    EXPECT_EQ(generic.compute(std::vector<double>{1, v, v}, gb), DecideStatus::kOk) << v;
+  }
+}
+
 TEST(FeatureMapTest, OutOfRangeValuesAreClampedToTheRange) {
   Model m = make_paper_model(Decomposition::kDecentralized, "triangular");
   FeatureMap fm(m.state, m.basis, test::build_plugin("triangular"));

@@ -22,6 +22,10 @@
 
 namespace fsrl {
 
+class Policy;
+class Workspace;
+FSRL_API DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
+
 /// Caller-owned buffers for one feature computation. Sized once; reused without allocating.
 struct SparseFeatures {
   std::vector<std::uint32_t> index;  ///< feature indices, capacity max_active() of the map
@@ -44,7 +48,7 @@ class FSRL_API FeatureMap {
   FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
              std::shared_ptr<const BasisPlugin> plugin);
 
-  std::size_t num_dims() const { return dims_.size(); }
+  std::size_t num_dims() const { return discrete_count_.size(); }
   std::size_t num_features() const { return num_features_; }
   /// Number of features compute() produces for any state: the product of the per-dimension
   /// windows (3 x 3 x 3 = 27 for the paper's layout with a finite kernel of width 3, all
@@ -57,24 +61,41 @@ class FSRL_API FeatureMap {
   SparseFeatures make_buffers() const;
 
   /// Computes the features of `state` that can be non-zero. Continuous values outside
-  /// [min, max] are clamped to the range. Real-time safe: no allocation, no lock, no exception.
+  /// [min, max] are clamped to the range. A state with a non-finite value or a discrete value
+  /// that is not one of its integers is refused with the status of its first such value, in
+  /// the state's order. Real-time safe: no allocation, no lock, no exception.
   DecideStatus compute(std::span<const double> state, SparseFeatures& out) const noexcept;
 
  private:
-  struct Dim {
-    bool continuous;
+  // A continuous dimension and the window of cores a state can activate in it.
+  struct Window {
     double min, max, inv_spacing;
-    std::int32_t count;
-    std::size_t stride;  // index stride of this dimension
-    std::size_t window;  // cores a state can activate (1 for a discrete dimension)
-    std::size_t offset;  // offset into the scratch buffers (continuous dimensions)
+    std::int64_t last_first;  // count - window: the highest first core of the window
+    std::size_t dim;          // its index in the state
+    std::size_t stride;       // index stride of this dimension
+    std::size_t window;       // cores a state can activate
+    std::size_t offset;       // offset into the scratch buffers
   };
+  // A discrete dimension: one feature block per value.
+  struct Indicator {
+    std::size_t dim, stride;
+    double count;  // of its values
+  };
+  friend DecideStatus decide(const Policy&, std::span<const double>, Workspace&) noexcept;
+  // True if `out` has room for this map's features and scratch values.
+  bool fits(const SparseFeatures& out) const noexcept;
+  // compute() for buffers that fit (decide's workspace was made for this layout).
+  DecideStatus compute_fitting(std::span<const double> state, SparseFeatures& out) const noexcept;
+  // The status of a state that compute() refuses: its first flawed value, in the state's order.
+  DecideStatus first_flaw(std::span<const double> state) const noexcept;
   // compute() for NC continuous dimensions with windows of W cores (its loops unrolled), or
   // for any layout (W = NC = 0).
   template <std::size_t W, std::size_t NC>
-  DecideStatus compute_with(std::span<const double> state, SparseFeatures& out) const noexcept;
+  __attribute__((always_inline)) DecideStatus compute_with(std::span<const double> state, SparseFeatures& out) const noexcept;
 
-  std::vector<Dim> dims_;
+  std::vector<double> discrete_count_;  // per state dimension: its value count, 0 if continuous
+  std::vector<Window> windows_;         // the continuous dimensions, in the state's order
+  std::vector<Indicator> indicators_;   // the discrete dimensions, in the state's order
   fsrl_basis_shape shape_;
   double radius_;
   bool finite_radius_;
