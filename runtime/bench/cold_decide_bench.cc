@@ -10,10 +10,13 @@
 // of the runtime, the plugin and libm is warm, this policy's weights and workspace are cold).
 // And a smaller eviction: streaming twice the level-2 cache (the core's private caches emptied,
 // the last level kept), as where the work between decisions is small or the last level is large.
+// Last, the memory's latency (a chase of dependent loads in random order): the least time of
+// each dependent miss a cold decision must wait for.
 //
 // Run: build/bin/fsrl_bench_cold_decide [DECISIONS]   (default 3000 per kernel and mode)
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -126,5 +129,34 @@ int main(int argc, char** argv) {
               (2 * l2) >> 10);
   std::printf("| kernel | hot | cold | cold, weights read again | cold, code warm (another policy decided) | private caches emptied |\n");
   std::printf("|---|---|---|---|---|---|\n%s", where.c_str());
+  // The memory's latency: a chase of dependent loads through the buffer's cache lines in a
+  // random cyclic order (seed 1), so that neither the caches nor the prefetchers can help.
+  // A cold decision cannot finish before the longest chain of its dependent misses: the policy,
+  // its view and feature map, the plugin's descriptor and code, then the weight rows the windows
+  // pick; each link is at least one such latency.
+  {
+    const std::size_t lines = buffer.size() / 64;
+    std::vector<std::size_t> order(lines);
+    for (std::size_t i = 0; i < lines; ++i) order[i] = i;
+    std::uint64_t x = 1;
+    for (std::size_t i = lines - 1; i > 0; --i) {  // Fisher-Yates with a 64-bit LCG
+      x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+      std::swap(order[i], order[(x >> 33) % (i + 1)]);
+    }
+    auto* next = reinterpret_cast<std::size_t*>(buffer.data());
+    for (std::size_t i = 0; i < lines; ++i) next[order[i] * 8] = order[(i + 1) % lines] * 8;
+    std::vector<double> per_load;
+    std::size_t at = 0;
+    constexpr int kChain = 1000;
+    for (int round = 0; round < 101; ++round) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < kChain; ++k) at = next[at];
+      const auto t1 = std::chrono::steady_clock::now();
+      per_load.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / kChain);
+    }
+    sink = sink + static_cast<unsigned>(at);
+    std::printf("\nmemory latency (dependent loads in a random order through %zu MiB, median of 101 chains of %d): %.0f ns\n",
+                buffer.size() >> 20, kChain, quantile(per_load, 0.5));
+  }
   return 0;
 }
