@@ -24,6 +24,8 @@ namespace fsrl {
 
 class Policy;
 class Workspace;
+// policy.h: a decision computes its features through FeatureMap's private entry for its own
+// workspace's buffers.
 FSRL_API DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept;
 
 /// Caller-owned buffers for one feature computation. Sized once; reused without allocating.
