@@ -14,6 +14,8 @@ namespace {
 // Eight floats as one value (GCC/Clang vector extension): an AVX register in the AVX2 clone,
 // two SSE registers in the default one.
 typedef float Float8 __attribute__((vector_size(32)));
+// The same, at any float's address and allowed to alias floats: for storing into q.
+typedef float UnalignedFloat8 __attribute__((vector_size(32), aligned(4), may_alias));
 
 // acc += v * p[0..8). Vectors pass by reference only: a 32-byte vector by value would change
 // the calling convention between the AVX2 and the default clone.
@@ -32,11 +34,13 @@ inline void accumulate_tile(const std::uint32_t* index, const float* value, std:
   constexpr std::size_t kVectors = W / 8;
   Float8 acc[kVectors] = {};
   for (std::size_t f = 0; f < count; ++f) {
-    const Float8 v = Float8{} + value[f];
+    const float x = value[f];
+    const Float8 v = {x, x, x, x, x, x, x, x};
     const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
     for (std::size_t j = 0; j < kVectors; ++j) add_scaled8(acc[j], v, row + 8 * j);
   }
-  __builtin_memcpy(q, acc, sizeof acc);
+  // Straight from the registers (a copy of the array would go through the stack).
+  for (std::size_t j = 0; j < kVectors; ++j) *reinterpret_cast<UnalignedFloat8*>(q + 8 * j) = acc[j];
 }
 
 }  // namespace
