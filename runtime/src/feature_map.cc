@@ -183,14 +183,15 @@ inline DecideStatus FeatureMap::compute_with(std::span<const double> state, Spar
   // replaced by 0 before the integer conversion, which is then defined.)
   bool ok = true;
   for (std::size_t i = 0; i < dims; ++i) ok &= std::isfinite(state[i]);
+  std::size_t base = 0;  // index of the window's first feature
   for (const Indicator& d : indicators_) {
     const double s = state[d.dim];
     const double in = s >= 0.0 && s < d.count ? s : 0.0;
-    ok &= (in == s) & (in == static_cast<double>(static_cast<std::int64_t>(in)));
+    const auto value = static_cast<std::int64_t>(in);
+    ok &= (in == s) & (in == static_cast<double>(value));
+    base += static_cast<std::size_t>(value) * d.stride;
   }
   if (!ok) return first_flaw(state);
-  std::size_t base = 0;  // index of the window's first feature
-  for (const Indicator& d : indicators_) base += static_cast<std::size_t>(state[d.dim]) * d.stride;
   const Window* win = windows_.data();
   const std::size_t nc = NC > 0 ? NC : windows_.size();
   double* x = out.scratch_x.data();
