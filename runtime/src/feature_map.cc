@@ -156,6 +156,8 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
   return compute_fitting(state, out);
 }
 
+// It accepts exactly the values compute_with's test accepts (for a value in a discrete range,
+// being an integer is the same test either way), so it finds a flaw in every state that test refused.
 DecideStatus FeatureMap::first_flaw(std::span<const double> state) const noexcept {
   for (std::size_t i = 0; i < state.size(); ++i) {
     const double s = state[i];
