@@ -32,12 +32,23 @@ template <std::size_t W>
 inline void accumulate_tile(const std::uint32_t* index, const float* value, std::size_t count,
                             const float* weights, std::size_t row_stride, float* q) noexcept {
   constexpr std::size_t kVectors = W / 8;
-  Float8 acc[kVectors] = {};
-  for (std::size_t f = 0; f < count; ++f) {
+  auto row = [&](std::size_t f) { return weights + static_cast<std::size_t>(index[f]) * row_stride; };
+  // The first feature's products added to zeros (count >= 1: accumulate_q takes 0 apart), as
+  // the loop adds every later one.
+  Float8 acc[kVectors];
+  {
+    const Float8 v = {value[0], value[0], value[0], value[0], value[0], value[0], value[0], value[0]};
+    const float* r = row(0);
+    for (std::size_t j = 0; j < kVectors; ++j) {
+      acc[j] = Float8{};
+      add_scaled8(acc[j], v, r + 8 * j);
+    }
+  }
+  for (std::size_t f = 1; f < count; ++f) {
     const float x = value[f];
     const Float8 v = {x, x, x, x, x, x, x, x};
-    const float* row = weights + static_cast<std::size_t>(index[f]) * row_stride;
-    for (std::size_t j = 0; j < kVectors; ++j) add_scaled8(acc[j], v, row + 8 * j);
+    const float* r = row(f);
+    for (std::size_t j = 0; j < kVectors; ++j) add_scaled8(acc[j], v, r + 8 * j);
   }
   // Straight from the registers (a copy of the array would go through the stack).
   for (std::size_t j = 0; j < kVectors; ++j) *reinterpret_cast<UnalignedFloat8*>(q + 8 * j) = acc[j];
@@ -52,6 +63,10 @@ FSRL_SIMD_CLONES void accumulate_q(
   const std::uint32_t* index = features.index.data();
   const float* value = features.value.data();
   const std::size_t count = features.count;
+  if (count == 0) {
+    for (std::size_t a = 0; a < row_stride; a += 8) __builtin_memset(q + a, 0, 8 * sizeof(float));
+    return;
+  }
   switch (row_stride) {
     case 16: return accumulate_tile<16>(index, value, count, weights, row_stride, q);
     case 32: return accumulate_tile<32>(index, value, count, weights, row_stride, q);
