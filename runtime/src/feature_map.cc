@@ -76,13 +76,21 @@ const char* to_string(DecideStatus status) {
   return "unknown status";
 }
 
-DecideStatus check_state_value(const StateDim& d, double value) noexcept {
+namespace {
+// The one test of a state value: finite, and for a discrete dimension (`discrete_count` > 0) one
+// of its integers 0 .. discrete_count - 1.
+DecideStatus value_status(double value, double discrete_count) noexcept {
   if (!std::isfinite(value)) return DecideStatus::kNonFiniteState;
-  if (d.kind == StateDim::Kind::kDiscrete &&
-      (!(value >= 0.0 && value < static_cast<double>(d.count)) || value != std::floor(value))) {
+  if (discrete_count > 0.0 &&
+      (!(value >= 0.0 && value < discrete_count) || value != std::floor(value))) {
     return DecideStatus::kBadDiscreteValue;
   }
   return DecideStatus::kOk;
+}
+}  // namespace
+
+DecideStatus check_state_value(const StateDim& d, double value) noexcept {
+  return value_status(value, d.kind == StateDim::Kind::kDiscrete ? static_cast<double>(d.count) : 0.0);
 }
 
 FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
@@ -156,15 +164,13 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
   return compute_fitting(state, out);
 }
 
-// It accepts exactly the values compute_with's test accepts (for a value in a discrete range,
-// being an integer is the same test either way), so it finds a flaw in every state that test refused.
+// value_status accepts exactly the values compute_with's test accepts (for a value in a
+// discrete range, being an integer is the same test either way), so this finds a flaw in every
+// state that test refused.
 DecideStatus FeatureMap::first_flaw(std::span<const double> state) const noexcept {
   for (std::size_t i = 0; i < state.size(); ++i) {
-    const double s = state[i];
-    if (!std::isfinite(s)) return DecideStatus::kNonFiniteState;
-    if (discrete_count_[i] > 0.0 && (!(s >= 0.0 && s < discrete_count_[i]) || s != std::floor(s))) {
-      return DecideStatus::kBadDiscreteValue;
-    }
+    const DecideStatus st = value_status(state[i], discrete_count_[i]);
+    if (st != DecideStatus::kOk) return st;
   }
   return DecideStatus::kOk;
 }

@@ -34,7 +34,8 @@ inline void accumulate_tile(const std::uint32_t* index, const float* value, std:
   constexpr std::size_t kVectors = W / 8;
   auto row = [&](std::size_t f) { return weights + static_cast<std::size_t>(index[f]) * row_stride; };
   // The first feature's products added to zeros (count >= 1: accumulate_q takes 0 apart), as
-  // the loop adds every later one.
+  // the loop adds every later one. Peeled so: with zeros before one loop over all features GCC
+  // 12 keeps the accumulators in memory (806 instructions instead of 568 for 27 x 48).
   Float8 acc[kVectors];
   {
     const Float8 v = {value[0], value[0], value[0], value[0], value[0], value[0], value[0], value[0]};
