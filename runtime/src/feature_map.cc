@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "fsrl/error.h"
+#include "fsrl/q_kernel.h"
+#include "q_kernel_inline.h"
 #include "simd_clones.h"
 
 namespace fsrl {
@@ -100,6 +102,7 @@ FeatureMap::FeatureMap(std::vector<StateDim> state, const BasisSpec& basis,
   plugin_->validate_shape(shape_);
   radius_ = plugin_->support_radius(shape_);
   finite_radius_ = std::isfinite(radius_);
+  guess_shift_ = kTruncationOffset + 1.0 - radius_;
   std::vector<std::size_t> strides(state.size());
   std::size_t stride = 1;
   for (std::size_t i = state.size(); i-- > 0;) {
@@ -164,7 +167,7 @@ DecideStatus FeatureMap::compute(std::span<const double> state, SparseFeatures& 
   return compute_fitting(state, out);
 }
 
-// value_status accepts exactly the values compute_with's test accepts (for a value in a
+// value_status accepts exactly the values kernels_with's test accepts (for a value in a
 // discrete range, being an integer is the same test either way), so this finds a flaw in every
 // state that test refused.
 DecideStatus FeatureMap::first_flaw(std::span<const double> state) const noexcept {
@@ -182,8 +185,79 @@ FSRL_SIMD_CLONES DecideStatus FeatureMap::compute_fitting(std::span<const double
   return three_windows_of_3_ ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
 }
 
+DecideStatus FeatureMap::compute_q(std::span<const double> state, SparseFeatures& out,
+                                   const float* weights, std::size_t row_stride, float* q) const noexcept {
+  if (state.size() != discrete_count_.size()) return DecideStatus::kWrongStateSize;
+  if (!fits(out)) return DecideStatus::kWorkspaceMismatch;
+  return compute_q_fitting(state, out, weights, row_stride, q);
+}
+
+FSRL_SIMD_CLONES DecideStatus FeatureMap::compute_q_fitting(std::span<const double> state, SparseFeatures& out,
+                                                            const float* weights, std::size_t row_stride,
+                                                            float* q) const noexcept {
+  if (three_windows_of_3_) {
+    switch (row_stride) {
+      case 16: return compute_q_with<16>(state, out, weights, q);
+      case 32: return compute_q_with<32>(state, out, weights, q);
+      case 48: return compute_q_with<48>(state, out, weights, q);
+      case 64: return compute_q_with<64>(state, out, weights, q);
+      default: break;
+    }
+  }
+  const DecideStatus st = three_windows_of_3_ ? compute_with<3, 3>(state, out) : compute_with<0, 0>(state, out);
+  if (st == DecideStatus::kOk) accumulate_q(out, weights, row_stride, q);
+  return st;
+}
+
 template <std::size_t W, std::size_t NC>
 inline DecideStatus FeatureMap::compute_with(std::span<const double> state, SparseFeatures& out) const noexcept {
+  Kernels k{};
+  const DecideStatus st = kernels_with<W, NC>(state, out, k);
+  if (st != DecideStatus::kOk) return st;
+  const Window* win = windows_.data();
+  const std::size_t nc = NC > 0 ? NC : windows_.size();
+  const float* kw = out.scratch_w.data();
+  float* val = out.value.data();
+  if constexpr (W > 0) {
+    expand_windows<W, 0, NC>(&k.norm, kw, val);
+  } else {
+    val[0] = k.norm;
+    std::size_t features = 1;
+    for (std::size_t j = 0; j < nc; ++j) {
+      expand_any(val, features, win[j].window, kw + win[j].offset);
+      features *= win[j].window;
+    }
+  }
+  write_indices<W, NC>(k.base, out);
+  return DecideStatus::kOk;
+}
+
+template <std::size_t W>
+inline DecideStatus FeatureMap::compute_q_with(std::span<const double> state, SparseFeatures& out,
+                                               const float* weights, float* q) const noexcept {
+  Kernels k{};
+  const DecideStatus st = kernels_with<3, 3>(state, out, k);
+  if (st != DecideStatus::kOk) return st;
+  const std::size_t step[3] = {windows_[0].stride * W, windows_[1].stride * W, windows_[2].stride * W};
+  detail::accumulate_windows_of_3<W>(out.scratch_w.data(), k.norm, weights + k.base * W, step,
+                                     out.value.data(), q);
+  write_indices<3, 3>(k.base, out);
+  return DecideStatus::kOk;
+}
+
+template <std::size_t W, std::size_t NC>
+inline void FeatureMap::write_indices(std::size_t base, SparseFeatures& out) const noexcept {
+  const std::size_t features = W > 0 ? power(W, NC) : window_features_;
+  const auto b = static_cast<std::uint32_t>(base);
+  std::uint32_t* __restrict idx = out.index.data();
+  const std::uint32_t* __restrict pattern = pattern_.data();
+  for (std::size_t f = 0; f < features; ++f) idx[f] = b + pattern[f];
+  out.count = features;
+}
+
+template <std::size_t W, std::size_t NC>
+inline DecideStatus FeatureMap::kernels_with(std::span<const double> state, SparseFeatures& out,
+                                             Kernels& k) const noexcept {
   const std::size_t dims = discrete_count_.size();
   if (state.size() != dims) return DecideStatus::kWrongStateSize;
   // Every value finite and each discrete one one of its integers, tested without branches; a
@@ -207,12 +281,14 @@ inline DecideStatus FeatureMap::compute_with(std::span<const double> state, Spar
     const Window& d = win[j];
     const double pos = (std::clamp(state[d.dim], d.min, d.max) - d.min) * d.inv_spacing;
     // First core of the window: the lowest k with pos - k < radius, guessed by truncation of a
-    // value made positive (no floor() in SSE2) and settled with the very comparison the
-    // kernel's support makes, then moved down if the window would run past the last core.
+    // value made positive (no floor() in SSE2), pos - radius + 1 + kTruncationOffset rounded
+    // once, and settled with the very comparison the kernel's support makes (the guess is at
+    // most one core off, the rounding being far below one), then moved down if the window
+    // would run past the last core.
     // Every core with a non-zero value lies in the window; the kernel gives 0 to the others.
     std::int64_t k0 = 0;
     if (finite_radius_) {
-      const double guess = pos - radius_ + 1.0 + kTruncationOffset;
+      const double guess = pos + guess_shift_;
       k0 = guess > kTruncationOffset ? static_cast<std::int64_t>(guess) - kTruncationOffsetInt : 0;
       if (k0 > 0 && pos - static_cast<double>(k0 - 1) < radius_) --k0;
       if (pos - static_cast<double>(k0) >= radius_) ++k0;
@@ -241,24 +317,8 @@ inline DecideStatus FeatureMap::compute_with(std::span<const double> state, Spar
     if (!(sum > 0.0) || !std::isfinite(sum)) return DecideStatus::kPluginFailed;
     product_of_sums *= sum;
   }
-  float* val = out.value.data();
-  const float norm = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
-  if constexpr (W > 0) {
-    expand_windows<W, 0, NC>(&norm, kw, val);
-  } else {
-    val[0] = norm;
-    std::size_t features = 1;
-    for (std::size_t j = 0; j < nc; ++j) {
-      expand_any(val, features, win[j].window, kw + win[j].offset);
-      features *= win[j].window;
-    }
-  }
-  const std::size_t features = W > 0 ? power(W, NC) : window_features_;
-  const auto b = static_cast<std::uint32_t>(base);
-  std::uint32_t* __restrict idx = out.index.data();
-  const std::uint32_t* __restrict pattern = pattern_.data();
-  for (std::size_t f = 0; f < features; ++f) idx[f] = b + pattern[f];
-  out.count = features;
+  k.norm = normalised_ ? static_cast<float>(1.0 / product_of_sums) : 1.0f;
+  k.base = base;
   return DecideStatus::kOk;
 }
 

@@ -13,6 +13,7 @@
 #include "fsrl/signature.h"
 #include "fsrl/staged_file.h"
 #include "format.h"
+#include "q_kernel_inline.h"
 #include "fsrl/text.h"
 
 namespace fsrl {
@@ -223,12 +224,12 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
   if (policy.num_views() == 1 && policy.view(0).all_dims()) {  // every v1 model
     const Policy::View& view = policy.view(0);
     Workspace::ViewBuffers& b = ws.views_[0];
-    const DecideStatus st = view.features().compute_fitting(state, b.features);  // the workspace fits
+    const DecideStatus st =  // the workspace fits
+        view.features().compute_q_fitting(state, b.features, view.weights(), view.row_stride(), b.q.data());
     if (st != DecideStatus::kOk) return st;
-    accumulate_q(b.features, view.weights(), view.row_stride(), b.q.data());
     for (std::size_t k = 0; k < policy.num_agents(); ++k) {
       ws.actions_[k] = static_cast<std::int32_t>(
-          greedy_action(b.q.data() + policy.q_offset(k), policy.num_actions(k)));
+          detail::greedy_index(b.q.data() + policy.q_offset(k), policy.num_actions(k)));
     }
     return DecideStatus::kOk;
   }
@@ -263,7 +264,7 @@ DecideStatus decide(const Policy& policy, std::span<const double> state, Workspa
     }
   }
   for (std::size_t k = 0; k < policy.num_agents(); ++k) {
-    ws.actions_[k] = static_cast<std::int32_t>(greedy_action(q + policy.q_offset(k), policy.num_actions(k)));
+    ws.actions_[k] = static_cast<std::int32_t>(detail::greedy_index(q + policy.q_offset(k), policy.num_actions(k)));
   }
   return DecideStatus::kOk;
 }

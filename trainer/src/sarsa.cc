@@ -164,8 +164,7 @@ void Learner::evaluate(std::span<const double> state, Step& step) const {
       for (std::size_t j = 0; j < view.dims.size(); ++j) b.state[j] = state[view.dims[j]];
       seen = b.state;
     }
-    refuse(view.map.compute(seen, b.features));
-    accumulate_q(b.features, weights_.data() + view.weight_base, view.row_stride, b.q.data());
+    refuse(view.map.compute_q(seen, b.features, weights_.data() + view.weight_base, view.row_stride, b.q.data()));
     // The same windows in the same order: only the values differ.
     if (view.unnormalised_map) view.unnormalised_map->compute(seen, b.unnormalised);
   }

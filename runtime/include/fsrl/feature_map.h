@@ -68,6 +68,13 @@ class FSRL_API FeatureMap {
   /// the state's order. Real-time safe: no allocation, no lock, no exception.
   DecideStatus compute(std::span<const double> state, SparseFeatures& out) const noexcept;
 
+  /// compute(), then accumulate_q(out, weights, row_stride, q) (fsrl/q_kernel.h): the same
+  /// features and the same bits, in one pass where the layout has three continuous windows of 3
+  /// cores and row_stride is 16, 32, 48 or 64 (the products go straight into the accumulation
+  /// instead of through `out`). q is written only if the state is accepted. Real-time safe.
+  DecideStatus compute_q(std::span<const double> state, SparseFeatures& out, const float* weights,
+                         std::size_t row_stride, float* q) const noexcept;
+
  private:
   // A continuous dimension and the window of cores a state can activate in it.
   struct Window {
@@ -86,14 +93,35 @@ class FSRL_API FeatureMap {
   friend DecideStatus decide(const Policy&, std::span<const double>, Workspace&) noexcept;
   // True if `out` has room for this map's features and scratch values.
   bool fits(const SparseFeatures& out) const noexcept;
-  // compute() for buffers that fit (decide's workspace was made for this layout).
+  // A state's window position and kernel values (in the buffers' scratch_w): its first
+  // feature's index and the normaliser of its products.
+  struct Kernels {
+    std::size_t base;
+    float norm;
+  };
+  // compute() and compute_q() for buffers that fit (decide's workspace was made for this layout).
   DecideStatus compute_fitting(std::span<const double> state, SparseFeatures& out) const noexcept;
+  DecideStatus compute_q_fitting(std::span<const double> state, SparseFeatures& out, const float* weights,
+                                 std::size_t row_stride, float* q) const noexcept;
   // The status of a state that compute() refuses: its first flawed value, in the state's order.
   DecideStatus first_flaw(std::span<const double> state) const noexcept;
   // compute() for NC continuous dimensions with windows of W cores (its loops unrolled), or
   // for any layout (W = NC = 0).
+  // (Always inlined: else GCC does not inline them into the AVX2 clones.)
   template <std::size_t W, std::size_t NC>
   __attribute__((always_inline)) DecideStatus compute_with(std::span<const double> state, SparseFeatures& out) const noexcept;
+  // compute_q() for three windows of 3 cores and W actions (a multiple of 8, at most 64).
+  template <std::size_t W>
+  __attribute__((always_inline)) DecideStatus compute_q_with(std::span<const double> state, SparseFeatures& out,
+                                                             const float* weights, float* q) const noexcept;
+  // What compute_with and compute_q_with share: the state checked, its windows and their
+  // kernel values.
+  template <std::size_t W, std::size_t NC>
+  __attribute__((always_inline)) DecideStatus kernels_with(std::span<const double> state, SparseFeatures& out,
+                                                           Kernels& k) const noexcept;
+  // The features' indices from the window's first one.
+  template <std::size_t W, std::size_t NC>
+  __attribute__((always_inline)) void write_indices(std::size_t base, SparseFeatures& out) const noexcept;
 
   std::vector<double> discrete_count_;  // per state dimension: its value count, 0 if continuous
   std::vector<Window> windows_;         // the continuous dimensions, in the state's order
@@ -101,6 +129,7 @@ class FSRL_API FeatureMap {
   fsrl_basis_shape shape_;
   double radius_;
   bool finite_radius_;
+  double guess_shift_;  // kernels_with's guess of a window's first core is pos + guess_shift_
   bool normalised_;
   std::size_t num_features_ = 1;
   std::size_t window_features_ = 1;
