@@ -260,11 +260,12 @@ inline DecideStatus FeatureMap::kernels_with(std::span<const double> state, Spar
                                              Kernels& k) const noexcept {
   const std::size_t dims = discrete_count_.size();
   if (state.size() != dims) return DecideStatus::kWrongStateSize;
-  // Every value finite and each discrete one one of its integers, tested without branches; a
-  // refused state is looked at again for its first flaw. (A value out of a discrete range is
-  // replaced by 0 before the integer conversion, which is then defined.)
+  // Every value finite and each discrete one one of its integers, tested without branches
+  // (a discrete value's test refuses NaN and infinities too; a continuous one is tested where
+  // its window is found, before the kernel sees it); a refused state is looked at again for its
+  // first flaw. (A value out of a discrete range is replaced by 0 before the integer
+  // conversion, which is then defined.)
   bool ok = true;
-  for (std::size_t i = 0; i < dims; ++i) ok &= std::isfinite(state[i]);
   std::size_t base = 0;  // index of the window's first feature
   for (const Indicator& d : indicators_) {
     const double s = state[d.dim];
@@ -273,12 +274,13 @@ inline DecideStatus FeatureMap::kernels_with(std::span<const double> state, Spar
     ok &= (in == s) & (in == static_cast<double>(value));
     base += static_cast<std::size_t>(value) * d.stride;
   }
-  if (!ok) return first_flaw(state);
   const Window* win = windows_.data();
   const std::size_t nc = NC > 0 ? NC : windows_.size();
   double* x = out.scratch_x.data();
   for (std::size_t j = 0; j < nc; ++j) {
     const Window& d = win[j];
+    ok &= std::isfinite(state[d.dim]);
+    // (NaN stays NaN here: every comparison below is false, and no conversion sees it.)
     const double pos = (std::clamp(state[d.dim], d.min, d.max) - d.min) * d.inv_spacing;
     // First core of the window: the lowest k with pos - k < radius, guessed by truncation of a
     // value made positive (no floor() in SSE2), pos - radius + 1 + kTruncationOffset rounded
@@ -300,6 +302,7 @@ inline DecideStatus FeatureMap::kernels_with(std::span<const double> state, Spar
       xd[t] = pos - static_cast<double>(k0 + static_cast<std::int64_t>(t));
     }
   }
+  if (!ok) return first_flaw(state);
   // One batched plugin call for all continuous dimensions.
   const std::size_t scratch = W > 0 ? W * NC : scratch_size_;
   double* kv = out.scratch_k.data();
