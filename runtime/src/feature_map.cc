@@ -269,9 +269,8 @@ inline DecideStatus FeatureMap::kernels_with(std::span<const double> state, Spar
   std::size_t base = 0;  // index of the window's first feature
   for (const Indicator& d : indicators_) {
     const double s = state[d.dim];
-    const double in = s >= 0.0 && s < d.count ? s : 0.0;
-    const auto value = static_cast<std::int64_t>(in);
-    ok &= (in == s) & (in == static_cast<double>(value));
+    const auto value = static_cast<std::int64_t>(s >= 0.0 && s < d.count ? s : 0.0);
+    ok &= static_cast<double>(value) == s;  // false for NaN, for a value out of range and for a fraction
     base += static_cast<std::size_t>(value) * d.stride;
   }
   const Window* win = windows_.data();
