@@ -18,7 +18,9 @@ inline constexpr std::size_t kRowAlign = 16;
 /// q[a] = sum over active features f of value[f] * weights[index[f] * row_stride + a], for every
 /// a < row_stride: the one Q-value kernel, shared by the runtime and the trainer. `row_stride`
 /// must be a multiple of kRowAlign (pad the actions with zero weights); q must hold row_stride
-/// floats. Per action the sum runs in feature order. Real-time safe.
+/// floats. Per action the sum runs in feature order, from 0 plus the first feature's product.
+/// FeatureMap::compute_q gives the same bits with the features in one pass (what decide() and
+/// the learner call). Real-time safe.
 FSRL_API void accumulate_q(const SparseFeatures& features, const float* weights, std::size_t row_stride,
                   float* q) noexcept;
 

@@ -5,9 +5,10 @@
 /// the joint actions). Agents that observe fewer state dimensions (ActionDim::observes) share
 /// features with the agents that observe the same ones: a view, as in Policy.
 ///
-/// Features and Q-values come from the runtime's own code (FeatureMap::compute and
-/// accumulate_q over a fused weight matrix laid out exactly as Policy lays it out), so a model
-/// written from these weights decides in deployment exactly as it did in training, bit for bit.
+/// Features and Q-values come from the runtime's own code (FeatureMap::compute_q, as decide()
+/// calls it, over a fused weight matrix laid out exactly as Policy lays it out; accumulate_q for
+/// the Q-values of a step's stored features), so a model written from these weights decides in
+/// deployment exactly as it did in training, bit for bit.
 ///
 /// Traces are sparse: per agent, a list of the (feature, action) pairs active recently, decayed
 /// by gamma * lambda each step and dropped below the cut-off; replacing (max(e, phi)) by default,
