@@ -295,51 +295,12 @@ void expect_documented_features(const std::vector<StateDim>& state, const BasisS
   }
 }
 
-// compute() unrolls the paper's layout (three continuous dimensions with windows of 3) and runs
-// a general loop for every other: both give the documented features bit for bit.
-TEST(FeatureMapTest, FeaturesAreTheDocumentedProductsOnEveryLayout) {
-  const Model paper = make_paper_model(Decomposition::kDecentralized, "epanechnikov");
-  const StateDim phase = paper.state[3];
-  const std::vector<std::pair<std::string, std::vector<StateDim>>> layouts = {
-      {"paper", paper.state},
-      {"four continuous", {paper.state[0], paper.state[1], paper.state[2],
-                           StateDim{"v", "", StateDim::Kind::kContinuous, -1.0, 1.0, 6}}},
-      {"phase in the middle", {paper.state[0], phase, paper.state[2]}},
-      {"one continuous", {phase, paper.state[1]}},
-  };
-  for (const char* kernel : {"epanechnikov", "gaussian3sigma", "triangular"}) {
-    for (const double width : {3.0, 4.0}) {
-      for (const bool normalised : {true, false}) {
-        const BasisSpec basis{kernel, 0.5, width, normalised};
-        for (const auto& [name, state] : layouts) {
-          FeatureMap fm(state, basis, test::build_plugin(kernel));
-          auto buf = fm.make_buffers();
-          Model m;
-          m.state = state;
-          auto states = random_states(m, 60, 11);
-          // Centres, support edges, the range's first core and values outside the range.
-          for (const double at : {0.0, 1.0, 1.5, 2.0, 0.25, -3.0, 1000.0}) {
-            for (const StateDim& d : state) {
-              states.push_back(d.kind == StateDim::Kind::kDiscrete ? 1.0 : d.min + at * d.spacing());
-            }
-          }
-          for (std::size_t r = 0; r < states.size() / state.size(); ++r) {
-            const std::span<const double> s{states.data() + r * state.size(), state.size()};
-            ASSERT_EQ(fm.compute(s, buf), DecideStatus::kOk);
-            expect_documented_features(state, basis, s, buf,
-                                       name + ", " + kernel + ", width " + std::to_string(width) +
-                                           (normalised ? ", normalised" : "") + ", state " + std::to_string(r));
-          }
-        }
-      }
-    }
-  }
-}
-
-// compute_q() takes the one-pass form for three windows of 3 and a row stride of 16 to 64 and
-// compute() + accumulate_q() for everything else: either way its features and Q-values are
-// those two calls' bit for bit, and a refused state leaves q as it was.
-TEST(FeatureMapTest, ComputeQIsComputeThenAccumulateBitForBit) {
+// Calls f(map, state, basis, states, what) for a map of each of `kernels` at widths 3 and 4, normalised or
+// not, over each layout that the unrolled form (the paper's, and with the discrete dimension
+// first) or the general loop (the others) serves; `states` holds rows of random states and, per
+// dimension, its centres, support edges, first core and values outside its range.
+template <class F>
+void for_each_map(std::initializer_list<const char*> kernels, F f) {
   const Model paper = make_paper_model(Decomposition::kDecentralized, "epanechnikov");
   const StateDim phase = paper.state[3];
   const std::vector<std::pair<std::string, std::vector<StateDim>>> layouts = {
@@ -347,62 +308,89 @@ TEST(FeatureMapTest, ComputeQIsComputeThenAccumulateBitForBit) {
       {"phase first", {phase, paper.state[0], paper.state[1], paper.state[2]}},
       {"four continuous", {paper.state[0], paper.state[1], paper.state[2],
                            StateDim{"v", "", StateDim::Kind::kContinuous, -1.0, 1.0, 6}}},
+      {"phase in the middle", {paper.state[0], phase, paper.state[2]}},
       {"one continuous", {phase, paper.state[1]}},
   };
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> weight(-1.0f, 1.0f);
-  for (const char* kernel : {"epanechnikov", "gaussian3sigma", "triangular", "gaussian"}) {
+  for (const char* kernel : kernels) {
     for (const double width : {3.0, 4.0}) {
       for (const bool normalised : {true, false}) {
         const BasisSpec basis{kernel, 0.5, width, normalised};
         for (const auto& [name, state] : layouts) {
-          FeatureMap fm(state, basis, test::build_plugin(kernel));
-          auto got = fm.make_buffers();
-          auto want = fm.make_buffers();
           Model m;
           m.state = state;
-          auto states = random_states(m, 40, 17);
-          for (const double at : {0.0, 1.0, 1.5, 2.0, -3.0, 1000.0}) {  // centres, edges, outside
+          auto states = random_states(m, 60, 11);
+          for (const double at : {0.0, 1.0, 1.5, 2.0, 0.25, -3.0, 1000.0}) {
             for (const StateDim& d : state) {
               states.push_back(d.kind == StateDim::Kind::kDiscrete ? 1.0 : d.min + at * d.spacing());
             }
           }
-          for (const std::size_t stride : {16, 32, 48, 64, 80}) {
-            // Whole rows of random weights, a zero weight and a negative one in every row (a
-            // zero feature times a negative weight is -0, which a sum must keep as C would).
-            std::vector<float> w(fm.num_features() * stride);
-            for (float& x : w) x = weight(rng);
-            for (std::size_t r = 0; r < fm.num_features(); ++r) w[r * stride] = 0.0f;
-            const std::string what = name + ", " + kernel + ", width " + std::to_string(width) +
-                                     (normalised ? ", normalised" : "") + ", stride " + std::to_string(stride);
-            std::vector<float> q(stride), q_want(stride);
-            for (std::size_t r = 0; r < states.size() / state.size(); ++r) {
-              const std::span<const double> s{states.data() + r * state.size(), state.size()};
-              ASSERT_EQ(fm.compute_q(s, got, w.data(), stride, q.data()), DecideStatus::kOk) << what;
-              ASSERT_EQ(fm.compute(s, want), DecideStatus::kOk) << what;
-              accumulate_q(want, w.data(), stride, q_want.data());
-              ASSERT_EQ(got.count, want.count) << what;
-              for (std::size_t f = 0; f < want.count; ++f) {
-                EXPECT_EQ(got.index[f], want.index[f]) << what << " state " << r << " feature " << f;
-                EXPECT_EQ(std::memcmp(&got.value[f], &want.value[f], sizeof(float)), 0)
-                    << what << " state " << r << " feature " << f;
-              }
-              EXPECT_EQ(std::memcmp(q.data(), q_want.data(), stride * sizeof(float)), 0)
-                  << what << " state " << r;
-            }
-            // Refused: the status compute() gives, q untouched.
-            std::vector<double> bad(states.begin(), states.begin() + static_cast<std::ptrdiff_t>(state.size()));
-            bad[state.size() - 1] = NAN;
-            std::fill(q.begin(), q.end(), 7.0f);
-            EXPECT_EQ(fm.compute_q(bad, got, w.data(), stride, q.data()), DecideStatus::kNonFiniteState) << what;
-            EXPECT_EQ(fm.compute_q(std::span<const double>(bad).first(1), got, w.data(), stride, q.data()),
-                      DecideStatus::kWrongStateSize) << what;
-            EXPECT_THAT(q, testing::Each(7.0f)) << what;
-          }
+          f(FeatureMap(state, basis, test::build_plugin(kernel)), state, basis, states,
+            name + ", " + kernel + ", width " + std::to_string(width) + (normalised ? ", normalised" : ""));
         }
       }
     }
   }
+}
+
+// compute() unrolls the paper's layout (three continuous dimensions with windows of 3) and runs
+// a general loop for every other: both give the documented features bit for bit.
+TEST(FeatureMapTest, FeaturesAreTheDocumentedProductsOnEveryLayout) {
+  for_each_map({"epanechnikov", "gaussian3sigma", "triangular"},
+               [](const FeatureMap& fm, const std::vector<StateDim>& state, const BasisSpec& basis,
+                  const std::vector<double>& states, const std::string& what) {
+    const std::size_t dims = fm.num_dims();
+    auto buf = fm.make_buffers();
+    for (std::size_t r = 0; r < states.size() / dims; ++r) {
+      const std::span<const double> s{states.data() + r * dims, dims};
+      ASSERT_EQ(fm.compute(s, buf), DecideStatus::kOk);
+      expect_documented_features(state, basis, s, buf, what + ", state " + std::to_string(r));
+    }
+  });
+}
+
+// compute_q() takes the one-pass form for three windows of 3 and a row stride of 16 to 64 and
+// compute() + accumulate_q() for everything else: either way its features and Q-values are
+// those two calls' bit for bit, and a refused state leaves q as it was.
+TEST(FeatureMapTest, ComputeQIsComputeThenAccumulateBitForBit) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> weight(-1.0f, 1.0f);
+  for_each_map({"epanechnikov", "gaussian3sigma", "triangular", "gaussian"},
+               [&](const FeatureMap& fm, const std::vector<StateDim>&, const BasisSpec&,
+                   const std::vector<double>& states, const std::string& map) {
+    const std::size_t dims = fm.num_dims();
+    auto got = fm.make_buffers();
+    auto want = fm.make_buffers();
+    for (const std::size_t stride : {16, 32, 48, 64, 80}) {
+      // Whole rows of random weights, and a zero weight in every row (a zero feature times a
+      // negative weight is -0, which a sum must keep as C would).
+      std::vector<float> w(fm.num_features() * stride);
+      for (float& x : w) x = weight(rng);
+      for (std::size_t r = 0; r < fm.num_features(); ++r) w[r * stride] = 0.0f;
+      const std::string what = map + ", stride " + std::to_string(stride);
+      std::vector<float> q(stride), q_want(stride);
+      for (std::size_t r = 0; r < states.size() / dims; ++r) {
+        const std::span<const double> s{states.data() + r * dims, dims};
+        ASSERT_EQ(fm.compute_q(s, got, w.data(), stride, q.data()), DecideStatus::kOk) << what;
+        ASSERT_EQ(fm.compute(s, want), DecideStatus::kOk) << what;
+        accumulate_q(want, w.data(), stride, q_want.data());
+        ASSERT_EQ(got.count, want.count) << what;
+        for (std::size_t f = 0; f < want.count; ++f) {
+          EXPECT_EQ(got.index[f], want.index[f]) << what << " state " << r << " feature " << f;
+          EXPECT_EQ(std::memcmp(&got.value[f], &want.value[f], sizeof(float)), 0)
+              << what << " state " << r << " feature " << f;
+        }
+        EXPECT_EQ(std::memcmp(q.data(), q_want.data(), stride * sizeof(float)), 0) << what << " state " << r;
+      }
+      // Refused: the status compute() gives, q untouched.
+      std::vector<double> bad(states.begin(), states.begin() + static_cast<std::ptrdiff_t>(dims));
+      bad[dims - 1] = NAN;
+      std::fill(q.begin(), q.end(), 7.0f);
+      EXPECT_EQ(fm.compute_q(bad, got, w.data(), stride, q.data()), DecideStatus::kNonFiniteState) << what;
+      EXPECT_EQ(fm.compute_q(std::span<const double>(bad).first(1), got, w.data(), stride, q.data()),
+                DecideStatus::kWrongStateSize) << what;
+      EXPECT_THAT(q, testing::Each(7.0f)) << what;
+    }
+  });
 }
 
 }  // namespace
