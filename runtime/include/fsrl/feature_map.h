@@ -42,8 +42,8 @@ struct SparseFeatures {
 /// integers (what compute() checks of every dimension it maps). Real-time safe.
 FSRL_API DecideStatus check_state_value(const StateDim& d, double value) noexcept;
 
-/// Immutable once built; compute() is thread-safe on a shared FeatureMap with per-thread
-/// SparseFeatures.
+/// Immutable once built; compute() and compute_q() are thread-safe on a shared FeatureMap with
+/// per-thread SparseFeatures (and, for compute_q, per-thread Q-values).
 class FSRL_API FeatureMap {
  public:
   /// @throws Error if the basis does not fit (see BasisPlugin::validate_shape).
