@@ -32,6 +32,6 @@ set(FSRL_PYTHON_INSTALL_DIR "${site}" CACHE STRING "Where the install step puts 
 set_target_properties(fsrl_python PROPERTIES OUTPUT_NAME _fsrl
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fsrl
   INSTALL_RPATH "$ORIGIN/../../../../${CMAKE_INSTALL_LIBDIR}")
-target_link_libraries(fsrl_python PRIVATE fsrl::runtime fsrl_model_json fsrl_trainer fsrl_warnings)
+target_link_libraries(fsrl_python PRIVATE fsrl::runtime fsrl_model_tools fsrl_run fsrl_warnings)
 install(TARGETS fsrl_python LIBRARY DESTINATION ${FSRL_PYTHON_INSTALL_DIR}/fsrl)
 install(FILES fsrl/__init__.py DESTINATION ${FSRL_PYTHON_INSTALL_DIR}/fsrl)

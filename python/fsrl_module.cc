@@ -22,10 +22,10 @@
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
-#include "fsrl/trainer/record.h"
-#include "fsrl/trainer/scenario_env.h"
-#include "fsrl/trainer/training_run.h"
-#include "model_json.h"
+#include "fsrl/learning/record.h"
+#include "fsrl/run/scenario_stepper.h"
+#include "fsrl/run/training_run.h"
+#include "fsrl/model_tools/model_json.h"
 
 namespace py = pybind11;
 
@@ -154,19 +154,19 @@ PYBIND11_MODULE(_fsrl, m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
-  py::class_<fsrl::trainer::ScenarioEnv>(m, "ScenarioEnv",
-                                         "A scenario one step at a time (fsrl/trainer/scenario_env.h); "
+  py::class_<fsrl::trainer::ScenarioStepper>(m, "ScenarioStepper",
+                                         "A scenario one step at a time (fsrl/run/scenario_stepper.h); "
                                          "fsrl.KickEnv wraps it in the Gymnasium API.")
       .def(py::init([](const std::string& scenario, std::uint64_t seed) {
-             return std::make_unique<fsrl::trainer::ScenarioEnv>(scenario, seed);
+             return std::make_unique<fsrl::trainer::ScenarioStepper>(scenario, seed);
            }),
            py::arg("scenario"), py::arg("seed"))
-      .def_property_readonly("action_counts", &fsrl::trainer::ScenarioEnv::action_counts)
-      .def_property_readonly("agent_names", &fsrl::trainer::ScenarioEnv::agent_names)
-      .def_property_readonly("metric_names", &fsrl::trainer::ScenarioEnv::metric_names)
-      .def_property_readonly("environment", [](const fsrl::trainer::ScenarioEnv& e) { return e.spec().environment; })
-      .def_property_readonly("name", [](const fsrl::trainer::ScenarioEnv& e) { return e.spec().name; })
-      .def_property_readonly("state", [](const fsrl::trainer::ScenarioEnv& e) {
+      .def_property_readonly("action_counts", &fsrl::trainer::ScenarioStepper::action_counts)
+      .def_property_readonly("agent_names", &fsrl::trainer::ScenarioStepper::agent_names)
+      .def_property_readonly("metric_names", &fsrl::trainer::ScenarioStepper::metric_names)
+      .def_property_readonly("environment", [](const fsrl::trainer::ScenarioStepper& e) { return e.spec().environment; })
+      .def_property_readonly("name", [](const fsrl::trainer::ScenarioStepper& e) { return e.spec().name; })
+      .def_property_readonly("state", [](const fsrl::trainer::ScenarioStepper& e) {
         py::list dims;
         for (const fsrl::StateDim& d : e.spec().state) {
           py::dict x;
@@ -182,14 +182,14 @@ PYBIND11_MODULE(_fsrl, m) {
       })
       .def(
           "reset",
-          [](fsrl::trainer::ScenarioEnv& e, std::optional<std::uint64_t> seed) {
+          [](fsrl::trainer::ScenarioStepper& e, std::optional<std::uint64_t> seed) {
             const auto s = e.reset(seed);
             return py::array_t<double>(static_cast<py::ssize_t>(s.size()), s.data());
           },
           py::arg("seed") = py::none())
       .def(
           "step",
-          [](fsrl::trainer::ScenarioEnv& e, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& a) {
+          [](fsrl::trainer::ScenarioStepper& e, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& a) {
             if (a.ndim() != 1) throw py::value_error("step: one action index per agent, as a 1-D array");
             const auto r = e.step({a.data(), static_cast<std::size_t>(a.shape(0))});
             const auto s = e.state();
@@ -199,7 +199,7 @@ PYBIND11_MODULE(_fsrl, m) {
                                   py::array_t<double>(static_cast<py::ssize_t>(rw.size()), rw.data()));
           },
           py::arg("actions"))
-      .def("metrics", [](const fsrl::trainer::ScenarioEnv& e) {
+      .def("metrics", [](const fsrl::trainer::ScenarioStepper& e) {
         const auto names = e.metric_names();
         std::vector<double> v(names.size());
         e.metrics(v);
@@ -218,7 +218,7 @@ PYBIND11_MODULE(_fsrl, m) {
   m.def("train", &train, py::arg("scenario"), py::arg("out"), py::arg("trials") = 1, py::arg("seed") = 1,
         py::arg("episodes") = 0, py::arg("jobs") = 0, py::arg("kernel") = "", py::arg("validate") = 100,
         py::arg("resume") = false, py::arg("models_every") = 0,
-        "A training run as `fsrl-train train` does it (fsrl/trainer/training_run.h): `trials` trials of "
+        "A training run as `fsrl-train train` does it (fsrl/run/training_run.h): `trials` trials of "
         "the scenario (seeds seed, seed+1, ...), `episodes` each (0: the scenario's), on `jobs` threads "
         "(0: the cores), model.h5 picked on `validate` greedy validation episodes per trial (0: by the "
         "training curves); the same files in `out`, with `models_every` > 0 also each trial's model after "
@@ -276,7 +276,7 @@ PYBIND11_MODULE(_fsrl, m) {
       .def(
           "inspect",
           [](const PyPolicy& self) {
-            return py::module_::import("json").attr("loads")(fsrl::cli::model_json(self.policy->model()).dump(
+            return py::module_::import("json").attr("loads")(fsrl::model_json(self.policy->model()).dump(
                 -1, ' ', false, nlohmann::json::error_handler_t::replace));
           },
           "What the model holds, as `fsrl-runtime inspect --json` prints it, as a dict.");

@@ -2,17 +2,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 find_package(Threads REQUIRED)
-# Internal HDF5 helpers (src/h5.h), linked privately into the runtime and the trainer; hidden
-# in both. Their one lock lives in the runtime (src/h5_lock.cc).
-add_library(fsrl_h5 STATIC src/h5.cc)
-set_target_properties(fsrl_h5 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
-target_include_directories(fsrl_h5 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
-  ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_include_directories(fsrl_h5 SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(fsrl_h5 PUBLIC ${HDF5_DEFINITIONS})
-target_link_libraries(fsrl_h5 PUBLIC ${HDF5_C_LIBRARIES} PRIVATE fsrl_warnings)
-target_compile_features(fsrl_h5 PUBLIC cxx_std_20)
+add_subdirectory(h5)
 
 # The error vocabulary (fsrl/error.h) for parts that do not link the runtime: header-only, C++17.
 add_library(fsrl_error INTERFACE)
@@ -23,7 +13,7 @@ add_library(fsrl_runtime SHARED
   src/c_api.cc
   src/feature_map.cc
   src/h5_lock.cc
-  src/deploy.cc
+  src/untrusted_load.cc
   src/deployer.cc
   src/isolated_check.cc
   src/library_folder.cc
@@ -67,12 +57,7 @@ set_target_properties(fsrl_validate PROPERTIES OUTPUT_NAME fsrl-validate
   INSTALL_RPATH "$ORIGIN/..")
 install(TARGETS fsrl_validate RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/fsrl)
 
-# Builders of the paper's layouts and of random models, for the CLI's make-model, the benchmarks
-# and the tests: not part of the deployable library.
-add_library(fsrl_model_tools STATIC tools/model_builder.cc)
-target_include_directories(fsrl_model_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools/include)
-target_link_libraries(fsrl_model_tools PUBLIC fsrl::runtime PRIVATE fsrl_warnings)
-
+add_subdirectory(model_tools)
 add_subdirectory(cli)
 add_subdirectory(examples)
 if(FSRL_BUILD_BENCHMARKS)

@@ -76,6 +76,13 @@ add_test(NAME runtime_dependencies
           -P ${CMAKE_CURRENT_SOURCE_DIR}/runtime/check_dependencies.cmake)
 set_tests_properties(runtime_dependencies PROPERTIES LABELS unit)
 
+# Every file includes only what its layer may see (tests/layers.cmake), and the check itself
+# finds planted violations.
+add_test(NAME layer_includes COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+add_test(NAME layer_includes_self_test
+  COMMAND ${CMAKE_COMMAND} -DSELF_TEST=${CMAKE_CURRENT_BINARY_DIR}/layers_self_test -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+set_tests_properties(layer_includes layer_includes_self_test PROPERTIES LABELS unit)
+
 # The runtime library exports its documented API and nothing else.
 add_test(NAME runtime_exported_symbols
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:fsrl_runtime> -DNM=${CMAKE_NM}
@@ -156,7 +163,7 @@ gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LAB
 # library, so a dependency on Lua fails to compile or link here.
 add_executable(fsrl_learning_tests trainer/choosers_test.cc trainer/environment_test.cc
                trainer/episode_test.cc trainer/kick_environment_test.cc trainer/kick_metrics_test.cc
-               trainer/kick_oracle_test.cc trainer/parallel_test.cc
+               trainer/kick_oracle_test.cc trainer/parallel_test.cc trainer/problem_test.cc
                trainer/mountain_car_3d_test.cc trainer/record_test.cc trainer/rng_test.cc
                trainer/sarsa_test.cc)
 target_link_libraries(fsrl_learning_tests PRIVATE fsrl_learning
@@ -170,9 +177,9 @@ set_tests_properties(learning_core_needs_no_lua PROPERTIES LABELS unit)
 add_executable(fsrl_trainer_tests trainer/checkpoint_test.cc trainer/curves_test.cc
                trainer/evaluate_test.cc trainer/lua_sandbox_attack_test.cc trainer/lua_sandbox_test.cc
                trainer/lua_table_test.cc trainer/scenario_declarations_test.cc
-               trainer/scenario_env_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc trainer/training_run_test.cc
+               trainer/scenario_stepper_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc trainer/training_run_test.cc
                trainer/trial_test.cc)
-target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_trainer fsrl_test_util GTest::gtest_main)
+target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_run fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
                            FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")
 add_dependencies(fsrl_trainer_tests fsrl_train_cli)
@@ -202,7 +209,7 @@ endif()
 # UBSan in .ci/run). Longer on demand: fsrl_lua_fuzz --seconds 3600 --seed 2 --out DIR.
 set(FSRL_LUA_FUZZ_SECONDS 30 CACHE STRING "How long the Lua sandbox fuzz test runs")
 add_executable(fsrl_lua_fuzz trainer/lua_fuzz.cc)
-target_link_libraries(fsrl_lua_fuzz PRIVATE fsrl_trainer fsrl_warnings)
+target_link_libraries(fsrl_lua_fuzz PRIVATE fsrl_run fsrl_warnings)
 add_test(NAME lua_sandbox_fuzz
   COMMAND fsrl_lua_fuzz --seconds ${FSRL_LUA_FUZZ_SECONDS} --seed 1 --out ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(lua_sandbox_fuzz PROPERTIES LABELS "unit;sandbox"

@@ -11,9 +11,9 @@
 """
 import numpy as np
 
-from ._fsrl import Error, Policy, ScenarioEnv, ScriptError, train
+from ._fsrl import Error, Policy, ScenarioStepper, ScriptError, train
 
-__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioEnv", "ScriptError", "train"]
+__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioStepper", "ScriptError", "train"]
 
 
 class _Space:
@@ -130,7 +130,7 @@ class KickEnv:
     render_mode = None
 
     def __init__(self, scenario, seed=0):
-        self._env = ScenarioEnv(str(scenario), int(seed))
+        self._env = ScenarioStepper(str(scenario), int(seed))
         dims = self._env.state
         continuous = [d["kind"] == "continuous" for d in dims]
         self.state_ranges = (np.array([d["min"] if c else 0.0 for d, c in zip(dims, continuous)]),

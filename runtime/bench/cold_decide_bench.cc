@@ -25,7 +25,7 @@
 
 #include <unistd.h>
 
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/policy.h"
 
 namespace {

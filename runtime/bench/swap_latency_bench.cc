@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/policy_slot.h"
 
 namespace {

@@ -30,7 +30,7 @@
 #include <map>
 #include <string>
 
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/policy.h"
 #include "fsrl/q_kernel.h"
 

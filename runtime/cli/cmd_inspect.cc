@@ -3,8 +3,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "model_json.h"
-#include "fsrl/deploy.h"
+#include "fsrl/model_tools/model_json.h"
+#include "fsrl/untrusted_load.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/text.h"

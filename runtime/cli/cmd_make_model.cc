@@ -7,7 +7,7 @@
 
 #include "commands.h"
 #include "fsrl/error.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/model_file.h"
 
 namespace fsrl::cli {

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "fsrl/basis_plugin.h"
-#include "fsrl/deploy.h"
+#include "fsrl/untrusted_load.h"
 #include "fsrl/model.h"
 #include "fsrl/policy.h"
 
@@ -34,7 +34,7 @@ void add_signing(CLI::App& app, int& exit_code);  // keygen, sign, verify
 std::shared_ptr<const BasisPlugin> resolve_plugin(const std::string& option, const Model& model);
 // Loads the model and binds it to the --plugin choice (a different kernel needs
 // --allow-kernel-mismatch): by default checked in the validator child first and loaded from
-// the staged copy it checked (fsrl/deploy.h), so a file that crashes libhdf5 or a plugin that
+// the staged copy it checked (fsrl/untrusted_load.h), so a file that crashes libhdf5 or a plugin that
 // crashes or hangs is a message, not a signal; `in_process` (--in-process, for debugging) reads
 // the files here directly. @throws Error
 struct Isolation {

@@ -1,7 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
-#include "fsrl/deploy.h"
+#include "fsrl/untrusted_load.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/text.h"

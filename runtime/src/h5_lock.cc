@@ -1,5 +1,5 @@
 // The process's HDF5 lock (h5.h), defined once, in the runtime library.
-#include "h5.h"
+#include "fsrl/h5/h5.h"
 
 namespace fsrl::h5 {
 

@@ -6,7 +6,7 @@
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
 #include "fsrl/text.h"
-#include "h5.h"
+#include "fsrl/h5/h5.h"
 
 namespace fsrl {
 namespace {

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "fsrl/text.h"
+
 namespace fsrl::sim {
 namespace {
 
@@ -160,21 +162,6 @@ std::string start_map_svg(const StartMap& m) {
       << xml_text(m.names[1]) << " (" << counts[1] << "), red: " << xml_text(m.names[0]) << " (" << counts[0]
       << ")</text>\n</svg>\n";
   return out.str();
-}
-
-std::string xml_text(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '\'': out += "&apos;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 }  // namespace fsrl::sim

@@ -1,4 +1,4 @@
-"""fsrl.KickEnv (python/fsrl/__init__.py over fsrl/trainer/scenario_env.h): the Gymnasium API's
+"""fsrl.KickEnv (python/fsrl/__init__.py over fsrl/run/scenario_stepper.h): the Gymnasium API's
 contract, checked as gymnasium.utils.env_checker checks it (Gymnasium is not in Debian 12):
 spaces, reset and step signatures and types, seeding, determinism, errors; and no memory
 growth over 10,000 resets."""

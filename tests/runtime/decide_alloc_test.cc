@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "fsrl/fsrl.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
 #include "test_util.h"

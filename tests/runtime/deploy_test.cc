@@ -1,6 +1,6 @@
 // Untrusted files: checked in a child process first. A plugin that crashes, hangs or aborts in
 // its self-test is a clean rejection; a plugin file replaced on disk is loaded anew.
-#include "fsrl/deploy.h"
+#include "fsrl/untrusted_load.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -13,7 +13,7 @@
 #include <cstring>
 #include <random>
 
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/policy.h"
 #include "fsrl/q_kernel.h"
 #include "test_util.h"

@@ -9,7 +9,7 @@
 #include <fstream>
 
 #include "fsrl/error.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "test_util.h"
 
 namespace fsrl {

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "fsrl/error.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
 #include "test_util.h"

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "fsrl/error.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "fsrl/model_file.h"
 #include "test_util.h"
 

@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "fsrl/deploy.h"
+#include "fsrl/untrusted_load.h"
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"

@@ -22,7 +22,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 
 extern char** environ;
 

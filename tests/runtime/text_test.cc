@@ -50,5 +50,11 @@ TEST(TextTest, ShownTextEscapesOnlyWhatIsNotCleanAlready) {
   EXPECT_EQ(shown_text(std::string(20, 'x'), 8), "xxxxxxxx... (12 more bytes)");
 }
 
+TEST(TextTest, XmlTextEscapesTheFiveMarkupCharacters) {
+  EXPECT_EQ(xml_text("a'b\"c<d>e&f"), "a&apos;b&quot;c&lt;d&gt;e&amp;f");
+  EXPECT_EQ(xml_text("plain \xc3\xa9"), "plain \xc3\xa9");  // other bytes unchanged
+  EXPECT_EQ(xml_text(""), "");
+}
+
 }  // namespace
 }  // namespace fsrl

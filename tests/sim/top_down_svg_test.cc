@@ -94,7 +94,6 @@ TEST(TopDownSvgTest, TheStartMapColoursEveryStartByItsOutcome) {
   EXPECT_EQ(count(svg, "r='5' fill='#e53935'"), 1u);
   EXPECT_THAT(svg, testing::HasSubstr("white: goal (2), orange: touch (1), red: no touch (1)"));
   EXPECT_THAT(svg, testing::HasSubstr("starts &amp; &lt;outcomes&gt;"));
-  EXPECT_EQ(xml_text("a'b\"c"), "a&apos;b&quot;c");
 }
 
 }  // namespace

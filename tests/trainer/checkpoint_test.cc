@@ -1,8 +1,8 @@
-// Training checkpoints (fsrl/trainer/checkpoint.h): every field round-trips bit for bit, and a
+// Training checkpoints (fsrl/run/checkpoint.h): every field round-trips bit for bit, and a
 // file that is missing, not HDF5, another kind of file, another version or inconsistent inside
 // is refused with an Error naming the file and what is wrong. (Resuming from one, and being
 // killed while writing one, are trial_test.cc's.)
-#include "fsrl/trainer/checkpoint.h"
+#include "fsrl/run/checkpoint.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 #include <functional>
 
 #include "fsrl/error.h"
-#include "fsrl/trainer/curves.h"
+#include "fsrl/run/curves.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {

@@ -1,8 +1,8 @@
-// The choosers of the episode loop (fsrl/trainer/choosers.h): the random one draws every action
+// The choosers of the episode loop (fsrl/learning/choosers.h): the random one draws every action
 // dimension from its generator; the policy one maps a model's outputs onto an environment's
 // commands by name and unit and decides through the runtime; the Sarsa one bootstraps at an
 // episode's end where the learning parameters say so.
-#include "fsrl/trainer/choosers.h"
+#include "fsrl/learning/choosers.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 
 #include "countdown_environment.h"
 #include "fsrl/error.h"
-#include "fsrl/model_builder.h"
+#include "fsrl/model_tools/model_builder.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {

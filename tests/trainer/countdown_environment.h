@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/environment.h"
+#include "fsrl/learning/environment.h"
 
 namespace fsrl::trainer::testing_env {
 

@@ -1,6 +1,6 @@
-// Learning curves (fsrl/trainer/curves.h): the statistics the tables print, computed by hand;
+// Learning curves (fsrl/run/curves.h): the statistics the tables print, computed by hand;
 // the file round-trips; a broken or hostile file is refused naming the file and the rule.
-#include "fsrl/trainer/curves.h"
+#include "fsrl/run/curves.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

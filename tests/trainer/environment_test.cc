@@ -1,5 +1,5 @@
-// The environment registry (fsrl/trainer/environment.h): the built-ins register themselves.
-#include "fsrl/trainer/environment.h"
+// The environment registry (fsrl/learning/environment.h): the built-ins register themselves.
+#include "fsrl/learning/environment.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
-// The one episode loop (fsrl/trainer/episode.h), without Lua: the call order the docs promise,
+// The one episode loop (fsrl/learning/episode.h), without Lua: the call order the docs promise,
 // and a C++ task that learns the 3-D Mountain Car through it.
-#include "fsrl/trainer/episode.h"
+#include "fsrl/learning/episode.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,8 +8,8 @@
 #include <numeric>
 
 #include "countdown_environment.h"
-#include "fsrl/trainer/choosers.h"
-#include "fsrl/trainer/mountain_car_3d.h"
+#include "fsrl/learning/choosers.h"
+#include "fsrl/environments/mountain_car_3d.h"
 #include "mountain_car_task.h"
 #include "test_util.h"
 
@@ -32,7 +32,7 @@ class CountdownTask final : public Task {
     log_.push_back("observe");
     env.observe(obs_);
   }
-  void features(std::span<double> s) override {
+  void state(std::span<double> s) override {
     log_.push_back("features");
     s[0] = obs_.get("left");
   }

@@ -1,6 +1,6 @@
-// Evaluation through the runtime (fsrl/trainer/evaluate.h): greedy and seeded, pictures, a
+// Evaluation through the runtime (fsrl/run/evaluate.h): greedy and seeded, pictures, a
 // model of another state space refused, and the oracle's search.
-#include "fsrl/trainer/evaluate.h"
+#include "fsrl/run/evaluate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,7 +11,7 @@
 
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
-#include "fsrl/trainer/trial.h"
+#include "fsrl/run/trial.h"
 #include "scripts.h"
 #include "test_util.h"
 

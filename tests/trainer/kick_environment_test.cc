@@ -1,7 +1,7 @@
-// The in-walk kick environment (fsrl/trainer/kick_environment.h) through its records, without
+// The in-walk kick environment (fsrl/environments/kick_environment.h) through its records, without
 // Lua: what a start and an observation hold, an episode that ends at the touch with the ball's
 // outcome in its events, decisions at a fixed period, pictures, and starts it refuses.
-#include "fsrl/trainer/kick_environment.h"
+#include "fsrl/environments/kick_environment.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "fsrl/error.h"
-#include "fsrl/trainer/record.h"
+#include "fsrl/learning/record.h"
 
 namespace fsrl::trainer {
 namespace {

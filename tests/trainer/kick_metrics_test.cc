@@ -1,5 +1,5 @@
-// The kick's metrics as the paper normalises them (fsrl/trainer/kick_metrics.h).
-#include "fsrl/trainer/kick_metrics.h"
+// The kick's metrics as the paper normalises them (fsrl/environments/kick_metrics.h).
+#include "fsrl/environments/kick_metrics.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
-// The kick's oracle (fsrl/trainer/kick_oracle.h): its candidates, and a scripted kick that walks
+// The kick's oracle (fsrl/environments/kick_oracle.h): its candidates, and a scripted kick that walks
 // round the ball when it must, lines a foot up and sends the ball along the target line, within
 // the command ranges it is given.
-#include "fsrl/trainer/kick_oracle.h"
+#include "fsrl/environments/kick_oracle.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,7 +11,7 @@
 #include <tuple>
 #include <vector>
 
-#include "fsrl/trainer/record.h"
+#include "fsrl/learning/record.h"
 
 namespace fsrl::trainer {
 namespace {

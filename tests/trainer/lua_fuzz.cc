@@ -20,9 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/lua_sandbox.h"
-#include "fsrl/trainer/mountain_car_3d.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/scenario/lua_sandbox.h"
+#include "fsrl/environments/mountain_car_3d.h"
+#include "fsrl/scenario/scenario.h"
 
 namespace {
 
@@ -239,7 +239,7 @@ class Generator {
     for (int episode = 0; episode < 2; ++episode) {
       s->reset(rng, env);
       s->observe(env);
-      s->features(state);
+      s->state(state);
       for (int i = 0; i < 10; ++i) {
         const double command[] = {1.0, -1.0};
         env.step(command);
@@ -247,7 +247,7 @@ class Generator {
         double reward[1];
         s->reward(reward);
         if (s->terminal()) break;
-        s->features(state);
+        s->state(state);
       }
     }
   } catch (const ScriptError& e) {

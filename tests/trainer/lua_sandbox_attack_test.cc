@@ -15,11 +15,11 @@
 #include <lua.hpp>
 #include <thread>
 
-#include "fsrl/trainer/checkpoint.h"
-#include "fsrl/trainer/lua_sandbox.h"
-#include "fsrl/trainer/lua_table.h"
-#include "fsrl/trainer/mountain_car_3d.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/run/checkpoint.h"
+#include "fsrl/scenario/lua_sandbox.h"
+#include "fsrl/scenario/lua_table.h"
+#include "fsrl/environments/mountain_car_3d.h"
+#include "fsrl/scenario/scenario.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -94,7 +94,7 @@ agents {
       std::vector<double> state(s->spec().state.size());
       s->reset(rng, env);
       s->observe(env);
-      s->features(state);
+      s->state(state);
       for (int i = 0; i < steps; ++i) {
         const double command[] = {1.0, 0.0};
         env.step(command);
@@ -102,7 +102,7 @@ agents {
         double reward[1];
         s->reward(reward);
         s->terminal();
-        s->features(state);
+        s->state(state);
       }
     } catch (const ScriptError& e) {
       seconds = seconds_since(t0);

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <lua.hpp>
 
-#include "fsrl/trainer/lua_sandbox.h"
+#include "fsrl/scenario/lua_sandbox.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {

@@ -1,7 +1,7 @@
-// The neutral records over Lua tables (fsrl/trainer/lua_table.h) in a real Lua state: a writer
+// The neutral records over Lua tables (fsrl/scenario/lua_table.h) in a real Lua state: a writer
 // fills and reuses tables with raw accesses, a reader checks types, finiteness and unknown keys
 // with the key's path in the message, and neither runs a metamethod a script has set.
-#include "fsrl/trainer/lua_table.h"
+#include "fsrl/scenario/lua_table.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
-// The 3-D Mountain Car's published dynamics (fsrl/trainer/mountain_car_3d.h), through plain
+// The 3-D Mountain Car's published dynamics (fsrl/environments/mountain_car_3d.h), through plain
 // records: no Lua.
-#include "fsrl/trainer/mountain_car_3d.h"
+#include "fsrl/environments/mountain_car_3d.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

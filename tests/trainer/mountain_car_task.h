@@ -4,9 +4,9 @@
 // axis is past 0.5).
 #include <cmath>
 
-#include "fsrl/trainer/problem.h"
-#include "fsrl/trainer/record.h"
-#include "fsrl/trainer/task.h"
+#include "fsrl/learning/problem.h"
+#include "fsrl/learning/record.h"
+#include "fsrl/learning/task.h"
 
 namespace fsrl::trainer::tasks {
 
@@ -25,7 +25,7 @@ class MountainCarTask final : public Task {
     env.observe(obs_);
     env.events(event_);
   }
-  void features(std::span<double> s) override {
+  void state(std::span<double> s) override {
     s[0] = obs_.get("x");
     s[1] = obs_.get("vx");
     s[2] = obs_.get("y");

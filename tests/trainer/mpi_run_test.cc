@@ -12,7 +12,7 @@
 #include <map>
 #include <thread>
 
-#include "fsrl/trainer/checkpoint.h"
+#include "fsrl/run/checkpoint.h"
 #include "scripts.h"
 #include "test_util.h"
 

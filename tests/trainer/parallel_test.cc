@@ -1,6 +1,6 @@
-// The trainer's thread pool (fsrl/trainer/parallel.h): every index once, on several threads, and
+// The trainer's thread pool (fsrl/learning/parallel.h): every index once, on several threads, and
 // the first error stops new work and reaches the caller.
-#include "fsrl/trainer/parallel.h"
+#include "fsrl/learning/parallel.h"
 
 #include <gtest/gtest.h>
 

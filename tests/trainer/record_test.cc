@@ -1,5 +1,5 @@
-// Plain records (fsrl/trainer/record.h): what C++ tasks hand to environments.
-#include "fsrl/trainer/record.h"
+// Plain records (fsrl/learning/record.h): what C++ tasks hand to environments.
+#include "fsrl/learning/record.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

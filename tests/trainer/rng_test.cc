@@ -1,7 +1,7 @@
-// The trainer's random generator (fsrl/trainer/rng.h): the same seed gives the same numbers, a
+// The trainer's random generator (fsrl/learning/rng.h): the same seed gives the same numbers, a
 // saved state continues the sequence exactly, bad state text and bad seed text are refused, and
 // the draws have the ranges and moments they promise.
-#include "fsrl/trainer/rng.h"
+#include "fsrl/learning/rng.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

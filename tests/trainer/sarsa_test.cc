@@ -1,5 +1,5 @@
-// Sarsa(lambda) on hand-checkable cases (fsrl/trainer/sarsa.h). Lua-free: fsrl_learning_tests.
-#include "fsrl/trainer/sarsa.h"
+// Sarsa(lambda) on hand-checkable cases (fsrl/learning/sarsa.h). Lua-free: fsrl_learning_tests.
+#include "fsrl/learning/sarsa.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -347,7 +347,7 @@ TEST(LearnerTest, UnnormalisedTraceFeaturesByHand) {
     Learner bad(p, plugin);
     ADD_FAILURE() << "unnormalised dutch traces were accepted";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("do not go with true online traces"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("trace_features = \"unnormalised\" does not go with traces = \"true_online\""));
   }
 }
 

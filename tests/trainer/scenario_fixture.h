@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/kick_environment.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/environments/kick_environment.h"
+#include "fsrl/scenario/scenario.h"
 #include "test_util.h"
 
 namespace fsrl::trainer::testing_scenario {
@@ -65,7 +65,7 @@ class ScenarioTest : public ::testing::Test {
       s->reset(rng, env);
       s->observe(env);
       std::vector<double> state(s->spec().state.size());
-      s->features(state);
+      s->state(state);
       double reward[1];
       s->reward(reward);
       s->terminal();

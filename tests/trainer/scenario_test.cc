@@ -1,7 +1,7 @@
 // Scenarios: the paper's two scripts load as declared; every value a script returns is checked
 // with the key, file and line in the message; an edited script is picked up at once. (The
 // declarations' checks: scenario_declarations_test.cc.)
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/scenario/scenario.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -11,10 +11,10 @@
 #include <regex>
 #include <tuple>
 
-#include "fsrl/trainer/choosers.h"
-#include "fsrl/trainer/episode.h"
-#include "fsrl/trainer/kick_environment.h"
-#include "fsrl/trainer/mountain_car_3d.h"
+#include "fsrl/learning/choosers.h"
+#include "fsrl/learning/episode.h"
+#include "fsrl/environments/kick_environment.h"
+#include "fsrl/environments/mountain_car_3d.h"
 #include "mountain_car_task.h"
 #include "scenario_fixture.h"
 #include "scripts.h"
@@ -102,7 +102,7 @@ TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
   env.start_reset({{2.5, 0, M_PI}, 1.5, 0, 0, 0});
   s->observe(env);
   std::vector<double> state(4);
-  s->features(state);
+  s->state(state);
   EXPECT_NEAR(state[0], 1000, 1e-9);  // rho [mm]
   EXPECT_NEAR(state[1], 0, 1e-9);     // gamma
   EXPECT_NEAR(state[2], 0, 1e-9);     // phi
@@ -113,7 +113,7 @@ TEST_F(ScenarioTest, ProposedFeaturesAtThePapersStart) {
   // Rotated 30 degrees to the left: the ball is 30 degrees to the right.
   env.start_reset({{2.5, 0, M_PI + M_PI / 6}, 1.5, 0, 0, 0});
   s->observe(env);
-  s->features(state);
+  s->state(state);
   EXPECT_NEAR(state[1], -30, 1e-9);
 }
 
@@ -127,9 +127,9 @@ TEST_F(ScenarioTest, ResetIsReproducibleAndWithinThePapersStart) {
     s->reset(r1, a);
     s->reset(r2, b);
     s->observe(a);
-    s->features(sa);
+    s->state(sa);
     s->observe(b);
-    s->features(sb);
+    s->state(sb);
     EXPECT_EQ(sa, sb);
     EXPECT_NEAR(sa[0], 1000, 1e-6);             // 1 m from the ball
     EXPECT_NEAR(sa[1], 0, 1e-6);                // facing it

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <thread>
 
-#include "fsrl/trainer/checkpoint.h"
-#include "fsrl/trainer/curves.h"
+#include "fsrl/run/checkpoint.h"
+#include "fsrl/run/curves.h"
 #include "scripts.h"
 #include "test_util.h"
 

@@ -1,7 +1,7 @@
-// Training runs (fsrl/trainer/training_run.h): which trial's model becomes model.h5, by the
+// Training runs (fsrl/run/training_run.h): which trial's model becomes model.h5, by the
 // training curves or by greedy episodes on validation starts; the random policy's level in the
 // curves.
-#include "fsrl/trainer/training_run.h"
+#include "fsrl/run/training_run.h"
 
 #include <gtest/gtest.h>
 
@@ -11,10 +11,10 @@
 #include <fstream>
 
 #include "fsrl/model_file.h"
-#include "fsrl/trainer/curves.h"
-#include "fsrl/trainer/environment.h"
-#include "fsrl/trainer/evaluate.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/run/curves.h"
+#include "fsrl/learning/environment.h"
+#include "fsrl/run/evaluate.h"
+#include "fsrl/scenario/scenario.h"
 #include "scripts.h"
 #include "test_util.h"
 

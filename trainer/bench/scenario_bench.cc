@@ -7,8 +7,8 @@
 
 #include <cmath>
 
-#include "fsrl/trainer/kick_environment.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/environments/kick_environment.h"
+#include "fsrl/scenario/scenario.h"
 
 namespace {
 
@@ -25,7 +25,7 @@ void lua_decision(benchmark::State& st, const char* script) {
   double sink = 0, reward[1];
   for (auto _ : st) {
     scenario->observe(env);
-    scenario->features(state);
+    scenario->state(state);
     sink += scenario->reward(reward);
     sink += scenario->terminal() ? 1 : 0;
   }

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <vector>
 
-#include "fsrl/trainer/evaluate.h"
-#include "fsrl/trainer/parallel.h"
+#include "fsrl/run/evaluate.h"
+#include "fsrl/learning/parallel.h"
 #include "training_ui.h"
 
 namespace fsrl::trainer::cli {

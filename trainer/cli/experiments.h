@@ -12,7 +12,7 @@
 #include <cstdint>
 #include <string>
 
-#include "fsrl/trainer/trial_runner.h"
+#include "fsrl/run/trial_runner.h"
 #include "paths.h"
 
 namespace fsrl::trainer::cli {

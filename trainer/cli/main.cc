@@ -14,10 +14,10 @@
 
 #include "experiments.h"
 #include "fsrl/error.h"
-#include "fsrl/trainer/environment.h"
-#include "fsrl/trainer/evaluate.h"
-#include "fsrl/trainer/scenario.h"
-#include "fsrl/trainer/training_run.h"
+#include "fsrl/learning/environment.h"
+#include "fsrl/run/evaluate.h"
+#include "fsrl/scenario/scenario.h"
+#include "fsrl/run/training_run.h"
 #include "paths.h"
 #include "training_ui.h"
 #ifdef FSRL_WITH_MPI

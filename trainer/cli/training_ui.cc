@@ -8,8 +8,8 @@
 #include <thread>
 #include <unistd.h>
 
-#include "fsrl/trainer/environment.h"
-#include "fsrl/trainer/scenario.h"
+#include "fsrl/learning/environment.h"
+#include "fsrl/scenario/scenario.h"
 #include "progress.h"
 
 namespace fsrl::trainer::cli {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/training_run.h"
+#include "fsrl/run/training_run.h"
 
 namespace fsrl::trainer::cli {
 

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "fsrl/error.h"
-#include "fsrl/trainer/checkpoint.h"
-#include "fsrl/trainer/parallel.h"
-#include "fsrl/trainer/record.h"
+#include "fsrl/run/checkpoint.h"
+#include "fsrl/learning/parallel.h"
+#include "fsrl/learning/record.h"
 #include "trial_messages.h"
 
 namespace fsrl::trainer::mpi {

@@ -21,8 +21,8 @@
 #include <atomic>
 #include <memory>
 
-#include "fsrl/trainer/lua_sandbox.h"
-#include "fsrl/trainer/trial_runner.h"
+#include "fsrl/scenario/lua_sandbox.h"
+#include "fsrl/run/trial_runner.h"
 
 namespace fsrl::trainer::mpi {
 

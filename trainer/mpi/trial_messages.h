@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "fsrl/trainer/trial.h"
+#include "fsrl/run/trial.h"
 
 namespace fsrl::trainer::mpi {
 

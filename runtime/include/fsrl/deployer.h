@@ -2,7 +2,7 @@
 /// @file
 /// Deploying while serving: a Deployer holds the served policy in a PolicySlot and deploys the
 /// models (`*.h5`) and plugins (`libfsrl_basis_<kernel>.so`) that are dropped into watched
-/// folders, each by content (deploy.h: staged once, its signature verified when trusted keys
+/// folders, each by content (untrusted_load.h: staged once, its signature verified when trusted keys
 /// are set, checked in the validator child, loaded from the checked copy) and published only if
 /// it passes. A refused file is logged and counted; the previous version keeps serving.
 /// `fsrl-runtime serve` is a front end of this class; robot code that embeds the runtime gets
@@ -26,7 +26,7 @@
 #include <memory>
 #include <string>
 
-#include "fsrl/deploy.h"
+#include "fsrl/untrusted_load.h"
 #include "fsrl/policy_slot.h"
 #include "fsrl/export.h"
 

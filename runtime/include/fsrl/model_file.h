@@ -14,7 +14,7 @@
 
 namespace fsrl {
 
-/// Largest model file accepted for deployment (deploy.h) and signed loading.
+/// Largest model file accepted for deployment (untrusted_load.h) and signed loading.
 inline constexpr std::uint64_t kMaxModelFileBytes = std::uint64_t{2} << 30;
 
 /// Reads and fully validates a model file. Every object, attribute, type, shape and value is

@@ -69,7 +69,7 @@ class FSRL_API Policy {
   /// As load(), but the model and the plugin each need a valid signature beside them
   /// (`FILE.sig`) from one of `trusted` (fsrl/signature.h). Each file is staged once and its
   /// private copy verified before it is parsed or loaded, so the bytes that run are the bytes
-  /// that were signed. In this process: for untrusted files use deploy.h, which also isolates.
+  /// that were signed. In this process: for untrusted files use untrusted_load.h, which also isolates.
   /// @throws Error naming the file and what is wrong with its signature.
   static std::shared_ptr<const Policy> load(const std::string& model_path, const TrustedKeys& trusted);
 

@@ -9,7 +9,7 @@
 ///    snapshot holds the Policy, which holds its BasisPlugin, so a plugin library is unloaded
 ///    only after the last decision that may run its code has finished.
 ///  - Only fully built Policies are published: validation happens before (Policy::create,
-///    deploy.h), never on the reader side.
+///    untrusted_load.h), never on the reader side.
 ///
 /// Thread safety: decide() may be called concurrently by any number of threads, each with its
 /// own Reader. publish() may be called from any thread; publishes are serialised.

@@ -6,7 +6,7 @@
 /// Clean text is valid UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF)
 /// without control characters (U+0000 to U+001F and U+007F; tab neither), so it can go into a
 /// log line, a JSON string or an HDF5 string unchanged and reads the same in every reader.
-/// Thread safety: pure functions. Not real-time (escape_text allocates).
+/// Thread safety: pure functions. Not real-time (escape_text and xml_text allocate).
 
 #include <cstddef>
 #include <string>
@@ -31,5 +31,24 @@ FSRL_API std::string escape_text(std::string_view s, std::size_t max_bytes = 256
 /// for messages that may already be clean (built from escaped parts), so that they are not
 /// escaped twice, while anything else is.
 FSRL_API std::string shown_text(std::string_view s, std::size_t max_bytes = 1024);
+
+/// `s` as XML character data or an attribute value ('&', '<', '>', '\'' and '"' as entities),
+/// for the pictures (SVG) of the simulator and the trainer. Inline, so that parts which do not
+/// link the runtime (sim/, with fsrl_error) use it too.
+inline std::string xml_text(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '\'': out += "&apos;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
 
 }  // namespace fsrl

@@ -53,7 +53,4 @@ struct StartMap {
 /// The SVG document; text is escaped for XML.
 std::string start_map_svg(const StartMap& map);
 
-/// `text` as XML character data (&, <, >, ' and " escaped).
-std::string xml_text(const std::string& text);
-
 }  // namespace fsrl::sim

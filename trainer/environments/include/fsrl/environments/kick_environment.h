@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// The in-walk kick environment over sim::World. Outputs vx, vy (mm/s or m/s) and vtheta
+/// (deg/s or rad/s). An episode ends at the first touch (the ball's outcome is computed then,
+/// and given to reward() as event.psi_error, event.alpha_error, event.rest, ...) or at the
+/// world's timeout; everything else (off the field, stepping on the ball) is the script's call.
+///
+/// Decision timing: once per gait half-step (period 0), or every `period` seconds. With a fixed
+/// period the walk engine still reads the command once per phase: a phase starting at time T
+/// holds the last decision made at or before T (the Markov violation the paper points out);
+/// the observations of decisions inside a phase are taken while the phase is simulated.
+
+#include <deque>
+#include <functional>
+
+#include "fsrl/sim/top_down_svg.h"
+#include "fsrl/sim/world.h"
+#include "fsrl/learning/environment.h"
+#include "fsrl/environments/kick_metrics.h"
+
+namespace fsrl::trainer {
+
+class KickEnvironment final : public Environment {
+ public:
+  explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {});
+  const std::vector<OutputSpec>& outputs() const override { return outputs_; }
+  void describe(RecordWriter& world) const override;
+  void reset(RecordReader& start) override;
+  void step(std::span<const double> command) override;
+  void observe(RecordWriter& obs) const override;
+  void events(RecordWriter& event) const override;
+  bool ended() const override { return over_; }
+  std::vector<std::string> metric_names() const override;
+  void metrics(std::span<double> out) const override;
+  /// The paper's errors rank trials and head tables, with the goal rate.
+  std::vector<std::string> score_metrics() const override { return {"distance_error", "angle_error"}; }
+  std::vector<std::string> headline_metrics() const override {
+    return {"distance_error", "angle_error", "goal"};
+  }
+
+  /// Pictures: the episode's report-interval observations, drawn top-down (sim/top_down_svg.h);
+  /// notable: the ball was touched.
+  bool can_draw() const override { return true; }
+  void set_recording(bool on) override;
+  std::string picture(const std::string& title) const override;
+  bool notable() const override { return metrics_.touched; }
+  const char* notable_name() const override { return "with a touch"; }
+  /// Thumbnails: the field from behind the goal to past the starts (x -0.5 to 2.7 m, y -1.2 to
+  /// 1.2 m) at 100 pixels per metre; the start map: the robot's start, white for a goal, orange
+  /// for a touch without one, red for no touch.
+  std::string thumbnail(const std::string& title) const override;
+  StartMark start_mark() const override;
+  std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const override;
+  /// The scripted controller of kick_oracle.h, candidate `index`.
+  std::unique_ptr<Chooser> oracle(int index, const std::vector<CommandRange>& ranges) const override;
+  std::string success_metric() const override { return "goal"; }
+
+  /// Starts an episode from a checked start (what reset() does after reading the record).
+  void start_reset(const sim::EpisodeStart& start);
+  const sim::Observation& observation() const { return obs_; }
+  const KickMetrics& kick() const { return metrics_; }
+  const sim::World& world() const { return world_; }
+
+ private:
+  static bool terminal_event(const sim::Events& e);
+  sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
+  void install_trace();
+  bool recording_ = false;
+  sim::EpisodeTrace recorded_;
+  sim::World world_;
+  double period_;
+  std::vector<OutputSpec> outputs_;
+  sim::EpisodeStart start_;
+  sim::Vec3d ball_start_;
+  sim::Observation obs_;
+  sim::Events events_;
+  sim::Outcome outcome_;
+  KickMetrics metrics_;
+  bool over_ = false;
+  double next_decision_ = 0;
+  std::deque<sim::Observation> captured_;
+};
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,253 @@
+// The in-walk kick environment: the Simbody world of sim/ behind the scenario's tables.
+#include <cmath>
+#include <cstdio>
+#include <array>
+#include <deque>
+
+#include "fsrl/sim/world.h"
+#include "fsrl/learning/environment.h"
+#include "fsrl/environments/kick_environment.h"
+#include "fsrl/environments/kick_metrics.h"
+
+namespace fsrl::trainer {
+namespace {
+
+void pose(RecordWriter& parent, const char* key, const sim::Pose2& p) {
+  RecordWriter& t = parent.child(key);
+  t.number("x", p.x);
+  t.number("y", p.y);
+  t.number("theta", p.theta);
+  t.done();
+}
+
+void vec(RecordWriter& parent, const char* key, const sim::Vec3d& v) {
+  RecordWriter& t = parent.child(key);
+  t.number("x", v.x);
+  t.number("y", v.y);
+  t.number("z", v.z);
+  t.done();
+}
+
+const bool registered = register_environment("inwalk_kick", [](double decision_period) {
+  return std::make_unique<KickEnvironment>(decision_period);
+});
+
+}  // namespace
+
+KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params)
+    : world_(params), period_(decision_period) {
+  outputs_ = {{"vx", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
+              {"vy", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
+              {"vtheta", {{"deg/s", M_PI / 180}, {"rad/s", 1.0}}}};
+  install_trace();
+}
+
+void KickEnvironment::set_recording(bool on) {
+  if (on == recording_) return;
+  recording_ = on;
+  install_trace();
+}
+
+namespace {
+
+constexpr std::array<double, 4> kThumbnailFrame = {-0.5, -1.2, 2.7, 1.2};
+
+}  // namespace
+
+sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title, bool short_caption) const {
+  sim::EpisodeTrace t = recorded_;
+  t.title = title;
+  t.goal_width = kGoalWidth;
+  if (metrics_.touched) {
+    t.outcome = outcome_;
+    char caption[160];  // a thumbnail's is short enough for its width
+    std::snprintf(caption, sizeof caption, short_caption ? "%s, rolled %.2f m; DE %.3f, AE %.3f"
+                                                         : "%s: rolled %.2f m; DistanceError %.3f, AngleError %.3f",
+                  metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
+                  metrics_.angle_error);
+    t.caption = caption;
+  } else {
+    t.caption = "No touch";
+  }
+  return t;
+}
+
+std::string KickEnvironment::picture(const std::string& title) const {
+  if (recorded_.samples.empty()) return {};
+  return sim::top_down_svg(trace_of_last(title, false));
+}
+
+std::string KickEnvironment::thumbnail(const std::string& title) const {
+  if (recorded_.samples.empty()) return {};
+  sim::EpisodeTrace t = trace_of_last(title, true);
+  t.frame = kThumbnailFrame;
+  t.scale = 100;
+  t.legend = false;
+  return sim::top_down_svg(t);
+}
+
+Environment::StartMark KickEnvironment::start_mark() const {
+  return {start_.robot.x, start_.robot.y, metrics_.goal ? 2 : metrics_.touched ? 1 : 0};
+}
+
+std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, const std::string& title) const {
+  sim::StartMap m;
+  for (const StartMark& k : marks) m.points.push_back({k.x, k.y, k.outcome});
+  m.ball = ball_start_;
+  m.frame = kThumbnailFrame;
+  m.scale = 150;
+  m.field = world_.params().field;
+  m.goal_width = kGoalWidth;
+  m.title = title;
+  m.names = {"no touch", "touched, no goal", "goal"};
+  return sim::start_map_svg(m);
+}
+
+void KickEnvironment::install_trace() {
+  if (period_ <= 0 && !recording_) {
+    world_.set_trace({});
+    return;
+  }
+  world_.set_trace([this](const sim::Observation& o) {
+    if (recording_) recorded_.samples.push_back(o);
+    if (period_ > 0 && o.time >= next_decision_ - 1e-9) {
+      captured_.push_back(o);
+      next_decision_ += period_;
+    }
+  });
+}
+
+void KickEnvironment::describe(RecordWriter& world) const {
+  const auto& p = world_.params();
+  world.number("field_length", p.field.length);
+  world.number("field_width", p.field.width);
+  world.number("goal_width", kGoalWidth);
+  world.number("ball_radius", p.ball.radius);
+  world.number("half_step", p.walk.half_step);
+  world.number("timeout", p.timeout);
+}
+
+void KickEnvironment::reset(RecordReader& start) {
+  sim::EpisodeStart s;
+  {
+    RecordReader& robot = start.table("robot");
+    s.robot = {robot.number("x"), robot.number("y"), robot.number("theta")};
+    robot.finish();
+  }
+  {
+    RecordReader& ball = start.table("ball");
+    s.ball_x = ball.number("x");
+    s.ball_y = ball.number("y");
+    ball.finish();
+  }
+  {
+    RecordReader& target = start.table("target");
+    s.target_x = target.number("x");
+    s.target_y = target.number("y");
+    target.finish();
+  }
+  start_reset(s);
+}
+
+void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
+  // The world refuses a bad start before it changes anything; so does this environment. The
+  // trace runs only while stepping, never inside reset.
+  const sim::Observation first = world_.reset(s);  // throws fsrl::Error for a start it refuses
+  captured_.clear();
+  next_decision_ = period_;
+  if (recording_) {
+    recorded_.samples.clear();
+    recorded_.field = world_.params().field;
+  }
+  obs_ = first;
+  if (recording_) recorded_.samples.push_back(obs_);
+  start_ = s;
+  ball_start_ = obs_.ball;
+  events_ = {};
+  metrics_ = no_touch_metrics(ball_start_, s.target_x, s.target_y);
+  outcome_ = {};
+  over_ = false;
+}
+
+void KickEnvironment::step(std::span<const double> command) {
+  const sim::WalkCommand c{command[0], command[1], command[2]};
+  if (period_ > 0 && !captured_.empty()) {  // a decision inside the phase already simulated
+    obs_ = captured_.front();
+    captured_.pop_front();
+    events_ = {};
+    return;
+  }
+  sim::StepResult r = world_.step(c);
+  while (period_ > 0 && captured_.empty() && !terminal_event(r.events)) r = world_.step(c);
+  events_ = r.events;
+  obs_ = r.observation;
+  if (period_ > 0 && !terminal_event(r.events)) {
+    obs_ = captured_.front();
+    captured_.pop_front();
+    events_ = {};
+  } else {
+    captured_.clear();  // the phase ended the episode: later decisions never happen
+  }
+  if (events_.touched) {
+    outcome_ = world_.outcome();
+    metrics_ = kick_metrics(ball_start_, outcome_, start_.target_x, start_.target_y);
+    over_ = true;
+  }
+  if (events_.timeout) over_ = true;
+}
+
+bool KickEnvironment::terminal_event(const sim::Events& e) {
+  return e.touched || e.timeout || e.robot_off_field || e.ball_off_field || e.stepped_on_ball;
+}
+
+void KickEnvironment::observe(RecordWriter& obs) const {
+  pose(obs, "robot", obs_.robot);
+  pose(obs, "left_foot", obs_.left_foot);
+  pose(obs, "right_foot", obs_.right_foot);
+  vec(obs, "ball", obs_.ball);
+  vec(obs, "ball_velocity", obs_.ball_velocity);
+  RecordWriter& t = obs.child("target");
+  t.number("x", obs_.target_x);
+  t.number("y", obs_.target_y);
+  t.done();
+  obs.number("phase_type", obs_.phase_type);
+  obs.number("phase_time", obs_.phase_time);
+  obs.number("time", obs_.time);
+}
+
+void KickEnvironment::events(RecordWriter& event) const {
+  event.boolean("touched", events_.touched);
+  if (events_.touched) {
+    event.string("foot", events_.touch_foot == sim::Foot::kLeft ? "left" : "right");
+    event.number("psi_error", metrics_.psi_error);
+    event.number("alpha_error", metrics_.alpha_error);
+    RecordWriter& rest = event.child("rest");
+    rest.number("x", outcome_.rest_position.x);
+    rest.number("y", outcome_.rest_position.y);
+    rest.done();
+    event.number("direction", outcome_.direction);
+    event.number("distance", outcome_.distance);
+  } else {
+    for (const char* k : {"foot", "psi_error", "alpha_error", "rest", "direction", "distance"}) {
+      event.clear(k);
+    }
+  }
+  event.boolean("stepped_on_ball", events_.stepped_on_ball);
+  event.boolean("robot_off_field", events_.robot_off_field);
+  event.boolean("ball_off_field", events_.ball_off_field);
+  event.boolean("timeout", events_.timeout);
+}
+
+std::vector<std::string> KickEnvironment::metric_names() const {
+  return {"distance_error", "angle_error", "touched", "goal", "sim_time"};
+}
+
+void KickEnvironment::metrics(std::span<double> out) const {
+  out[0] = metrics_.distance_error;
+  out[1] = metrics_.angle_error;
+  out[2] = metrics_.touched ? 1 : 0;
+  out[3] = metrics_.goal ? 1 : 0;
+  out[4] = obs_.time;
+}
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,42 @@
+#include "fsrl/learning/environment.h"
+
+#include <map>
+#include "fsrl/error.h"
+#include "fsrl/learning/episode.h"
+
+namespace fsrl::trainer {
+namespace {
+
+std::map<std::string, EnvironmentFactory>& registry() {
+  static std::map<std::string, EnvironmentFactory> r;
+  return r;
+}
+
+}  // namespace
+
+std::unique_ptr<Chooser> Environment::oracle(int, const std::vector<CommandRange>&) const { return nullptr; }
+
+bool register_environment(const std::string& name, EnvironmentFactory factory) {
+  if (!registry().emplace(name, std::move(factory)).second) {
+    throw UsageError("environment '" + name + "' is registered twice");
+  }
+  return true;
+}
+
+std::vector<std::string> environment_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : registry()) names.push_back(entry.first);
+  return names;
+}
+
+std::unique_ptr<Environment> make_environment(const std::string& name, double decision_period) {
+  const auto it = registry().find(name);
+  if (it == registry().end()) {
+    std::string known;
+    for (const auto& n : environment_names()) known += (known.empty() ? "" : ", ") + n;
+    throw ScriptError("unknown environment '" + name + "' (known: " + known + ")");
+  }
+  return it->second(decision_period);
+}
+
+}  // namespace fsrl::trainer

@@ -1,0 +1,421 @@
+#include "fsrl/scenario/scenario.h"
+
+#include <lua.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "fsrl/error.h"
+#include "fsrl/text.h"
+#include "fsrl/scenario/lua_table.h"
+#include "scenario_declarations.h"
+
+namespace fsrl::trainer {
+namespace {
+
+// rng:uniform(lo, hi), rng:integer(lo, hi) (inclusive), rng:normal(mean, sd).
+// The generator is bound only while reset runs: a handle kept for later refers to nothing.
+Rng& rng_of(lua_State* L) {
+  auto** p = static_cast<Rng**>(luaL_checkudata(L, 1, "fsrl.rng"));
+  if (!*p) luaL_error(L, "rng: the generator is only usable while reset runs");
+  return **p;
+}
+
+int rng_uniform(lua_State* L) {
+  const double lo = luaL_optnumber(L, 2, 0), hi = luaL_optnumber(L, 3, 1);
+  lua_pushnumber(L, rng_of(L).uniform(lo, hi));
+  return 1;
+}
+
+// In unsigned arithmetic, where the span of [mininteger, maxinteger] does not overflow.
+int rng_integer(lua_State* L) {
+  const lua_Integer lo = luaL_checkinteger(L, 2), hi = luaL_checkinteger(L, 3);
+  luaL_argcheck(L, hi >= lo, 3, "empty range");
+  Rng& rng = rng_of(L);
+  const std::uint64_t span = static_cast<std::uint64_t>(hi) - static_cast<std::uint64_t>(lo);
+  const std::uint64_t offset = span == UINT64_MAX ? rng.bits() : rng.below(span + 1);
+  lua_pushinteger(L, static_cast<lua_Integer>(static_cast<std::uint64_t>(lo) + offset));
+  return 1;
+}
+
+int rng_normal(lua_State* L) {
+  const double mean = luaL_optnumber(L, 2, 0), sd = luaL_optnumber(L, 3, 1);
+  lua_pushnumber(L, mean + sd * rng_of(L).normal());
+  return 1;
+}
+
+}  // namespace
+
+std::string fnv1a_hex(const std::string& bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : bytes) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+Scenario::~Scenario() = default;
+
+std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxLimits& limits) {
+  std::unique_ptr<Scenario> s(new Scenario());
+  s->spec_.file = path;
+  const std::string folder = std::filesystem::path(path).parent_path().string();
+  s->sandbox_ = std::make_unique<Sandbox>(folder.empty() ? "." : folder, limits);
+  s->decl_ = std::make_unique<Declarations>();
+  s->decl_->spec = &s->spec_;
+  lua_State* L = s->sandbox_->state();
+  std::optional<Sandbox::HostScope> host(std::in_place, *s->sandbox_);
+  s->sandbox_->push_env();
+  const int env = lua_gettop(L);
+  install_declarations(L, env, s->decl_.get());
+  lua_pop(L, 1);
+  host.reset();  // the script's compilation and run are capped
+
+  s->sandbox_->run_file(path);
+  host.emplace(*s->sandbox_);
+
+  for (const char* section : {"scenario", "state", "agents"}) {
+    if (!s->decl_->declared.count(section)) {
+      throw ScriptError(path + ": missing declaration '" + section + " { ... }'");
+    }
+  }
+  s->check_observes();
+  // The four functions, each kept with where it is defined.
+  s->sandbox_->push_env();
+  int* refs[] = {&s->reset_, &s->features_, &s->reward_, &s->terminal_};
+  const char* names[] = {"reset", "features", "reward", "terminal"};
+  for (int i = 0; i < 4; ++i) {
+    lua_pushstring(L, names[i]);
+    if (lua_rawget(L, -2) != LUA_TFUNCTION) {
+      const std::string got = luaL_typename(L, -1);
+      lua_pop(L, 2);
+      throw ScriptError(path + ": missing function '" + names[i] + "' (got " + got + ")");
+    }
+    lua_Debug ar;
+    lua_pushvalue(L, -1);
+    lua_getinfo(L, ">S", &ar);
+    s->where_.push_back(std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": " +
+                        names[i]);
+    *refs[i] = luaL_ref(L, LUA_REGISTRYINDEX);
+  }
+  lua_pop(L, 1);
+  // Reused tables: observation, event, world; the rng handle.
+  for (int* ref : {&s->obs_, &s->event_, &s->world_}) {
+    lua_newtable(L);
+    *ref = luaL_ref(L, LUA_REGISTRYINDEX);
+  }
+  *static_cast<Rng**>(lua_newuserdata(L, sizeof(Rng*))) = nullptr;
+  if (luaL_newmetatable(L, "fsrl.rng")) {
+    lua_newtable(L);
+    lua_pushcfunction(L, rng_uniform);
+    lua_setfield(L, -2, "uniform");
+    lua_pushcfunction(L, rng_integer);
+    lua_setfield(L, -2, "integer");
+    lua_pushcfunction(L, rng_normal);
+    lua_setfield(L, -2, "normal");
+    lua_setfield(L, -2, "__index");
+    lua_pushliteral(L, "rng");
+    lua_setfield(L, -2, "__metatable");
+  }
+  lua_setmetatable(L, -2);
+  s->rng_ = luaL_ref(L, LUA_REGISTRYINDEX);
+  s->spec_.hash = fnv1a_hex(s->sandbox_->sources());
+  return s;
+}
+
+// Each agent's observed dimensions: state dimensions, in the state's order, each once.
+void Scenario::check_observes() const {
+  std::string declared;
+  for (const StateDim& d : spec_.state) declared += (declared.empty() ? "" : ", ") + d.name;
+  for (const ActionDim& a : spec_.actions) {
+    const int line = agent_line(a.name);
+    std::size_t next = 0;
+    for (const std::string& name : a.observes) {
+      std::size_t i = 0;
+      while (i < spec_.state.size() && spec_.state[i].name != name) ++i;
+      if (i == spec_.state.size() || i < next) {
+        throw ScriptError(spec_.file + ":" + std::to_string(line) + ": agent '" + a.name + "' observes '" +
+                          name + (i == spec_.state.size() ? "', which is not a state dimension"
+                                                          : "' out of the state's order or twice") +
+                          " (the state: " + declared + ")");
+      }
+      next = i + 1;
+    }
+  }
+}
+
+int Scenario::agent_line(const std::string& name) const {
+  for (const auto& item : decl_->items) {
+    if (item.kind == "agent" && item.action.name == name) return item.line;
+  }
+  return 0;
+}
+
+void Scenario::bind(const Environment& env) {
+  const auto& outputs = env.outputs();
+  std::vector<ActionDim> ordered;
+  for (const auto& out : outputs) {
+    const ActionDim* found = nullptr;
+    for (const auto& a : spec_.actions) found = a.name == out.name ? &a : found;
+    if (!found) {
+      throw ScriptError(spec_.file + ":" + std::to_string(decl_->declared["agents"]) +
+                        ": agents: environment '" + spec_.environment + "' needs an agent '" +
+                        out.name + "'");
+    }
+    ActionDim a = *found;
+    bool known = false;
+    std::string units;
+    for (const auto& [unit, factor] : out.units) {
+      units += (units.empty() ? "'" : ", '") + unit + "'";
+      if (unit == a.unit) {
+        a.to_si = factor;
+        known = true;
+      }
+    }
+    if (!known) {
+      throw ScriptError(spec_.file + ":" + std::to_string(agent_line(a.name)) + ": agent '" + a.name +
+                        "': unit '" + a.unit + "' is not one of " + units);
+    }
+    ordered.push_back(std::move(a));
+  }
+  if (ordered.size() != spec_.actions.size()) {
+    for (const auto& a : spec_.actions) {
+      bool used = false;
+      for (const auto& o : outputs) used = used || o.name == a.name;
+      if (!used) {
+        throw ScriptError(spec_.file + ":" + std::to_string(agent_line(a.name)) + ": agent '" +
+                          a.name + "': environment '" + spec_.environment + "' has no such output");
+      }
+    }
+  }
+  // Explicit joint rows follow the declared order: reorder them to the environment's.
+  if (!spec_.joint_actions.empty()) {
+    std::vector<std::vector<double>> rows;
+    for (const auto& row : spec_.joint_actions) {
+      std::vector<double> r;
+      for (const auto& a : ordered) {
+        for (std::size_t k = 0; k < spec_.actions.size(); ++k) {
+          if (spec_.actions[k].name == a.name) r.push_back(row[k]);
+        }
+      }
+      rows.push_back(std::move(r));
+    }
+    spec_.joint_actions = std::move(rows);
+  }
+  spec_.actions = std::move(ordered);
+}
+
+std::string Scenario::where(int ref, const char* name) const {
+  const int refs[] = {reset_, features_, reward_, terminal_};
+  for (int i = 0; i < 4; ++i) {
+    if (refs[i] == ref) return where_[static_cast<std::size_t>(i)];
+  }
+  return name;
+}
+
+void Scenario::call_function(int ref, const char* name, int nargs) {
+  lua_State* L = sandbox_->state();
+  lua_rawgeti(L, LUA_REGISTRYINDEX, ref);
+  lua_insert(L, -nargs - 1);
+  const int base = lua_gettop(L) - nargs - 1;
+  sandbox_->call(name, nargs, LUA_MULTRET);
+  const int returned = lua_gettop(L) - base;
+  if (returned != 1) {
+    lua_settop(L, base);
+    throw ScriptError(where(ref, name) + " returned " + std::to_string(returned) +
+                      " values, expected 1");
+  }
+}
+
+void Scenario::reset(Rng& rng, Environment& env) {
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  sandbox_->new_episode();
+  lua_rawgeti(L, LUA_REGISTRYINDEX, rng_);
+  Rng** bound = static_cast<Rng**>(lua_touserdata(L, -1));
+  *bound = &rng;
+  lua_rawgeti(L, LUA_REGISTRYINDEX, world_);
+  {
+    TableWriter w(L, -1);
+    env.describe(w);
+  }
+  try {
+    call_function(reset_, "reset", 2);
+    *bound = nullptr;
+    TableReader start(L, -1, where(reset_, "reset") + " returned");
+    try {
+      env.reset(start);
+    } catch (const ScriptError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ScriptError(where(reset_, "reset") + " returned a start the environment refuses: " +
+                        e.what());
+    }
+    start.finish();
+  } catch (...) {
+    *bound = nullptr;
+    lua_settop(L, top);
+    throw;
+  }
+  lua_settop(L, top);
+}
+
+void Scenario::observe(const Environment& env) {
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  {
+    TableWriter w(L, -1);
+    env.observe(w);
+  }
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  {
+    TableWriter w(L, -1);
+    env.events(w);
+  }
+  lua_pop(L, 2);
+}
+
+void Scenario::state(std::span<double> state) {
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  call_function(features_, "features", 1);
+  auto fail = [&](const std::string& what) {
+    lua_settop(L, top);
+    throw ScriptError(where(features_, "features") + " returned " + what);
+  };
+  if (!lua_istable(L, -1)) fail(std::string("a ") + luaL_typename(L, -1) + ", expected a list of numbers");
+  const std::size_t n = spec_.state.size();
+  std::size_t entries = 0;
+  lua_pushnil(L);
+  while (lua_next(L, -2) != 0) {
+    lua_pop(L, 1);
+    ++entries;
+  }
+  if (entries != n || lua_rawlen(L, -1) != n) {
+    fail(std::to_string(entries) + " entries, expected a list of " + std::to_string(n) + " (" +
+         [&] {
+           std::string names;
+           for (const auto& d : spec_.state) names += (names.empty() ? "" : ", ") + d.name;
+           return names;
+         }() + ")");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const int type = lua_rawgeti(L, -1, static_cast<lua_Integer>(i + 1));
+    const double v = lua_tonumber(L, -1);
+    lua_pop(L, 1);
+    const StateDim& d = spec_.state[i];
+    if (type != LUA_TNUMBER) fail(d.name + " = " + lua_typename(L, type) + ", expected a number");
+    if (!std::isfinite(v)) fail(d.name + " = " + std::to_string(v) + ", expected a finite number");
+    if (d.kind == StateDim::Kind::kDiscrete && (v != std::floor(v) || v < 0 || v >= d.count)) {
+      std::ostringstream s;
+      s << d.name << " = " << v << ", expected an integer in 0.." << d.count - 1;
+      fail(s.str());
+    }
+    state[i] = v;
+  }
+  lua_settop(L, top);
+}
+
+double Scenario::reward(std::span<double> per_agent) {
+  const std::size_t agents = spec_.centralized ? 1 : spec_.actions.size();
+  if (per_agent.size() != 1 && per_agent.size() != agents) {
+    throw UsageError("Scenario::reward: room for " + std::to_string(per_agent.size()) +
+                     " rewards; the scenario has " + std::to_string(agents) + " agents");
+  }
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  call_function(reward_, "reward", 2);
+  const std::string here = where(reward_, "reward");
+  auto checked = [&](const std::string& what) {
+    const double r = lua_tonumber(L, -1);
+    if (lua_type(L, -1) != LUA_TNUMBER) {
+      const std::string got = luaL_typename(L, -1);
+      lua_settop(L, top);
+      throw ScriptError(here + " returned " + what + "a " + got + ", expected a number");
+    }
+    if (!std::isfinite(r) || std::abs(r) > 1e9) {
+      lua_settop(L, top);
+      throw ScriptError(here + " returned " + what + std::to_string(r) +
+                        ", expected a finite number of magnitude at most 1e9");
+    }
+    return r;
+  };
+  if (lua_type(L, -1) != LUA_TTABLE) {  // one reward for all agents
+    const double r = checked("");
+    lua_settop(L, top);
+    std::fill(per_agent.begin(), per_agent.end(), r);
+    return r;
+  }
+  // One reward per agent, keyed by the agents' names: exactly those keys (read rawly).
+  if (spec_.centralized) {
+    lua_settop(L, top);
+    throw ScriptError(here + " returned a table, but a centralized scenario has one agent: "
+                      "return a number");
+  }
+  std::size_t entries = 0;
+  lua_pushnil(L);
+  while (lua_next(L, -2) != 0 && ++entries <= agents) lua_pop(L, 1);
+  if (entries != agents) {
+    lua_settop(L, top);
+    const std::string count = entries > agents ? "more than " + std::to_string(agents)
+                                               : std::to_string(entries);
+    throw ScriptError(here + " returned a table of " + count +
+                      " entries, expected one number per agent (" + agent_names() + ")");
+  }
+  double sum = 0;
+  for (std::size_t k = 0; k < agents; ++k) {
+    const std::string& name = spec_.actions[k].name;
+    lua_pushlstring(L, name.data(), name.size());
+    if (lua_rawget(L, -2) == LUA_TNIL) {
+      lua_settop(L, top);
+      throw ScriptError(here + " returned a table without agent '" + name +
+                        "', expected one number per agent (" + agent_names() + ")");
+    }
+    const double r = checked("for agent '" + name + "' ");
+    lua_pop(L, 1);
+    if (per_agent.size() == agents) per_agent[k] = r;
+    sum += r;
+  }
+  lua_settop(L, top);
+  const double mean = sum / static_cast<double>(agents);
+  if (per_agent.size() != agents) per_agent[0] = mean;
+  return mean;
+}
+
+std::string Scenario::agent_names() const {
+  std::string names;
+  for (const auto& a : spec_.actions) names += (names.empty() ? "" : ", ") + a.name;
+  return names;
+}
+
+bool Scenario::terminal() {
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  call_function(terminal_, "terminal", 2);
+  const bool boolean = lua_isboolean(L, -1);
+  const bool v = lua_toboolean(L, -1);
+  const std::string got = luaL_typename(L, -1);
+  lua_settop(L, top);
+  if (!boolean) {
+    throw ScriptError(where(terminal_, "terminal") + " returned a " + got + ", expected a boolean");
+  }
+  return v;
+}
+
+}  // namespace fsrl::trainer
