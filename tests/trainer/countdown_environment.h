@@ -6,11 +6,12 @@
 #include <vector>
 
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 
 namespace fsrl::trainer::testing_env {
 
 // A world whose position counts down by the command each step; it ends itself at `limit` steps.
-class Countdown final : public Environment {
+class Countdown final : public Environment, public EpisodeMetrics {
  public:
   explicit Countdown(std::vector<std::string>& log, int limit = 100) : log_(log), limit_(limit) {}
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
@@ -27,6 +28,7 @@ class Countdown final : public Environment {
   void observe(RecordWriter& obs) const override { obs.number("left", left_); }
   void events(RecordWriter&) const override {}
   bool ended() const override { return steps_ >= limit_; }
+  const EpisodeMetrics* episode_metrics() const override { return this; }
   std::vector<std::string> metric_names() const override { return {"left"}; }
   void metrics(std::span<double> out) const override { out[0] = left_; }
 

@@ -103,9 +103,9 @@ TEST(KickOracleTest, AStartBesideTheBallGoesRoundItFirst) {
 
 TEST(KickOracleTest, TheEnvironmentHandsOutItsCandidates) {
   KickEnvironment env(0);
-  EXPECT_NE(env.oracle(0, kRanges), nullptr);
-  EXPECT_NE(env.oracle(47, kRanges), nullptr);
-  EXPECT_EQ(env.oracle(48, kRanges), nullptr);
+  EXPECT_NE(env.candidate(0, kRanges), nullptr);
+  EXPECT_NE(env.candidate(47, kRanges), nullptr);
+  EXPECT_EQ(env.candidate(48, kRanges), nullptr);
   EXPECT_EQ(env.success_metric(), "goal");
 }
 

@@ -1,5 +1,6 @@
 // A scenario one step at a time (fsrl/run/scenario_stepper.h): the episodes run_episode runs,
 // step for step; the same seed, the same starts; actions and calls out of order refused.
+#include "fsrl/learning/metrics.h"
 #include "fsrl/run/scenario_stepper.h"
 #include "fsrl/learning/sarsa.h"
 
@@ -58,7 +59,7 @@ TEST(ScenarioStepperTest, StepsThroughTheEpisodesRunEpisodeRuns) {
     EXPECT_EQ(steps, ref.decisions);
     std::vector<double> m(env.metric_names().size()), m_ref(m.size());
     env.metrics(m);
-    world->metrics(m_ref);
+    metrics_of(*world).metrics(m_ref);
     EXPECT_EQ(m, m_ref);
   }
 }

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/scenario/scenario.h"
 #include "progress.h"
 
@@ -50,7 +51,7 @@ std::vector<std::string> headline(const std::vector<std::string>& headline_metri
 ScenarioColumns columns_of(const std::string& scenario) {
   auto s = Scenario::load(scenario, cli_limits());
   const auto env = make_environment(s->spec().environment, s->spec().decision_period);
-  return {curve_columns(*env), env->headline_metrics()};
+  return {curve_columns(*env), metrics_of(*env).headline_metrics()};
 }
 
 static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {

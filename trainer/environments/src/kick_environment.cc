@@ -86,7 +86,7 @@ std::string KickEnvironment::thumbnail(const std::string& title) const {
   return sim::top_down_svg(t);
 }
 
-Environment::StartMark KickEnvironment::start_mark() const {
+EpisodeDrawing::StartMark KickEnvironment::start_mark() const {
   return {start_.robot.x, start_.robot.y, metrics_.goal ? 2 : metrics_.touched ? 1 : 0};
 }
 

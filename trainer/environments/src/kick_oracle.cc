@@ -94,7 +94,7 @@ void KickOracle::decide(std::span<double> command) {
   for (int i = 0; i < 3; ++i) command[static_cast<std::size_t>(i)] = std::clamp(v[i], ranges_[static_cast<std::size_t>(i)].min, ranges_[static_cast<std::size_t>(i)].max);
 }
 
-std::unique_ptr<Chooser> KickEnvironment::oracle(int index, const std::vector<CommandRange>& ranges) const {
+std::unique_ptr<Chooser> KickEnvironment::candidate(int index, const std::vector<CommandRange>& ranges) const {
   KickOracleParams p;
   if (!kick_oracle_candidate(index, p)) return nullptr;
   return std::make_unique<KickOracle>(*this, p, ranges);

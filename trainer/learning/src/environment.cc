@@ -2,7 +2,7 @@
 
 #include <map>
 #include "fsrl/error.h"
-#include "fsrl/learning/episode.h"
+#include "fsrl/learning/metrics.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -14,7 +14,15 @@ std::map<std::string, EnvironmentFactory>& registry() {
 
 }  // namespace
 
-std::unique_ptr<Chooser> Environment::oracle(int, const std::vector<CommandRange>&) const { return nullptr; }
+const EpisodeMetrics& metrics_of(const Environment& env) {
+  struct None final : EpisodeMetrics {
+    std::vector<std::string> metric_names() const override { return {}; }
+    void metrics(std::span<double>) const override {}
+  };
+  static const None none;
+  const EpisodeMetrics* m = env.episode_metrics();
+  return m ? *m : none;
+}
 
 bool register_environment(const std::string& name, EnvironmentFactory factory) {
   if (!registry().emplace(name, std::move(factory)).second) {

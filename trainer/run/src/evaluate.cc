@@ -12,7 +12,10 @@
 #include "fsrl/policy.h"
 #include "fsrl/text.h"
 #include "fsrl/learning/choosers.h"
+#include "fsrl/learning/drawing.h"
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
+#include "fsrl/learning/oracle.h"
 #include "fsrl/learning/episode.h"
 #include "fsrl/learning/rng.h"
 #include "fsrl/scenario/scenario.h"
@@ -79,6 +82,98 @@ std::string gallery_svg(const std::string& title, const std::vector<std::string>
   return out.str();
 }
 
+
+// The chooser of a model through the runtime (its latencies kept: `greedy`), or of a random
+// policy; none for the oracle.
+std::unique_ptr<Chooser> make_chooser(const EvaluationOptions& o, const ScenarioSpec& spec, Environment& env,
+                                      Rng& action_rng, PolicyChooser*& greedy) {
+  if (o.random_policy) return std::make_unique<RandomChooser>(spec.actions, action_rng);
+  if (o.oracle) return nullptr;
+  auto policy = Policy::load(o.model);
+  const auto& dims = policy->model().state;
+  bool same = dims.size() == spec.state.size();
+  for (std::size_t i = 0; same && i < dims.size(); ++i) same = dims[i].name == spec.state[i].name;
+  if (!same) {
+    auto names = [](const std::vector<StateDim>& d) {
+      std::string s;
+      for (const auto& x : d) s += (s.empty() ? "" : ", ") + x.name;
+      return s;
+    };
+    throw Error(o.model + ": its state (" + names(dims) + ") is not the scenario's (" + names(spec.state) + ")");
+  }
+  auto p = std::make_unique<PolicyChooser>(std::move(policy), env);
+  greedy = p.get();
+  return p;
+}
+
+// The pictures of an evaluation: the first notable episode (the kick: with a touch), else the
+// first, and a gallery of the first episodes with the map of every start.
+class Pictures {
+ public:
+  Pictures(const EvaluationOptions& o, Environment& env, const std::string& environment)
+      : o_(o), drawing_(env.drawing()), want_picture_(!o.svg.empty() && drawing_),
+        want_gallery_(!o.gallery.empty()) {
+    if (want_gallery_ && !drawing_) {
+      throw Error("the environment '" + environment + "' draws no episodes: no gallery");
+    }
+  }
+  bool gallery() const { return want_gallery_; }
+  // Whether episode `ep` is to be recorded.
+  bool records(int ep) const { return (want_picture_ && !drawn_notable_) || (want_gallery_ && ep < o_.gallery_episodes); }
+  void set_recording(bool on) {
+    if (drawing_) drawing_->set_recording(on);
+  }
+  // After episode `ep` (recorded if records(ep)).
+  void take(int ep, const std::string& who) {
+    if (want_gallery_ && ep < o_.gallery_episodes) thumbnails_.push_back(drawing_->thumbnail("episode " + std::to_string(ep + 1)));
+    if (want_gallery_) marks_.push_back(drawing_->start_mark());
+    if (want_picture_ && !drawn_notable_) {
+      drawn_notable_ = drawing_->notable();
+      if (ep == 0 || drawn_notable_) {
+        picture_ = drawing_->picture(who + ", episode " + std::to_string(ep + 1) +
+                                     (drawn_notable_ ? std::string(" (the first ") + drawing_->notable_name() + ")" : ""));
+      }
+    }
+  }
+  void write(const std::string& who, const std::string& scenario_name) const {
+    if (want_picture_) {
+      std::ofstream out(o_.svg);
+      out << picture_;
+      if (!out) throw Error(o_.svg + ": cannot write the picture");
+    }
+    if (want_gallery_) {
+      std::ofstream out(o_.gallery);
+      out << gallery_svg(who + ", " + std::to_string(o_.episodes) + " episodes of " + scenario_name + " (seed " +
+                             std::to_string(o_.seed) + ")",
+                         thumbnails_, drawing_->start_map(marks_, "where the " + std::to_string(marks_.size()) +
+                                                                      " episodes started, and how they went"));
+      if (!out) throw Error(o_.gallery + ": cannot write the gallery");
+    }
+  }
+
+ private:
+  const EvaluationOptions& o_;
+  EpisodeDrawing* drawing_;
+  bool want_picture_, want_gallery_;
+  bool drawn_notable_ = false;
+  std::string picture_;
+  std::vector<std::string> thumbnails_;
+  std::vector<EpisodeDrawing::StartMark> marks_;
+};
+
+// The mean and standard error of each column of `r.rows`.
+void summarise(EvaluationResult& r) {
+  const std::size_t n = r.rows.size();
+  for (std::size_t c = 0; c < r.metrics.size(); ++c) {
+    double sum = 0, sq = 0;
+    for (const auto& row : r.rows) sum += row[c];
+    const double mean = sum / static_cast<double>(n);
+    for (const auto& row : r.rows) sq += (row[c] - mean) * (row[c] - mean);
+    r.mean.push_back(mean);
+    r.standard_error.push_back(n > 1 ? std::sqrt(sq / static_cast<double>(n - 1) / static_cast<double>(n)) : 0);
+  }
+}
+
 }  // namespace
 
 double EvaluationResult::mean_of(const std::string& name) const {
@@ -105,129 +200,77 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
   const ScenarioSpec& spec = scenario->spec();
-  std::unique_ptr<Chooser> chooser;
-  PolicyChooser* greedy = nullptr;
+  const EpisodeMetrics& metrics = metrics_of(*env);
   Rng start_rng(derive_seed(o.seed, 100)), action_rng(derive_seed(o.seed, 101));
-  if (o.random_policy) {
-    chooser = std::make_unique<RandomChooser>(spec.actions, action_rng);
-  } else if (!o.oracle) {
-    auto policy = Policy::load(o.model);
-    const auto& dims = policy->model().state;
-    bool same = dims.size() == spec.state.size();
-    for (std::size_t i = 0; same && i < dims.size(); ++i) same = dims[i].name == spec.state[i].name;
-    if (!same) {
-      auto names = [](const std::vector<StateDim>& d) {
-        std::string s;
-        for (const auto& x : d) s += (s.empty() ? "" : ", ") + x.name;
-        return s;
-      };
-      throw Error(o.model + ": its state (" + names(dims) + ") is not the scenario's (" +
-                  names(spec.state) + ")");
-    }
-    auto p = std::make_unique<PolicyChooser>(std::move(policy), *env);
-    greedy = p.get();
-    chooser = std::move(p);
-  }
+  PolicyChooser* greedy = nullptr;
+  const std::unique_ptr<Chooser> chooser = make_chooser(o, spec, *env, action_rng, greedy);
+  const Oracle* oracle = o.oracle ? env->oracle() : nullptr;
   const std::vector<CommandRange> ranges = o.oracle ? command_ranges(*env, spec) : std::vector<CommandRange>{};
-  if (o.oracle && !env->oracle(0, ranges)) {
+  if (o.oracle && (!oracle || !oracle->candidate(0, ranges))) {
     throw Error("the environment '" + spec.environment + "' has no oracle");
   }
   const std::string who = o.random_policy ? std::string("random policy") : o.oracle ? std::string("oracle") : o.model;
+  Pictures pictures(o, *env, spec.environment);
 
   EvaluationResult r;
   r.metrics = {"return", "decisions"};
-  for (const auto& m : env->metric_names()) r.metrics.push_back(m);
-  std::vector<double> metrics(env->metric_names().size());
-  // The picture: the first notable episode (the kick: with a touch), else the first.
-  const bool want_picture = !o.svg.empty() && env->can_draw();
-  std::string picture;
-  bool drawn_notable = false;
-  const bool want_gallery = !o.gallery.empty();
-  if (want_gallery && !env->can_draw()) {
-    throw Error("the environment '" + spec.environment + "' draws no episodes: no gallery");
-  }
-  std::vector<std::string> thumbnails;
-  std::vector<Environment::StartMark> marks;
+  for (const auto& m : metrics.metric_names()) r.metrics.push_back(m);
+  std::vector<double> values(r.metrics.size() - 2);
   // One episode from `rng` with `c`: its row (return, decisions, metrics).
   auto run = [&](Chooser& c, Rng& rng) {
     const EpisodeResult e = run_episode(*scenario, *env, c, rng, spec.state.size());
-    env->metrics(metrics);
+    metrics.metrics(values);
     std::vector<double> row = {e.ret, static_cast<double>(e.decisions)};
-    row.insert(row.end(), metrics.begin(), metrics.end());
+    row.insert(row.end(), values.begin(), values.end());
     r.decisions += e.decisions;
     return row;
   };
+  // The oracle: every candidate from the same start; the best one's row (success first, then
+  // the lowest score metrics), and the best one again, recorded, for the pictures.
+  auto oracle_episode = [&](bool record) {
+    const Rng start = start_rng;
+    int best = -1;
+    Rank best_rank;
+    std::vector<double> best_row;
+    pictures.set_recording(false);
+    for (int i = 0;; ++i) {
+      const auto candidate = oracle->candidate(i, ranges);
+      if (!candidate) break;
+      Rng rng = start;
+      std::vector<double> row = run(*candidate, rng);
+      start_rng = rng;
+      const Rank rank = rank_of(metrics.success_metric(), metrics.score_metrics(), [&](const std::string& name) {
+        return row[static_cast<std::size_t>(std::find(r.metrics.begin(), r.metrics.end(), name) - r.metrics.begin())];
+      });
+      if (best < 0 || outranks(rank, best_rank)) {
+        best_rank = rank;
+        best = i;
+        best_row = std::move(row);
+      }
+    }
+    if (record || pictures.gallery()) {  // the gallery's map needs every start
+      pictures.set_recording(record);
+      Rng rng = start;
+      run(*oracle->candidate(best, ranges), rng);
+    }
+    return best_row;
+  };
   for (int ep = 0; ep < o.episodes; ++ep) {
-    const bool draw = want_picture && !drawn_notable;
-    const bool thumb = want_gallery && ep < o.gallery_episodes;
-    std::vector<double> row;
-    if (o.oracle) {
-      // Every candidate from the same start; the best one's row, and its picture.
-      const Rng start = start_rng;
-      int best = -1;
-      Rank best_rank;
-      env->set_recording(false);
-      for (int i = 0;; ++i) {
-        const auto candidate = env->oracle(i, ranges);
-        if (!candidate) break;
-        Rng rng = start;
-        std::vector<double> candidate_row = run(*candidate, rng);
-        start_rng = rng;
-        const Rank candidate_rank = rank_of(env->success_metric(), env->score_metrics(), [&](const std::string& name) {
-          return candidate_row[static_cast<std::size_t>(std::find(r.metrics.begin(), r.metrics.end(), name) - r.metrics.begin())];
-        });
-        if (best < 0 || outranks(candidate_rank, best_rank)) {
-          best_rank = candidate_rank;
-          best = i;
-          row = std::move(candidate_row);
-        }
-      }
-      if (draw || thumb || want_gallery) {  // the pick again, for its picture and start
-        env->set_recording(draw || thumb);
-        Rng rng = start;
-        run(*env->oracle(best, ranges), rng);
-      }
+    const bool record = pictures.records(ep);
+    if (oracle) {
+      r.rows.push_back(oracle_episode(record));
     } else {
-      env->set_recording(draw || thumb);
-      row = run(*chooser, start_rng);
+      pictures.set_recording(record);
+      r.rows.push_back(run(*chooser, start_rng));
     }
-    if (thumb) thumbnails.push_back(env->thumbnail("episode " + std::to_string(ep + 1)));
-    if (want_gallery) marks.push_back(env->start_mark());
-    if (draw) {
-      drawn_notable = env->notable();
-      if (ep == 0 || drawn_notable) {
-        picture = env->picture(who + ", episode " + std::to_string(ep + 1) +
-                               (drawn_notable ? std::string(" (the first ") + env->notable_name() + ")" : ""));
-      }
-    }
-    r.rows.push_back(row);
+    pictures.take(ep, who);
   }
-  const std::size_t n = r.rows.size();
-  for (std::size_t c = 0; c < r.metrics.size(); ++c) {
-    double sum = 0, sq = 0;
-    for (const auto& row : r.rows) sum += row[c];
-    const double mean = sum / static_cast<double>(n);
-    for (const auto& row : r.rows) sq += (row[c] - mean) * (row[c] - mean);
-    r.mean.push_back(mean);
-    r.standard_error.push_back(n > 1 ? std::sqrt(sq / static_cast<double>(n - 1) / static_cast<double>(n)) : 0);
-  }
+  summarise(r);
   if (greedy) {
     r.decide_ns_median = percentile(greedy->latencies_ns(), 0.5);
     r.decide_ns_p99 = percentile(greedy->latencies_ns(), 0.99);
   }
-  if (want_picture) {
-    std::ofstream out(o.svg);
-    out << picture;
-    if (!out) throw Error(o.svg + ": cannot write the picture");
-  }
-  if (want_gallery) {
-    std::ofstream out(o.gallery);
-    out << gallery_svg(who + ", " + std::to_string(o.episodes) + " episodes of " + spec.name +
-                           " (seed " + std::to_string(o.seed) + ")",
-                       thumbnails, env->start_map(marks, "where the " + std::to_string(marks.size()) +
-                                                             " episodes started, and how they went"));
-    if (!out) throw Error(o.gallery + ": cannot write the gallery");
-  }
+  pictures.write(who, spec.name);
   return r;
 }
 

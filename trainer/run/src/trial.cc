@@ -15,6 +15,7 @@
 #include "fsrl/run/checkpoint.h"
 #include "fsrl/learning/choosers.h"
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/learning/episode.h"
 #include "fsrl/learning/rng.h"
 #include "fsrl/learning/sarsa.h"
@@ -64,168 +65,196 @@ std::string intermediate_model_path(const std::string& prefix, std::int64_t epis
 
 std::vector<std::string> curve_columns(const Environment& env) {
   std::vector<std::string> columns = {"return", "decisions", "epsilon"};
-  for (const auto& m : env.metric_names()) columns.push_back(m);
+  for (const auto& m : metrics_of(env).metric_names()) columns.push_back(m);
   return columns;
 }
 
 namespace {
 
-TrialResult run_trial_uninterrupted(const TrialOptions& o) {
-  const auto t_start = Clock::now();
-  if (o.models_every > 0 && o.models_prefix.empty()) {
-    throw Error("trial: models_every = " + std::to_string(o.models_every) +
-                " needs models_prefix, where the intermediate models go");
+// One trial's parts, in the order a run uses them: opening the scenario, its world and the
+// learner (the constructor); resuming from a checkpoint; training episode after episode, with
+// checkpoints and intermediate models; the model with its golden examples and provenance.
+class Trial {
+ public:
+  explicit Trial(const TrialOptions& o) : o_(o), t_start_(Clock::now()) {
+    if (o.models_every > 0 && o.models_prefix.empty()) {
+      throw Error("trial: models_every = " + std::to_string(o.models_every) +
+                  " needs models_prefix, where the intermediate models go");
+    }
+    SandboxLimits limits = o.limits;
+    if (!limits.stop) limits.stop = o.stop;
+    scenario_ = Scenario::load(o.scenario, limits);
+    env_ = make_environment(scenario_->spec().environment, scenario_->spec().decision_period);
+    scenario_->bind(*env_);
+    metrics_ = &metrics_of(*env_);
+    spec_ = scenario_->spec();
+    if (!o.kernel.empty()) spec_.basis.kernel = o.kernel;
+    episodes_ = o.episodes > 0 ? o.episodes : spec_.learning.episodes;
+    plugin_ = BasisPlugin::find(spec_.basis.kernel);
+    plugin_hash_ = file_hash(plugin_->path());
+    learner_ = std::make_unique<Learner>(spec_, plugin_);
+    result_.episodes = episodes_;
+    result_.columns = curve_columns(*env_);
+    result_.score_metrics = metrics_->score_metrics();
+    result_.headline_metrics = metrics_->headline_metrics();
+    result_.success_metric = metrics_->success_metric();
+    result_.summary = spec_.summary;
   }
-  SandboxLimits limits = o.limits;
-  if (!limits.stop) limits.stop = o.stop;
-  auto scenario = Scenario::load(o.scenario, limits);
-  auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
-  scenario->bind(*env);
-  ScenarioSpec spec = scenario->spec();
-  if (!o.kernel.empty()) spec.basis.kernel = o.kernel;
-  const std::int64_t episodes = o.episodes > 0 ? o.episodes : spec.learning.episodes;
-  auto plugin = BasisPlugin::find(spec.basis.kernel);
-  const std::string plugin_hash = file_hash(plugin->path());
-  Learner learner(spec, plugin);
 
-  TrialResult result;
-  result.episodes = episodes;
-  result.columns = curve_columns(*env);
-  result.score_metrics = env->score_metrics();
-  result.headline_metrics = env->headline_metrics();
-  result.success_metric = env->success_metric();
-  result.summary = spec.summary;
-  Rng start_rng(derive_seed(o.seed, 0)), explore_rng(derive_seed(o.seed, 1));
-  std::int64_t first = 0;
-  std::vector<std::vector<double>> recent;  // last distinct states, for the golden examples
-
-  if (o.resume && !o.checkpoint.empty() && std::filesystem::exists(o.checkpoint)) {
-    const Checkpoint c = read_checkpoint(o.checkpoint);
+  // Continues from the trial's checkpoint, if there is one and resuming was asked for.
+  // @throws Error if the checkpoint is of another scenario, plugin, kernel, seed or plan.
+  void resume() {
+    if (!o_.resume || o_.checkpoint.empty() || !std::filesystem::exists(o_.checkpoint)) return;
+    const Checkpoint c = read_checkpoint(o_.checkpoint);
     auto refuse = [&](const std::string& what) {
-      throw Error(o.checkpoint + ": cannot resume: " + what +
+      throw Error(o_.checkpoint + ": cannot resume: " + what +
                   " (use another output folder, or train without --resume to start over)");
     };
-    if (c.scenario_hash != spec.hash) {
-      refuse("the scenario changed (hash " + c.scenario_hash + ", now " + spec.hash + ")");
+    if (c.scenario_hash != spec_.hash) {
+      refuse("the scenario changed (hash " + c.scenario_hash + ", now " + spec_.hash + ")");
     }
-    if (c.plugin_hash != plugin_hash) refuse("the basis plugin '" + plugin->path() + "' changed");
-    if (c.kernel != spec.basis.kernel) refuse("it was trained with kernel " + c.kernel);
-    if (c.seed != o.seed) refuse("it was trained with seed " + std::to_string(c.seed));
-    if (c.episodes != episodes) refuse("it plans " + std::to_string(c.episodes) + " episodes");
-    if (c.columns != result.columns || c.weights.size() != learner.weights().size()) {
+    if (c.plugin_hash != plugin_hash_) refuse("the basis plugin '" + plugin_->path() + "' changed");
+    if (c.kernel != spec_.basis.kernel) refuse("it was trained with kernel " + c.kernel);
+    if (c.seed != o_.seed) refuse("it was trained with seed " + std::to_string(c.seed));
+    if (c.episodes != episodes_) refuse("it plans " + std::to_string(c.episodes) + " episodes");
+    if (c.columns != result_.columns || c.weights.size() != learner_->weights().size()) {
       refuse("its layout does not fit");
     }
-    learner.weights() = c.weights;
-    start_rng.restore(c.rng_start);
-    explore_rng.restore(c.rng_explore);
-    first = c.next_episode;
-    if (c.recent.size() % spec.state.size() != 0) refuse("its recent states do not fit");
-    for (std::size_t i = 0; i < c.recent.size(); i += spec.state.size()) {
-      recent.emplace_back(c.recent.begin() + static_cast<std::ptrdiff_t>(i),
-                          c.recent.begin() + static_cast<std::ptrdiff_t>(i + spec.state.size()));
+    learner_->weights() = c.weights;
+    start_rng_.restore(c.rng_start);
+    explore_rng_.restore(c.rng_explore);
+    first_ = c.next_episode;
+    if (c.recent.size() % spec_.state.size() != 0) refuse("its recent states do not fit");
+    for (std::size_t i = 0; i < c.recent.size(); i += spec_.state.size()) {
+      recent_.emplace_back(c.recent.begin() + static_cast<std::ptrdiff_t>(i),
+                           c.recent.begin() + static_cast<std::ptrdiff_t>(i + spec_.state.size()));
     }
-    for (std::int64_t e = 0; e < first; ++e) {
-      result.curve.emplace_back(c.curve.begin() + e * static_cast<std::ptrdiff_t>(c.columns.size()),
-                                c.curve.begin() + (e + 1) * static_cast<std::ptrdiff_t>(c.columns.size()));
+    for (std::int64_t e = 0; e < first_; ++e) {
+      result_.curve.emplace_back(c.curve.begin() + e * static_cast<std::ptrdiff_t>(c.columns.size()),
+                                 c.curve.begin() + (e + 1) * static_cast<std::ptrdiff_t>(c.columns.size()));
     }
   }
 
-  auto save = [&](std::int64_t next) {
-    if (o.checkpoint.empty()) return;
+  // Trains the remaining episodes; stops early, with a checkpoint, when a stop is requested.
+  TrialResult train() {
+    std::vector<double> metrics(metrics_->metric_names().size());
+    SarsaChooser chooser(*learner_, explore_rng_);
+    EpisodeTimes times;
+    EpisodeHooks hooks;
+    hooks.times = &times;
+    hooks.on_state = [&](std::span<const double> s) {  // the last distinct states
+      if (!recent_.empty() && std::equal(s.begin(), s.end(), recent_.back().begin(), recent_.back().end())) return;
+      recent_.emplace_back(s.begin(), s.end());
+      if (recent_.size() > kGolden) recent_.erase(recent_.begin());
+    };
+    for (std::int64_t ep = first_; ep < episodes_; ++ep) {
+      if (o_.stop && o_.stop->load()) {
+        save(ep);
+        result_.seconds_total = seconds_since(t_start_);
+        return std::move(result_);
+      }
+      const double epsilon = exploration_rate(spec_.learning, ep, episodes_);
+      chooser.set_epsilon(epsilon);
+      const EpisodeResult episode = run_episode(*scenario_, *env_, chooser, start_rng_, spec_.state.size(), hooks);
+      metrics_->metrics(metrics);
+      std::vector<double> row = {episode.ret, static_cast<double>(episode.decisions), epsilon};
+      row.insert(row.end(), metrics.begin(), metrics.end());
+      result_.curve.push_back(row);
+      result_.decisions += episode.decisions;
+      if (o_.on_episode) o_.on_episode(ep, row);
+      // The intermediate model before the checkpoint: a trial killed between the two writes
+      // resumes from the checkpoint before and writes the same model again.
+      if (o_.models_every > 0 && (ep + 1) % o_.models_every == 0 && ep + 1 < episodes_) {
+        Model model = current_model();
+        model.provenance["trained_episodes"] = ep + 1;
+        write_model_file(intermediate_model_path(o_.models_prefix, ep + 1), model);
+      }
+      if (o_.checkpoint_every > 0 && (ep + 1) % o_.checkpoint_every == 0 && ep + 1 < episodes_) {
+        save(ep + 1);
+      }
+    }
+    save(episodes_);  // resuming a finished trial rebuilds its outputs without training again
+    result_.model = current_model();
+    result_.complete = true;
+    result_.seconds_sim = times.environment;
+    result_.seconds_lua = times.task;
+    result_.seconds_learning = times.chooser;
+    result_.seconds_total = seconds_since(t_start_);
+    return std::move(result_);
+  }
+
+ private:
+  // The checkpoint of the trial before episode `next`.
+  void save(std::int64_t next) const {
+    if (o_.checkpoint.empty()) return;
     Checkpoint c;
-    c.scenario_hash = spec.hash;
-    c.plugin_hash = plugin_hash;
-    c.kernel = spec.basis.kernel;
-    c.seed = o.seed;
-    c.episodes = episodes;
+    c.scenario_hash = spec_.hash;
+    c.plugin_hash = plugin_hash_;
+    c.kernel = spec_.basis.kernel;
+    c.seed = o_.seed;
+    c.episodes = episodes_;
     c.next_episode = next;
-    c.rng_start = start_rng.save();
-    c.rng_explore = explore_rng.save();
-    c.weights = learner.weights();
-    c.columns = result.columns;
-    for (const auto& row : result.curve) c.curve.insert(c.curve.end(), row.begin(), row.end());
-    for (const auto& s : recent) c.recent.insert(c.recent.end(), s.begin(), s.end());
-    write_checkpoint(o.checkpoint, c);
-  };
+    c.rng_start = start_rng_.save();
+    c.rng_explore = explore_rng_.save();
+    c.weights = learner_->weights();
+    c.columns = result_.columns;
+    for (const auto& row : result_.curve) c.curve.insert(c.curve.end(), row.begin(), row.end());
+    for (const auto& s : recent_) c.recent.insert(c.recent.end(), s.begin(), s.end());
+    write_checkpoint(o_.checkpoint, c);
+  }
 
   // The model: the learner's weights, its own Q-values for the last states it decided on.
-  auto current_model = [&] {
-    Model model = learner.model();
-    Learner::Step probe = learner.make_step();
-    for (const auto& s : recent) {
-      learner.evaluate(s, probe);
-      learner.greedy(probe);  // the runtime's rule, what the model decides
+  Model current_model() const {
+    Model model = learner_->model();
+    Learner::Step probe = learner_->make_step();
+    for (const auto& s : recent_) {
+      learner_->evaluate(s, probe);
+      learner_->greedy(probe);  // the runtime's rule, what the model decides
       model.golden.states.insert(model.golden.states.end(), s.begin(), s.end());
-      for (std::size_t k = 0; k < learner.num_agents(); ++k) {
-        const std::span<const float> q = learner.q_values(probe, k);
+      for (std::size_t k = 0; k < learner_->num_agents(); ++k) {
+        const std::span<const float> q = learner_->q_values(probe, k);
         model.golden.q_values.insert(model.golden.q_values.end(), q.begin(), q.end());
       }
       model.golden.actions.insert(model.golden.actions.end(), probe.actions.begin(), probe.actions.end());
     }
     model.provenance = {
-        {"scenario", std::filesystem::path(o.scenario).filename().string()},
-        {"scenario_name", spec.name},
-        {"scenario_hash", spec.hash},
-        {"kernel", spec.basis.kernel},
-        {"plugin_hash", plugin_hash},
-        {"seed", static_cast<std::int64_t>(o.seed)},
-        {"episodes", episodes},
-        {"decomposition", std::string(spec.centralized ? "centralized" : "decentralized")},
-        {"decision", spec.decision_period > 0 ? std::to_string(spec.decision_period) + " s"
-                                              : std::string("half_step")},
+        {"scenario", std::filesystem::path(o_.scenario).filename().string()},
+        {"scenario_name", spec_.name},
+        {"scenario_hash", spec_.hash},
+        {"kernel", spec_.basis.kernel},
+        {"plugin_hash", plugin_hash_},
+        {"seed", static_cast<std::int64_t>(o_.seed)},
+        {"episodes", episodes_},
+        {"decomposition", std::string(spec_.centralized ? "centralized" : "decentralized")},
+        {"decision", spec_.decision_period > 0 ? std::to_string(spec_.decision_period) + " s"
+                                               : std::string("half_step")},
         {"trainer", std::string("fsrl ") + FSRL_VERSION},
         {"date", creation_date()},
     };
     model.validate();
     return model;
-  };
-
-  std::vector<double> metrics(env->metric_names().size());
-  SarsaChooser chooser(learner, explore_rng);
-  EpisodeTimes times;
-  EpisodeHooks hooks;
-  hooks.times = &times;
-  hooks.on_state = [&](std::span<const double> s) {  // the last distinct states
-    if (!recent.empty() && std::equal(s.begin(), s.end(), recent.back().begin(), recent.back().end())) return;
-    recent.emplace_back(s.begin(), s.end());
-    if (recent.size() > kGolden) recent.erase(recent.begin());
-  };
-
-  for (std::int64_t ep = first; ep < episodes; ++ep) {
-    if (o.stop && o.stop->load()) {
-      save(ep);
-      result.seconds_total = seconds_since(t_start);
-      return result;
-    }
-    const double epsilon = exploration_rate(spec.learning, ep, episodes);
-    chooser.set_epsilon(epsilon);
-    const EpisodeResult episode = run_episode(*scenario, *env, chooser, start_rng, spec.state.size(), hooks);
-    env->metrics(metrics);
-    std::vector<double> row = {episode.ret, static_cast<double>(episode.decisions), epsilon};
-    row.insert(row.end(), metrics.begin(), metrics.end());
-    result.curve.push_back(row);
-    result.decisions += episode.decisions;
-    if (o.on_episode) o.on_episode(ep, row);
-    // The intermediate model before the checkpoint: a trial killed between the two writes
-    // resumes from the checkpoint before and writes the same model again.
-    if (o.models_every > 0 && (ep + 1) % o.models_every == 0 && ep + 1 < episodes) {
-      Model model = current_model();
-      model.provenance["trained_episodes"] = ep + 1;
-      write_model_file(intermediate_model_path(o.models_prefix, ep + 1), model);
-    }
-    if (o.checkpoint_every > 0 && (ep + 1) % o.checkpoint_every == 0 && ep + 1 < episodes) {
-      save(ep + 1);
-    }
   }
 
-  save(episodes);  // resuming a finished trial rebuilds its outputs without training again
-  result.model = current_model();
-  result.complete = true;
-  result.seconds_sim = times.environment;
-  result.seconds_lua = times.task;
-  result.seconds_learning = times.chooser;
-  result.seconds_total = seconds_since(t_start);
-  return result;
+  const TrialOptions& o_;
+  Clock::time_point t_start_;
+  std::unique_ptr<Scenario> scenario_;
+  std::unique_ptr<Environment> env_;
+  ScenarioSpec spec_;
+  std::int64_t episodes_ = 0;
+  std::shared_ptr<const BasisPlugin> plugin_;
+  std::string plugin_hash_;
+  std::unique_ptr<Learner> learner_;
+  const EpisodeMetrics* metrics_ = nullptr;  // the environment's, or none
+  TrialResult result_;
+  Rng start_rng_{derive_seed(o_.seed, 0)}, explore_rng_{derive_seed(o_.seed, 1)};
+  std::int64_t first_ = 0;
+  std::vector<std::vector<double>> recent_;  // last distinct states, for the golden examples
+};
+
+TrialResult run_trial_uninterrupted(const TrialOptions& o) {
+  Trial trial(o);
+  trial.resume();
+  return trial.train();
 }
 
 }  // namespace

@@ -15,12 +15,18 @@
 
 #include "fsrl/sim/top_down_svg.h"
 #include "fsrl/sim/world.h"
+#include "fsrl/learning/drawing.h"
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
+#include "fsrl/learning/oracle.h"
 #include "fsrl/environments/kick_metrics.h"
 
 namespace fsrl::trainer {
 
-class KickEnvironment final : public Environment {
+class KickEnvironment final : public Environment,
+                              public EpisodeMetrics,
+                              public EpisodeDrawing,
+                              public Oracle {
  public:
   explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {});
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
@@ -30,6 +36,11 @@ class KickEnvironment final : public Environment {
   void observe(RecordWriter& obs) const override;
   void events(RecordWriter& event) const override;
   bool ended() const override { return over_; }
+  const EpisodeMetrics* episode_metrics() const override { return this; }
+  EpisodeDrawing* drawing() override { return this; }
+  const Oracle* oracle() const override { return this; }
+
+  /// Metrics: the paper's errors, the touch, the goal, the simulated time (kick_metrics.h).
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;
   /// The paper's errors rank trials and head tables, with the goal rate.
@@ -40,7 +51,6 @@ class KickEnvironment final : public Environment {
 
   /// Pictures: the episode's report-interval observations, drawn top-down (sim/top_down_svg.h);
   /// notable: the ball was touched.
-  bool can_draw() const override { return true; }
   void set_recording(bool on) override;
   std::string picture(const std::string& title) const override;
   bool notable() const override { return metrics_.touched; }
@@ -52,7 +62,7 @@ class KickEnvironment final : public Environment {
   StartMark start_mark() const override;
   std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const override;
   /// The scripted controller of kick_oracle.h, candidate `index`.
-  std::unique_ptr<Chooser> oracle(int index, const std::vector<CommandRange>& ranges) const override;
+  std::unique_ptr<Chooser> candidate(int index, const std::vector<CommandRange>& ranges) const override;
   std::string success_metric() const override { return "goal"; }
 
   /// Starts an episode from a checked start (what reset() does after reading the record).

@@ -9,10 +9,11 @@
 /// The goal is x >= 0.5 and y >= 0.5; an episode ends there or after 5,000 steps.
 
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 
 namespace fsrl::trainer {
 
-class MountainCar3D final : public Environment {
+class MountainCar3D final : public Environment, public EpisodeMetrics {
  public:
   static constexpr int kStepLimit = 5000;
   MountainCar3D();
@@ -23,6 +24,7 @@ class MountainCar3D final : public Environment {
   void observe(RecordWriter& obs) const override;
   void events(RecordWriter& event) const override;
   bool ended() const override { return at_goal() || steps_ >= kStepLimit; }
+  const EpisodeMetrics* episode_metrics() const override { return this; }
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;
 

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "fsrl/learning/episode.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/scenario/scenario.h"
 #include "fsrl/learning/problem.h"
 
@@ -35,7 +36,7 @@ class ScenarioStepper {
   /// Per agent, how many actions it picks from (one agent over the joint actions for C-RL).
   const std::vector<std::size_t>& action_counts() const { return counts_; }
   const std::vector<std::string>& agent_names() const { return names_; }
-  std::vector<std::string> metric_names() const { return env_->metric_names(); }
+  std::vector<std::string> metric_names() const { return metrics_of(*env_).metric_names(); }
 
   /// Starts an episode, first reseeding the start generator if `seed` is given; the state.
   /// @throws what the scenario or the environment throw.
@@ -54,7 +55,7 @@ class ScenarioStepper {
   /// The last step's reward of each agent.
   std::span<const double> rewards() const { return rewards_; }
   /// The environment's metrics of the episode so far (metric_names() order).
-  void metrics(std::span<double> out) const { env_->metrics(out); }
+  void metrics(std::span<double> out) const { metrics_of(*env_).metrics(out); }
 
  private:
   std::unique_ptr<Scenario> scenario_;

@@ -1,0 +1,38 @@
+#pragma once
+/// @file
+/// Pictures of episodes (the kick: top-down SVG, sim/top_down_svg.h), for evaluate's --svg and
+/// --gallery: an optional part of an environment (Environment::drawing). While recording, each
+/// episode is recorded from its reset; the pictures draw the last one.
+/// Thread safety: that of its environment. Not real-time.
+
+#include <string>
+#include <vector>
+
+#include "fsrl/learning/environment.h"
+
+namespace fsrl::trainer {
+
+class EpisodeDrawing {
+ public:
+  virtual ~EpisodeDrawing() = default;
+  virtual void set_recording(bool on) = 0;
+  /// The last recorded episode as SVG, titled `title`; "" if nothing was recorded.
+  virtual std::string picture(const std::string& title) const = 0;
+  /// True if the episode that just ended is one to show (the kick: the ball was touched), and
+  /// what makes it so, for the picture's title ("with a touch").
+  virtual bool notable() const { return false; }
+  virtual const char* notable_name() const { return "notable"; }
+  /// Galleries: the last recorded episode as a thumbnail, every episode in the same frame and
+  /// scale so that episodes and models compare at a glance; "" if none.
+  virtual std::string thumbnail(const std::string& title) const = 0;
+  /// Where the episode that just ended started, in the pictures' frame, and how it went.
+  struct StartMark {
+    double x = 0, y = 0;
+    int outcome = 0;  ///< 0 failed, 1 notable, 2 succeeded
+  };
+  virtual StartMark start_mark() const = 0;
+  /// A map of where episodes started and how they went, as SVG.
+  virtual std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const = 0;
+};
+
+}  // namespace fsrl::trainer
