@@ -135,13 +135,10 @@ int fsrl_decide(const fsrl_policy* p, fsrl_workspace* w, const double* state, si
 
 const float* fsrl_workspace_q_values(const fsrl_workspace* w, const fsrl_policy* p, size_t agent,
                                      size_t* count) {
-  if (!w || !p || agent >= p->policy->num_agents()) {
-    if (count) *count = 0;
-    return nullptr;
-  }
-  const auto q = w->workspace.q_values(*p->policy, agent);
+  // The checks of fsrl_decide: a workspace made for another layout has no Q-values of `p`.
+  const auto q = w && p ? w->workspace.q_values(*p->policy, agent) : std::span<const float>{};
   if (count) *count = q.size();
-  return q.data();
+  return q.empty() ? nullptr : q.data();
 }
 
 void fsrl_deployer_options_init(fsrl_deployer_options* o) {

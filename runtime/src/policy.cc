@@ -219,6 +219,11 @@ Workspace::Workspace(const Policy& policy)
   }
 }
 
+const SparseFeatures& Workspace::no_features() noexcept {
+  static const SparseFeatures none;
+  return none;
+}
+
 DecideStatus decide(const Policy& policy, std::span<const double> state, Workspace& ws) noexcept {
   if (!ws.fits(policy)) return DecideStatus::kWorkspaceMismatch;
   if (policy.num_views() == 1 && policy.view(0).all_dims()) {  // every v1 model

@@ -60,7 +60,9 @@ FSRL_API int fsrl_decide(const fsrl_policy* policy, fsrl_workspace* workspace, c
                 size_t state_size, int32_t* actions, size_t num_agents);
 
 /* Q-values of agent `agent` from the last successful fsrl_decide; `count` receives their number.
- * The pointer stays valid until the next fsrl_decide with this workspace. */
+ * The pointer stays valid until the next fsrl_decide with this workspace. NULL and a count of 0
+ * for what fsrl_decide refuses: a NULL argument, no such agent, or a workspace made for a policy
+ * of another layout (FSRL_WORKSPACE_MISMATCH there). */
 FSRL_API const float* fsrl_workspace_q_values(const fsrl_workspace* workspace,
                                      const fsrl_policy* policy, size_t agent, size_t* count);
 

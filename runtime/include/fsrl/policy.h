@@ -158,11 +158,17 @@ class FSRL_API Workspace {
   std::span<const std::int32_t> actions() const { return actions_; }
   /// Every agent's Q-values, agent after agent (Policy::q_offset).
   std::span<const float> q_values() const { return {q_data(), total_actions_}; }
+  /// Agent `agent`'s Q-values of the last decision. Empty, as decide() refuses the pair, if this
+  /// workspace does not fit `policy` or the policy has no such agent: never another buffer's.
   std::span<const float> q_values(const Policy& policy, std::size_t agent) const {
+    if (agent >= policy.num_agents() || !fits(policy)) return {};
     return {q_data() + policy.q_offset(agent), policy.num_actions(agent)};
   }
-  /// The active features of view `view` in the last decision.
-  const SparseFeatures& features(std::size_t view = 0) const { return views_[view].features; }
+  /// The active features of view `view` in the last decision; no features (count 0) for a view
+  /// this workspace does not have.
+  const SparseFeatures& features(std::size_t view = 0) const {
+    return view < views_.size() ? views_[view].features : no_features();
+  }
 
  private:
   friend DecideStatus decide(const Policy&, std::span<const double>, Workspace&) noexcept;
@@ -171,6 +177,7 @@ class FSRL_API Workspace {
     std::vector<double> state;  // the observed values, gathered (empty when all are observed)
     std::vector<float> q;       // the view's row_stride Q-values
   };
+  static const SparseFeatures& no_features() noexcept;
   // One view: its Q-values are the agents' (the v1 case, no copy); else they are packed here.
   const float* q_data() const { return views_.size() == 1 ? views_[0].q.data() : packed_q_.data(); }
   std::vector<std::size_t> layout_;  // Policy::layout() of the policy it was made for
