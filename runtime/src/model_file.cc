@@ -1,7 +1,13 @@
 #include "fsrl/model_file.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <vector>
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
@@ -300,25 +306,54 @@ Model read_open_file(hid_t file) {
 }  // namespace
 
 Model read_model_file(const std::string& path) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) {
-    throw Error(path + ": cannot open model file: no such file");
+  if (path.find('\0') != std::string::npos) {
+    throw Error(escape_text(path) + ": cannot open model file: the path holds a NUL byte");
   }
-  if (!std::filesystem::is_regular_file(status)) {
+  // Opened once, without blocking (a FIFO or a device opens at once and is refused by what was
+  // opened, not by a path looked at before), read once; nothing renamed in between is read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) {
+    const int err = errno;
+    throw Error(path + ": cannot open model file: " + (err == ENOENT ? std::string("no such file") : std::strerror(err)));
+  }
+  struct Fd {
+    int fd;
+    ~Fd() { ::close(fd); }
+  } opened{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
     throw Error(path + ": cannot open model file: not a regular file");
   }
-  if (std::filesystem::file_size(path, ec) == 0) {
-    throw Error(path + ": not a model file: the file is empty");
+  if (st.st_size == 0) throw Error(path + ": not a model file: the file is empty");
+  if (static_cast<std::uint64_t>(st.st_size) > kMaxModelFileBytes) {
+    throw Error(path + ": not a model file: " + std::to_string(st.st_size) + " bytes, more than the limit of " +
+                std::to_string(kMaxModelFileBytes >> 20) + " MiB");
   }
+  // Read into memory from what was opened; libhdf5 reads that image (its core driver), never
+  // the path again.
+  std::vector<char> image(static_cast<std::size_t>(st.st_size));
+  for (std::size_t done = 0; done < image.size();) {
+    const ssize_t n = ::pread(fd, image.data() + done, image.size() - done, static_cast<off_t>(done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw Error(path + ": cannot read model file: " + (n < 0 ? std::strerror(errno) : "it shrank while being read"));
+    done += static_cast<std::size_t>(n);
+  }
+  // The superblock's signature, at 0, 512, 1024, 2048 ... (the HDF5 format's user block).
+  static constexpr char kSignature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  bool signed_hdf5 = false;
+  for (std::size_t at = 0; !signed_hdf5 && at + sizeof kSignature <= image.size(); at = at == 0 ? 512 : at * 2) {
+    signed_hdf5 = std::memcmp(image.data() + at, kSignature, sizeof kSignature) == 0;
+  }
+  if (!signed_hdf5) throw Error(path + ": not a model file: no HDF5 signature (not HDF5 at all, or truncated)");
   h5::Session session;
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    throw Error(path + ": not a model file: no HDF5 signature (not HDF5 at all, or truncated)");
-  }
   Id fapl(H5Pcreate(H5P_FILE_ACCESS));
   // A model file never needs another file: refuse to follow external links.
   H5Pset_elink_file_cache_size(fapl.get(), 0);
-  Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()));
+  H5Pset_fapl_core(fapl.get(), 1 << 16, false);  // in memory, never written back
+  H5Pset_file_image(fapl.get(), image.data(), image.size());  // libhdf5 copies it
+  // The core driver refuses an image under the name of a file that exists: a name that cannot
+  // exist (below a file, not a folder); libhdf5 touches no file by it.
+  Id file(H5Fopen("/dev/null/fsrl-model-image", H5F_ACC_RDONLY, fapl.get()));
   if (!file.valid()) throw Error(path + ": cannot open as HDF5 (corrupt or truncated file)");
   try {
     return read_open_file(file.get());

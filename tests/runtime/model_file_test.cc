@@ -5,8 +5,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <future>
+#include <thread>
 
 #include "fsrl/error.h"
 #include "fsrl/model_tools/model_builder.h"
@@ -420,6 +428,81 @@ TEST(ModelFileTest, RefusesFilesThatAreNotModelsAtAll) {
               testing::ThrowsMessage<Error>(HasSubstr("text.h5: not a model file: no HDF5 signature")));
   EXPECT_THAT([&] { read_model_file(dir.path().string()); },
               testing::ThrowsMessage<Error>(HasSubstr("not a regular file")));
+}
+
+// The file is opened once and what was opened is checked and read: a FIFO or a device is
+// refused at once (never a blocking open), a NUL byte in the path is refused, not cut there.
+TEST(ModelFileTest, RefusesFifosDevicesAndNulPathsWithoutBlocking) {
+  test::TempDir dir;
+  ASSERT_EQ(::mkfifo(dir.file("fifo.h5").c_str(), 0600), 0);
+  auto refused_in_time = [](const std::string& path) {
+    auto f = std::async(std::launch::async, [path] {
+      try {
+        read_model_file(path);
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("accepted");
+    });
+    if (f.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+      std::fprintf(stderr, "read_model_file(%s) blocks\n", path.c_str());
+      std::_Exit(1);  // the thread cannot be joined
+    }
+    return f.get();
+  };
+  EXPECT_THAT(refused_in_time(dir.file("fifo.h5")), HasSubstr("fifo.h5: cannot open model file: not a regular file"));
+  EXPECT_THAT(refused_in_time("/dev/zero"), HasSubstr("/dev/zero: cannot open model file: not a regular file"));
+  write_model_file(dir.file("m.h5"), test::valid_model());
+  std::string with_nul = dir.file("m.h5");
+  with_nul.push_back('\0');
+  with_nul += "ignored";
+  EXPECT_THAT(refused_in_time(with_nul), HasSubstr("the path holds a NUL byte"));
+}
+
+// A FIFO and a model renamed over the same path, again and again, while it is read: each read
+// gives the model or refuses the FIFO, and none blocks (checking the path, then opening it again,
+// blocked forever in 3 of 3 tries).
+TEST(ModelFileTest, AFifoRenamedInWhileReadingNeverBlocks) {
+  test::TempDir dir;
+  write_model_file(dir.file("model.src"), test::valid_model());
+  std::atomic<bool> stop{false};
+  std::thread swapper([&] {
+    for (int i = 0; !stop; ++i) {
+      const std::string tmp = dir.file("tmp" + std::to_string(i % 2));
+      if (i % 2) {
+        ::mkfifo(tmp.c_str(), 0600);
+      } else {
+        std::filesystem::copy_file(dir.file("model.src"), tmp, std::filesystem::copy_options::overwrite_existing);
+      }
+      std::rename(tmp.c_str(), dir.file("m.h5").c_str());
+    }
+  });
+  while (!std::filesystem::exists(std::filesystem::symlink_status(dir.file("m.h5")))) std::this_thread::yield();
+  auto reads = std::async(std::launch::async, [&] {
+    int models = 0, fifos = 0, others = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+    while (std::chrono::steady_clock::now() < until || models == 0 || fifos == 0) {
+      try {
+        read_model_file(dir.file("m.h5"));
+        ++models;
+      } catch (const Error& e) {
+        const bool fifo = std::string(e.what()).find("not a regular file") != std::string::npos;
+        if (!fifo && others == 0) std::fprintf(stderr, "refused: %s\n", e.what());
+        ++(fifo ? fifos : others);
+      }
+    }
+    return std::array<int, 3>{models, fifos, others};
+  });
+  if (reads.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+    std::fprintf(stderr, "a read blocked on a FIFO renamed in\n");
+    std::_Exit(1);
+  }
+  stop = true;
+  swapper.join();
+  const auto [models, fifos, others] = reads.get();
+  EXPECT_GT(models, 0);
+  EXPECT_GT(fifos, 0);
+  EXPECT_EQ(others, 0);  // every read saw one whole file: the model or the FIFO
 }
 
 TEST(ModelFileTest, RefusesTruncatedFiles) {
