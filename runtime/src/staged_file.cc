@@ -28,6 +28,10 @@ bool read_bounded_file(const std::string& path, std::uint64_t max_bytes, bool fo
                        std::string& text, std::string& why) {
   text.clear();
   why.clear();
+  if (path.find('\0') != std::string::npos) {
+    why = "the path holds a NUL byte";
+    return false;
+  }
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | (follow_links ? 0 : O_NOFOLLOW));
   if (fd < 0) {
     why = errno == ELOOP && !follow_links ? "is a symbolic link" : std::strerror(errno);
@@ -75,6 +79,7 @@ const std::string& StagedFile::private_folder() {
 
 std::shared_ptr<const StagedFile> StagedFile::copy(const std::string& path, std::uint64_t max_bytes) {
   const std::string where = "'" + escape_text(path) + "'";
+  if (path.find('\0') != std::string::npos) throw Error(where + ": the path holds a NUL byte");
   static std::atomic<unsigned long> counter{0};
   const std::string to = private_folder() + "/" + std::to_string(counter++) + "-" +
                          std::filesystem::path(path).filename().string().substr(0, 64);

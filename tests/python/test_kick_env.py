@@ -140,3 +140,20 @@ def test_the_numpy_learner_example_learns_against_kick_env():
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert len(lines) == 6 and lines[-1].startswith("episode    12  epsilon")
+
+
+def test_a_nul_byte_in_a_path_is_refused_not_cut(tmp_path):
+    """KickEnv and train refuse a path with an embedded NUL instead of opening its prefix."""
+    with pytest.raises(fsrl.Error, match="the path holds a NUL byte"):
+        fsrl.KickEnv(KICK + "\0.ignored")
+    with pytest.raises(fsrl.Error, match="holds a NUL byte"):
+        fsrl.train(KICK, str(tmp_path / "run") + "\0x", episodes=1, validate=0)
+    assert not (tmp_path / "run").exists()
+
+
+def test_training_into_a_folder_that_holds_a_run_is_refused(tmp_path):
+    out = str(tmp_path / "run")
+    fsrl.train(KICK, out, episodes=2, validate=0)
+    with pytest.raises(fsrl.Error, match="holds a run .*--resume.*--overwrite"):
+        fsrl.train(KICK, out, episodes=2, validate=0)
+    fsrl.train(KICK, out, episodes=2, validate=0, overwrite=True)

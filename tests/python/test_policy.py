@@ -150,3 +150,11 @@ def test_the_q_slice_example_draws_its_maps(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bad = subprocess.run([sys.executable, example, MODEL, "--x", "phaseType"], capture_output=True, text=True)
     assert bad.returncode == 2 and "phaseType is not a continuous dimension" in bad.stderr
+
+
+def test_a_nul_byte_in_a_path_is_refused_not_cut(tmp_path):
+    """A path with an embedded NUL names no file: the load is refused, never of the prefix."""
+    shutil.copy(MODEL, tmp_path / "m.h5")
+    for path in (str(tmp_path / "m.h5") + "\0.ignored", "\0" + str(tmp_path / "m.h5")):
+        with pytest.raises(fsrl.Error, match="the path holds a NUL byte"):
+            fsrl.Policy.load(path)

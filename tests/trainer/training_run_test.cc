@@ -4,6 +4,7 @@
 #include "fsrl/learning/metrics.h"
 #include "fsrl/run/training_run.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -137,6 +138,42 @@ TEST(TrainingRunTest, ARunRemovesTheTemporaryFilesOfAKilledOne) {
   for (const auto& f : stale) EXPECT_FALSE(fs::exists(dir.file(f))) << f;
   for (const auto& f : kept) EXPECT_EQ(test::read_file(dir.file(f)), "mine") << f;
   EXPECT_TRUE(fs::exists(dir.file("model.h5")));
+}
+
+// Runs are data: a folder that holds a run is refused without resume or overwrite, naming both
+// ways on; overwrite removes that run's outputs (a trial more than now included) and nothing else.
+TEST(TrainingRunTest, AFolderThatHoldsARunIsRefusedUnlessResumedOrOverwritten) {
+  test::TempDir dir;
+  namespace fs = std::filesystem;
+  RunOptions o;
+  o.scenario = kKick;
+  o.out = dir.path().string();
+  o.episodes = 2;
+  o.trials = 2;
+  o.random_policy_episodes = 0;
+  run_training(o);
+  std::ofstream(dir.file("notes.txt")) << "mine";
+  const std::string before = test::read_file(dir.file("model.h5"));
+  o.trials = 1;
+  EXPECT_THAT([&] { run_training(o); },
+              testing::ThrowsMessage<Error>(testing::AllOf(
+                  testing::HasSubstr(o.out + " holds a run (checkpoints/trial-01.ckpt.h5 and "),
+                  testing::HasSubstr("continue it with --resume, or train into a new folder, or start over with --overwrite"))));
+  EXPECT_EQ(test::read_file(dir.file("model.h5")), before);  // nothing touched
+  o.overwrite = true;
+  run_training(o);
+  EXPECT_FALSE(fs::exists(dir.file("trial-02.h5")));
+  EXPECT_FALSE(fs::exists(dir.file("checkpoints/trial-02.ckpt.h5")));
+  EXPECT_TRUE(fs::exists(dir.file("trial-01.h5")));
+  EXPECT_EQ(test::read_file(dir.file("notes.txt")), "mine");
+  o.resume = true;
+  EXPECT_THROW(run_training(o), UsageError);
+  o.overwrite = false;
+  EXPECT_NO_THROW(run_training(o));  // resuming a finished run rebuilds its outputs
+  o.resume = false;
+  o.out = dir.file("a") + std::string(1, '\0') + "b";
+  EXPECT_THAT([&] { run_training(o); }, testing::ThrowsMessage<Error>(testing::HasSubstr("holds a NUL byte")));
+  EXPECT_FALSE(fs::exists(dir.file("a")));
 }
 
 // --models-every: every trial's model after every N episodes, in intermediate/, before the last.

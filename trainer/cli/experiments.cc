@@ -141,6 +141,7 @@ bool run_experiment(const ExperimentOptions& o) {
     run.kernel = c.kernel;
     run.label = c.label;
     run.resume = o.resume;
+    run.overwrite = o.overwrite;
     run.runner = o.runner;
     RunResult r;
     if (!train_with_progress(run, o.quiet, r)) {

@@ -25,7 +25,7 @@ struct ExperimentOptions {
   std::int64_t episodes = 0;  ///< 0: the scenarios'
   int jobs = 0;  ///< threads for trials and evaluations (the command line: the cores)
   std::uint64_t seed = 1;
-  bool resume = false, quiet = false;
+  bool resume = false, overwrite = false, quiet = false;
   /// kick-reliability, figure5-default: the held-out starts every trial's model is evaluated on.
   int held_out_episodes = 300;
   std::uint64_t held_out_seed = 7;

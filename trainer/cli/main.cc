@@ -133,6 +133,9 @@ int main(int argc, char** argv) {
                     "episodes of a uniformly random policy on the validation starts, the curves' "
                     "baseline (0: none)")->capture_default_str()->check(CLI::Range(0, 1000000));
   train->add_flag("--resume", run.resume, "continue from the checkpoints in the output folder");
+  train->add_flag("--overwrite", run.overwrite,
+                  "start over in an output folder that holds a run (its checkpoints, models and curves are removed)")
+      ->excludes("--resume");
   train->add_flag("-q,--quiet", quiet, "no progress output");
   train->add_flag("--no-plot", no_plot, "do not draw curves.png");
 
@@ -166,6 +169,8 @@ int main(int argc, char** argv) {
   experiment->add_option("--seed", exp.seed, "seed of the first trial")->capture_default_str();
   experiment->add_option("--scripts", exp.scripts, "scenario folder")->capture_default_str();
   experiment->add_flag("--resume", exp.resume, "continue from checkpoints");
+  experiment->add_flag("--overwrite", exp.overwrite, "start over where a run is found (its outputs are removed)")
+      ->excludes("--resume");
   experiment->add_flag("-q,--quiet", exp.quiet, "no progress output");
 
   try {

@@ -20,7 +20,8 @@ namespace fsrl {
 
 /// Reads a small file that arrived from elsewhere into memory, once: a regular file (no FIFO or
 /// device that could block or stream forever) of at most `max_bytes`; a symbolic link is refused
-/// unless `follow_links`. Returns false with the reason in `why` ("is a symbolic link", "not a
+/// unless `follow_links`. Returns false with the reason in `why` ("the path holds a NUL byte",
+/// "is a symbolic link", "not a
 /// regular file", "N bytes, more than the limit of 4 MiB", "it changed while being read", or the
 /// system's error); the caller names the file. Never throws for bad input.
 FSRL_API bool read_bounded_file(const std::string& path, std::uint64_t max_bytes, bool follow_links,

@@ -101,9 +101,54 @@ int best_trial(const Curves& c) {
   return best;
 }
 
+namespace {
+
+// A run's outputs in `out`: its checkpoints and intermediate models, the trials' models, the
+// picked model, the curves and their picture (not the temporaries of a killed write).
+std::vector<std::filesystem::path> run_outputs(const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> found;
+  std::error_code ec;
+  if (!fs::is_directory(out, ec)) return found;
+  auto is_trial_file = [](const std::string& name) {  // trial-01.h5, trial-01.ckpt.h5, trial-01-episode-...h5
+    return name.rfind("trial-", 0) == 0 && name.size() > 3 && name.compare(name.size() - 3, 3, ".h5") == 0;
+  };
+  for (const char* folder : {"checkpoints", "intermediate"}) {
+    if (!fs::is_directory(out / folder, ec)) continue;
+    for (const auto& entry : fs::directory_iterator(out / folder, ec)) {
+      if (is_trial_file(entry.path().filename().string())) found.push_back(entry.path());
+    }
+  }
+  for (const auto& entry : fs::directory_iterator(out, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (is_trial_file(name) || name == "model.h5" || name == "curves.h5" || name == "curves.png") {
+      found.push_back(entry.path());
+    }
+  }
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+}  // namespace
+
+void refuse_or_clear_previous_run(const std::string& out, bool overwrite) {
+  namespace fs = std::filesystem;
+  const auto outputs = run_outputs(out);
+  if (outputs.empty()) return;
+  if (!overwrite) {
+    throw Error("train: " + out + " holds a run (" + outputs.front().lexically_relative(out).string() +
+                (outputs.size() > 1 ? " and " + std::to_string(outputs.size() - 1) + " more" : std::string()) +
+                "): continue it with --resume, or train into a new folder, or start over with --overwrite");
+  }
+  for (const auto& p : outputs) fs::remove_all(p);
+}
+
 RunResult run_training(const RunOptions& o) {
   namespace fs = std::filesystem;
   const auto t0 = std::chrono::steady_clock::now();
+  if (o.out.find('\0') != std::string::npos) throw Error("train: the output folder's name holds a NUL byte");
+  if (o.resume && o.overwrite) throw UsageError("train: resume and overwrite exclude each other");
+  if (!o.resume) refuse_or_clear_previous_run(o.out, o.overwrite);
   fs::create_directories(fs::path(o.out) / "checkpoints");
   if (o.models_every > 0) fs::create_directories(fs::path(o.out) / "intermediate");
   // A process killed while writing a checkpoint or an output leaves its temporary file.

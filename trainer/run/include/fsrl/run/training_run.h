@@ -34,6 +34,11 @@ namespace fsrl::trainer {
 /// the held-out evaluations the docs quote (evaluate --seed 7).
 inline constexpr std::uint64_t kValidationSeed = 1'000'003;
 
+/// Refuses to train into `out` if it holds a run's outputs (checkpoints, intermediate models,
+/// trial-NN.h5, model.h5, curves.h5, curves.png), or with `overwrite` removes them; nothing
+/// else in the folder is touched. @throws Error naming the folder and the ways on.
+void refuse_or_clear_previous_run(const std::string& out, bool overwrite);
+
 struct RunOptions {
   std::string scenario;
   std::string out;                 ///< output folder (created)
@@ -45,7 +50,10 @@ struct RunOptions {
   std::string label;               ///< for plots; default the scenario's name and kernel
   std::int64_t checkpoint_every = 100;
   std::int64_t models_every = 0;   ///< 0: no intermediate models
+  /// A folder that holds a run (finished or interrupted) is refused unless `resume` (go on with
+  /// it) or `overwrite` (remove its outputs and start over).
   bool resume = false;
+  bool overwrite = false;
   const std::atomic<bool>* stop = nullptr;
   /// The sandbox limits of every trial (TrialOptions::limits); `stop` above takes precedence.
   SandboxLimits limits;
