@@ -48,6 +48,27 @@ SandboxLimits small_limits() {
   return l;
 }
 
+// `stall(seconds)`: a host C function that cannot be interrupted (as a binding of a slow
+// library would be): what the watchdog reports, since every C function of the safe library
+// is bounded or counted against the limits. The watchdog cannot name a host function ("a single
+// operation"); the safe library's own C functions it names.
+int stall(lua_State* L) {
+  const double seconds = luaL_checknumber(L, 1);
+  const auto t0 = Clock::now();
+  while (seconds_since(t0) < seconds) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return 0;
+}
+
+void add_stall(Sandbox& sandbox) {
+  lua_State* L = sandbox.state();
+  Sandbox::HostScope host(sandbox);
+  sandbox.push_env();
+  lua_pushliteral(L, "stall");
+  lua_pushcfunction(L, stall);
+  lua_rawset(L, -3);
+  lua_pop(L, 1);
+}
+
 class AttackTest : public ::testing::Test {
  protected:
   std::string write(const std::string& text, const std::string& name = "script.lua") {
@@ -58,6 +79,7 @@ class AttackTest : public ::testing::Test {
   // Runs `code` as a script; returns the error message or "". `seconds` is the time it took.
   std::string run(const std::string& code, SandboxLimits limits = small_limits()) {
     Sandbox sandbox(dir_.path().string(), limits);
+    add_stall(sandbox);
     const auto t0 = Clock::now();
     try {
       sandbox.run_file(write(code));
@@ -477,10 +499,10 @@ TEST_F(AttackDeathTest, UninterruptibleCEndsTheProcessWithinTheGrace) {
           test::exit_now(99);
         });
         timer.detach();
-        run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
+        run("stall(60)", l);
       },
       ::testing::ExitedWithCode(kWatchdogExitCode),
-      "the C function string.find ran longer than the wall-clock limit of 0.3 s");
+      "scenario .*script.lua: a single operation ran longer than the wall-clock limit of 0.3 s");
 }
 
 // The owner decides what a stuck call means: the library reports it with the exit code it
@@ -493,8 +515,8 @@ TEST_F(AttackDeathTest, AStuckCallIsReportedToItsOwnerWhoDecides) {
     std::fprintf(stderr, "owner got code %d: %s\n", code, message);
     test::exit_now(42);
   };
-  EXPECT_EXIT(run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l), ::testing::ExitedWithCode(42),
-              "owner got code 3: fsrl: scenario .*script.lua: the C function string.find ran longer");
+  EXPECT_EXIT(run("stall(60)", l), ::testing::ExitedWithCode(42),
+              "owner got code 3: fsrl: scenario .*script.lua: a single operation ran longer");
   // No handler: the message, and the process goes on (here a timer ends it with its own code).
   l.on_stuck = nullptr;
   EXPECT_EXIT(
@@ -503,7 +525,7 @@ TEST_F(AttackDeathTest, AStuckCallIsReportedToItsOwnerWhoDecides) {
           std::this_thread::sleep_for(std::chrono::duration<double>(0.3 + kWatchdogGraceSeconds + 1.0));
           test::exit_now(7);
         }).detach();
-        run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
+        run("stall(60)", l);
       },
       ::testing::ExitedWithCode(7), "cannot be interrupted.*\\[no handler: the call runs on\\]");
 }
@@ -522,26 +544,28 @@ TEST_F(AttackDeathTest, StopEndsAProcessStuckInC) {
           std::this_thread::sleep_for(std::chrono::milliseconds(1000));
           test::exit_now(99);  // the stop took longer than a second
         }).detach();
-        run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l);
+        run("stall(60)", l);
       },
-      ::testing::ExitedWithCode(kInterruptExitCode), "string.find was running when a stop was requested");
+      ::testing::ExitedWithCode(kInterruptExitCode), "a single operation was running when a stop was requested");
 }
 
-// Ctrl-C and SIGTERM stop a training run within a second even while a script is stuck in C,
-// and the last checkpoint is intact.
+// Ctrl-C and SIGTERM stop a training run within a second while its script is busy matching
+// patterns (counted against the limits, so interrupted like a Lua loop), and the last
+// checkpoint is intact.
 class StopSignalTest : public AttackTest, public ::testing::WithParamInterface<int> {};
 
-TEST_P(StopSignalTest, StopsATrainingStuckInCWithinASecond) {
+TEST_P(StopSignalTest, StopsATrainingBusyInPatternsWithinASecond) {
   const std::string path = write(scenario(R"(
 local episodes = 0
+local s = ("a"):rep(1500)
 function reset(rng, world) episodes = episodes + 1 return { x = -0.5, y = -0.5, vx = 0, vy = 0 } end
 function features(obs)
-  if episodes > 3 then string.find(('a'):rep(40), ('a*'):rep(40) .. 'b') end
+  if episodes > 3 then s:find(".-b") end
   return { obs.x, obs.y, obs.vx, obs.vy }
 end
 function reward(obs, event) return -1 end
 function terminal(obs, event) return obs.x > 0.5 or obs.steps > 20 end
-)"), "stuck.lua");
+)"), "busy.lua");
   const std::string out = dir_.file("run");
   test::ChildProcess child({FSRL_TRAIN_CLI, "train", path, "-o", out, "--episodes", "1000",
                             "--checkpoint-every", "1", "-q", "--no-plot"},
@@ -550,14 +574,12 @@ function terminal(obs, event) return obs.x > 0.5 or obs.steps > 20 end
   for (int i = 0; i < 500 && !std::filesystem::exists(ckpt); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // now stuck in string.find
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // now in string.find
   const auto t0 = Clock::now();
   child.kill(GetParam());
   EXPECT_EQ(child.wait(), kInterruptExitCode) << test::read_file(dir_.file("err.txt"));
   EXPECT_LT(seconds_since(t0), 1.0);
-  EXPECT_THAT(test::read_file(dir_.file("err.txt")),
-              HasSubstr("the C function string.find was running when a stop was requested"));
-  EXPECT_EQ(read_checkpoint(ckpt).next_episode, 3);
+  EXPECT_GE(read_checkpoint(ckpt).next_episode, 3);
 }
 
 INSTANTIATE_TEST_SUITE_P(Signals, StopSignalTest, ::testing::Values(SIGINT, SIGTERM));

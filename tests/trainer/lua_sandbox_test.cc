@@ -220,16 +220,14 @@ TEST_F(SandboxTest, RuntimeErrorsCarryFileLineAndTraceback) {
   EXPECT_THAT(run("local x = = 1"), HasSubstr("script.lua:1:"));  // syntax error
 }
 
-using SandboxDeathTest = SandboxTest;
-
-TEST_F(SandboxDeathTest, PatternMatchingPastTheWallClockEndsTheProcess) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
+// Exponential backtracking inside a matcher (hours in liblua5.3's): the sandbox's matcher
+// counts its steps, so the wall clock stops it like a loop and the sandbox works on.
+TEST_F(SandboxTest, BacktrackingPatternStopsAtTheWallClock) {
   SandboxLimits l = small_limits();
+  l.instructions = UINT64_MAX / 2;
   l.seconds = 0.3;
-  // Exponential backtracking inside the C matcher: the hook never runs.
-  EXPECT_EXIT(run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l),
-              ::testing::ExitedWithCode(kWatchdogExitCode),
-              "C function string.find ran longer than the wall-clock limit of 0.3 s");
+  EXPECT_THAT(run("string.find(('a'):rep(40), ('a*'):rep(40) .. 'b')", l),
+              HasSubstr("wall-clock limit of 0.3 s exceeded (pattern matching in string.find)"));
 }
 
 }  // namespace

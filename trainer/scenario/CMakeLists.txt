@@ -2,6 +2,7 @@
 # the Lua implementation of a task. Sees the learning core, never an environment or a run.
 add_library(fsrl_scenario STATIC
   src/lua_limits.cc
+  src/lua_patterns.cc
   src/lua_safe_library.cc
   src/lua_sandbox.cc
   src/lua_table.cc

@@ -129,9 +129,7 @@ void* limited_alloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize) {
   std::abort();  // not reached: lua_error does not return
 }
 
-void limits_hook(lua_State* L, lua_Debug*) {
-  Sandbox::State& s = state_of(L);
-  s.count += static_cast<std::uint64_t>(lua_gethookcount(L));
+bool note_limits(Sandbox::State& s) {
   if (s.abort.empty()) {
     if (s.interrupted.load()) {
       s.abort = "interrupted (a stop was requested: Ctrl-C or SIGTERM)";
@@ -144,7 +142,13 @@ void limits_hook(lua_State* L, lua_Debug*) {
       s.abort = m.str();
     }
   }
-  if (!s.abort.empty()) {
+  return !s.abort.empty();
+}
+
+void limits_hook(lua_State* L, lua_Debug*) {
+  Sandbox::State& s = state_of(L);
+  s.count += static_cast<std::uint64_t>(lua_gethookcount(L));
+  if (note_limits(s)) {
     lua_sethook(L, limits_hook, LUA_MASKCOUNT, 1);  // no instruction runs unchecked now
     raise_abort(L);
   }

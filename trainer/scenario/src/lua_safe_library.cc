@@ -9,9 +9,9 @@
 
 // The libraries a scenario sees: the safe subset of Lua's standard libraries (no io, os, debug,
 // package, string.dump or math.random), each function that can loop or allocate without bound
-// guarded (pattern matching and the compiler under the watchdog, string.rep and the table
-// functions bounded before they run, pcall and coroutines re-raising a limit), print cut and
-// escaped, and strict globals.
+// guarded (pattern matching counted against the limits, in lua_patterns.cc; the compiler under
+// the watchdog; string.rep and the table functions bounded before they run; pcall and
+// coroutines re-raising a limit), print cut and escaped, and strict globals.
 
 namespace fsrl::trainer::sandbox {
 namespace {
@@ -157,15 +157,6 @@ int watched(lua_State* L) {
 void push_watched(lua_State* L, const char* name) {
   lua_pushstring(L, name);
   lua_pushcclosure(L, watched, 2);  // the original is below the name
-}
-
-// gmatch returns an iterator that does the matching: watch the iterator.
-int watched_gmatch(lua_State* L) {
-  lua_pushvalue(L, lua_upvalueindex(1));
-  lua_insert(L, 1);
-  lua_call(L, lua_gettop(L) - 1, 1);
-  push_watched(L, "string.gmatch");
-  return 1;
 }
 
 // The longest loop a table function may run: more elements than the memory cap could hold
@@ -426,21 +417,14 @@ void push_safe_environment(lua_State* L) {
   lua_pushcclosure(L, safe_load, 1);
   lua_setfield(L, env, "load");
 
-  lua_newtable(L);  // string, without dump; pattern matching under the watchdog
+  lua_newtable(L);  // string, without dump; pattern matching that the limits stop
   copy_fields(L, str, {"byte", "char", "format", "len", "lower", "pack", "packsize",
                        "reverse", "sub", "unpack", "upper"});
   lua_getfield(L, str, "rep");
   lua_pushliteral(L, "string.rep");
   lua_pushcclosure(L, bounded_rep, 2);
   lua_setfield(L, -2, "rep");
-  for (const char* f : {"find", "match", "gsub"}) {
-    lua_getfield(L, str, f);
-    push_watched(L, (std::string("string.") + f).c_str());
-    lua_setfield(L, -2, f);
-  }
-  lua_getfield(L, str, "gmatch");
-  lua_pushcclosure(L, watched_gmatch, 1);
-  lua_setfield(L, -2, "gmatch");
+  set_pattern_functions(L);
   // Methods on strings ("x"):rep() go through the same table; the metatable is hidden.
   lua_pushliteral(L, "");
   lua_getmetatable(L, -1);

@@ -104,6 +104,9 @@ std::string memory_cap_text(const Sandbox::State& s);
 void* limited_alloc(void* ud, void* ptr, std::size_t osize, std::size_t nsize);
 // Raises the limit that was hit (State::abort) as a Lua error.
 [[noreturn]] void raise_abort(lua_State* L);
+// Records in State::abort the limit that was hit, if any (a stop request, the instruction
+// budget against State::count, the wall clock); true once one was.
+bool note_limits(Sandbox::State& s);
 // The count hook: the instruction budget, the wall clock, a stop request.
 void limits_hook(lua_State* L, lua_Debug*);
 // A protected call's status, with an out-of-memory status recorded as the cap being hit.
@@ -113,6 +116,10 @@ int note_memory(lua_State* L, int status);
 // Pushes the sandbox environment: the safe subset of the standard libraries, each guarded, with
 // strict globals (the names a script may define: reset, features, reward, terminal).
 void push_safe_environment(lua_State* L);
+// Pattern matching (lua_patterns.cc): string.find, match, gmatch and gsub as Lua 5.3 has them,
+// each matcher step counted as an instruction, so the limits stop a backtracking pattern.
+// Sets the four functions in the table on top of the stack.
+void set_pattern_functions(lua_State* L);
 // The message handler of the host's calls: the traceback, without running a metamethod.
 int message_handler(lua_State* L);
 

@@ -15,9 +15,11 @@
 /// of 1), so a call overruns its limit by at most the watchdog's 10 ms period plus one
 /// instruction or one C function. C functions
 /// that loop on sizes the script controls are bounded up front (string.rep, the table library:
-/// lengths over memory_bytes / 16, more elements than the cap could hold, are refused). A call
-/// still running kWatchdogGraceSeconds past its limit (a C function that cannot be interrupted,
-/// such as backtracking pattern matching) is reported to SandboxLimits::on_stuck with exit code
+/// lengths over memory_bytes / 16, more elements than the cap could hold, are refused); pattern
+/// matching (string.find, match, gmatch, gsub) is the sandbox's own, each matcher step counted
+/// as an instruction, so the limits stop a backtracking pattern. A call
+/// still running kWatchdogGraceSeconds past its limit (a C function that cannot be interrupted:
+/// the compiler, a host function) is reported to SandboxLimits::on_stuck with exit code
 /// kWatchdogExitCode and a message naming the script and the function; the command-line tools
 /// end the process there (every file fsrl writes is written atomically, so the last checkpoint
 /// stays intact). When `stop` is set, a running call is interrupted within kStopSeconds
