@@ -230,9 +230,18 @@ PYBIND11_MODULE(_fsrl, m) {
 
   py::class_<PyPolicy>(m, "Policy",
                        "A loaded, validated policy: the model, its basis plugin, the fused weights. Immutable.")
-      .def_static("load", [](const std::string& path) { return PyPolicy(fsrl::Policy::load(path)); }, py::arg("path"),
-                  "Reads and validates a model file (the runtime's checks, golden examples included) "
-                  "and finds its kernel's plugin. Raises fsrl.Error with the runtime's message.")
+      .def_static(
+          "load",
+          [](const std::string& path, bool trusted) {
+            py::gil_scoped_release release;  // the check runs in a child process
+            return PyPolicy(trusted ? fsrl::Policy::load_trusted(path) : fsrl::Policy::load(path));
+          },
+          py::arg("path"), py::arg("trusted") = false,
+          "Reads and validates a model file (the runtime's checks, golden examples included) and finds "
+          "its kernel's plugin. By default as untrusted input: staged, checked in the validator child "
+          "(a file that crashes or hangs libhdf5 is refused there) and read from the same copy. "
+          "trusted=True reads it in this process, for files you made (a crafted file can then crash the "
+          "interpreter). Raises fsrl.Error with the runtime's message.")
       .def_property_readonly("state_dims", [](const PyPolicy& p) { return p.policy->model().state.size(); })
       .def_property_readonly("num_agents", [](const PyPolicy& p) { return p.policy->num_agents(); })
       .def_property_readonly("total_actions", [](const PyPolicy& p) { return p.policy->total_actions(); })

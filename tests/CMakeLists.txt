@@ -114,6 +114,15 @@ if(FSRL_SYSTEM_PYTHON)
     ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
 endif()
 
+# The HDF Group's CVE corpus (tests/data/cve_hdf5) through every default load entry point.
+add_executable(fsrl_cve_corpus_tests runtime/cve_corpus_test.cc)
+target_link_libraries(fsrl_cve_corpus_tests PRIVATE fsrl_test_util GTest::gtest_main)
+target_compile_definitions(fsrl_cve_corpus_tests PRIVATE
+  FSRL_CVE_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/cve_hdf5"
+  FSRL_RUNTIME_CLI="$<TARGET_FILE:fsrl_runtime_cli>")
+add_dependencies(fsrl_cve_corpus_tests fsrl_runtime_cli)
+gtest_discover_tests(fsrl_cve_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;hostile")
+
 # cmake --install, then a tiny robot project does find_package(fsrl) and decides; Python imports
 # the installed module and decides.
 add_test(NAME install_and_find_package
@@ -202,7 +211,7 @@ if(FSRL_PYTHON)
   add_test(NAME python_policy
     COMMAND ${FSRL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_policy PROPERTIES LABELS unit ENVIRONMENT
-    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FSRL_RUNTIME_CLI=$<TARGET_FILE:fsrl_runtime_cli>;FSRL_MODEL=${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5;FSRL_TRAIN_CLI=$<TARGET_FILE:fsrl_train_cli>;FSRL_SCRIPTS=${PROJECT_SOURCE_DIR}/scripts")
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FSRL_CVE_CORPUS=${CMAKE_CURRENT_SOURCE_DIR}/data/cve_hdf5;FSRL_RUNTIME_CLI=$<TARGET_FILE:fsrl_runtime_cli>;FSRL_MODEL=${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5;FSRL_TRAIN_CLI=$<TARGET_FILE:fsrl_train_cli>;FSRL_SCRIPTS=${PROJECT_SOURCE_DIR}/scripts")
 endif()
 
 # The Lua sandbox under generated attack scripts, each in a forked child (also under ASan and

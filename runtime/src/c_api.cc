@@ -11,6 +11,7 @@
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
 #include "fsrl/signature.h"
+#include "fsrl/untrusted_load.h"
 
 struct fsrl_policy {
   std::shared_ptr<const fsrl::Policy> policy;
@@ -53,6 +54,12 @@ Result guarded(char* error, std::size_t size, const char* function, Result faile
 
 extern "C" {
 
+namespace {
+
+bool is_plugin_path(const char* plugin) { return plugin != nullptr && std::strchr(plugin, '/') != nullptr; }
+
+}  // namespace
+
 fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
                               size_t error_size) {
   set_error(error, error_size, "");
@@ -61,10 +68,27 @@ fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* 
     return nullptr;
   }
   return guarded(error, error_size, "fsrl_policy_load", static_cast<fsrl_policy*>(nullptr), [&] {
+    std::string plugin_path;  // empty: the model's own kernel, installed
+    if (is_plugin_path(plugin)) {
+      plugin_path = plugin;
+    } else if (plugin != nullptr) {
+      plugin_path = fsrl::BasisPlugin::locate(plugin);
+    }
+    return new fsrl_policy{fsrl::load_untrusted(model_path, plugin_path)};
+  });
+}
+
+fsrl_policy* fsrl_policy_load_trusted(const char* model_path, const char* plugin, char* error,
+                                      size_t error_size) {
+  set_error(error, error_size, "");
+  if (model_path == nullptr) {
+    set_error(error, error_size, "fsrl_policy_load_trusted: model_path is NULL");
+    return nullptr;
+  }
+  return guarded(error, error_size, "fsrl_policy_load_trusted", static_cast<fsrl_policy*>(nullptr), [&] {
     fsrl::Model model = fsrl::read_model_file(model_path);
     std::shared_ptr<const fsrl::BasisPlugin> basis;
-    const bool is_path = plugin != nullptr && std::strchr(plugin, '/') != nullptr;
-    if (is_path) {
+    if (is_plugin_path(plugin)) {
       basis = fsrl::BasisPlugin::load(plugin);
     } else {
       basis = fsrl::BasisPlugin::find(plugin != nullptr ? plugin : model.basis.kernel);

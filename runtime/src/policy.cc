@@ -134,7 +134,7 @@ std::shared_ptr<const Policy> Policy::create(Model model, std::shared_ptr<const 
   return policy;
 }
 
-std::shared_ptr<const Policy> Policy::load(const std::string& model_path) {
+std::shared_ptr<const Policy> Policy::load_trusted(const std::string& model_path) {
   Model model = read_model_file(model_path);
   auto plugin = BasisPlugin::find(model.basis.kernel);
   try {

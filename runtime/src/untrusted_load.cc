@@ -54,4 +54,8 @@ std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
   return bind_untrusted(stage_model(model_path, options), plugin_path, options);
 }
 
+std::shared_ptr<const Policy> Policy::load(const std::string& model_path) {
+  return load_untrusted(model_path, "");
+}
+
 }  // namespace fsrl

@@ -5,6 +5,7 @@ Run by ctest (python_policy): PYTHONPATH names the build's module folder, FSRL_R
 fsrl-runtime binary, FSRL_MODEL a model file (the shipped kick)."""
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -95,9 +96,10 @@ def test_inspect_is_what_the_cli_prints():
         p.action_values(3)
 
 
-def cli_error(path):
-    """What `fsrl-runtime check --in-process` says (the same in-process load as Policy.load)."""
-    out = subprocess.run([CLI, "check", "--in-process", path], capture_output=True, text=True)
+def cli_error(path, *flags):
+    """What `fsrl-runtime check` says: isolated as Policy.load, or with "--in-process" as
+    Policy.load(trusted=True)."""
+    out = subprocess.run([CLI, "check", *flags, path], capture_output=True, text=True)
     assert out.returncode == 1
     return out.stderr.strip().removeprefix("invalid: ")
 
@@ -119,6 +121,9 @@ def test_bad_files_raise_the_runtimes_message(tmp_path):
             fsrl.Policy.load(path)
         assert str(e.value) == cli_error(path)
         assert path in str(e.value)
+        with pytest.raises(fsrl.Error) as e:
+            fsrl.Policy.load(path, trusted=True)
+        assert str(e.value) == cli_error(path, "--in-process")
     assert issubclass(fsrl.Error, RuntimeError)
 
 
@@ -158,3 +163,36 @@ def test_a_nul_byte_in_a_path_is_refused_not_cut(tmp_path):
     for path in (str(tmp_path / "m.h5") + "\0.ignored", "\0" + str(tmp_path / "m.h5")):
         with pytest.raises(fsrl.Error, match="the path holds a NUL byte"):
             fsrl.Policy.load(path)
+
+
+def corpus_files(folder):
+    return sorted(os.path.join(folder, sub, name) for sub in ("cvefiles", "fuzzerfiles")
+                  for name in os.listdir(os.path.join(folder, sub)) if not name.endswith(".md"))
+
+
+def test_the_cve_corpus_raises_and_never_kills_the_interpreter():
+    """The HDF Group's CVE corpus (tests/data/cve_hdf5): five of its files crash libhdf5 when read
+    in process; Policy.load reads untrusted files through the validator child by default, so each
+    is an fsrl.Error naming the file."""
+    files = corpus_files(os.environ["FSRL_CVE_CORPUS"])
+    assert len(files) >= 145
+    for path in files:
+        with pytest.raises(fsrl.Error) as e:
+            fsrl.Policy.load(path)
+        assert path in str(e.value)
+    assert fsrl.Policy.load(MODEL).num_agents == 3  # and the interpreter goes on
+
+
+def test_the_generated_hostile_corpus_raises_with_each_files_reason(tmp_path):
+    """tests/runtime/make_hostile_corpus.py's files, each refused with the reason its manifest names."""
+    maker = os.path.join(os.path.dirname(__file__), "..", "runtime", "make_hostile_corpus.py")
+    subprocess.run([sys.executable, maker, "--cli", CLI, "--out", str(tmp_path / "corpus")], check=True,
+                   stdout=subprocess.DEVNULL)
+    entries = json.load(open(tmp_path / "corpus" / "manifest.json"))
+    assert len(entries) >= 50
+    for entry in entries:
+        if entry["may_pass"]:
+            continue
+        with pytest.raises(fsrl.Error) as e:
+            fsrl.Policy.load(entry["file"])
+        assert re.search(entry["expect"], str(e.value)), (entry["file"], str(e.value))

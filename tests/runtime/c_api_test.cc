@@ -104,7 +104,9 @@ TEST(CApiTest, AccessorsRefuseWhatDecideRefuses) {
 TEST(CApiTest, LoadFailuresReturnNullAndAMessage) {
   char err[512];
   EXPECT_EQ(fsrl_policy_load("/no/such/model.h5", nullptr, err, sizeof err), nullptr);
-  EXPECT_THAT(err, HasSubstr("no such file"));
+  EXPECT_THAT(err, HasSubstr("'/no/such/model.h5': cannot open: No such file or directory"));
+  EXPECT_EQ(fsrl_policy_load_trusted("/no/such/model.h5", nullptr, err, sizeof err), nullptr);
+  EXPECT_THAT(err, HasSubstr("/no/such/model.h5: cannot open model file: no such file"));
   test::TempDir dir;
   write_model_file(dir.file("m.h5"), test::valid_model("cosine"));
   EXPECT_EQ(fsrl_policy_load(dir.file("m.h5").c_str(), "triangular", err, sizeof err), nullptr);

@@ -1,6 +1,6 @@
 // The hostile model corpus (tests/runtime/make_hostile_corpus.py): every file is refused with
-// its expected message by the out-of-process check that `serve` uses, and the structured ones
-// by the in-process reader too. Built and run under AddressSanitizer and UBSan as well.
+// its expected message by the out-of-process check that `serve` uses, by the default load entry
+// points (Policy::load, fsrl_policy_load), and the structured ones by the in-process reader too. Built and run under AddressSanitizer and UBSan as well.
 //
 // Invariants: no file crashes or hangs this process; every message names the file; a file that
 // may pass (a bit flip in padding) is accepted by both paths or by neither.
@@ -13,6 +13,7 @@
 #include <regex>
 
 #include "fsrl/error.h"
+#include "fsrl/fsrl.h"
 #include "fsrl/isolated_check.h"
 #include "fsrl/model_file.h"
 #include "fsrl/policy.h"
@@ -55,6 +56,17 @@ TEST(HostileCorpusTest, EveryFileIsRefusedWithItsMessage) {
     EXPECT_THAT(isolated.message, testing::HasSubstr(file));
     EXPECT_TRUE(std::regex_search(isolated.message, expect)) << isolated.message;
     EXPECT_THAT(isolated.message, testing::Not(testing::HasSubstr("timed out")));
+    // The default load entry points, C++ and C, refuse it with the same reason.
+    try {
+      Policy::load(file);
+      ADD_FAILURE() << "Policy::load accepted " << file;
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), testing::HasSubstr(file));
+      EXPECT_TRUE(std::regex_search(e.what(), expect)) << e.what();
+    }
+    char error[1024];
+    EXPECT_EQ(fsrl_policy_load(file.c_str(), nullptr, error, sizeof error), nullptr);
+    EXPECT_TRUE(std::regex_search(error, expect)) << error;
     if (entry["structured"].get<bool>()) {
       try {
         Policy::create(read_model_file(file), BasisPlugin::load(plugin()));

@@ -31,14 +31,24 @@ enum {
   FSRL_WRONG_AGENT_COUNT = 101 /* the served model has another number of agents than asked */
 };
 
-/* Loads a model file and its basis plugin. `plugin` is a plugin file path, a kernel name to find
- * on the plugin path, or NULL for the model's own kernel. On failure returns NULL and writes a
+/* Loads a model file and its basis plugin as untrusted input. `plugin` is a plugin file path, a
+ * kernel name to find on the plugin path, or NULL for the model's own kernel. Each file is staged
+ * once (a private copy) and checked in the validator child (fsrl-validate, beside the runtime
+ * library), where a file that crashes, hangs or exhausts libhdf5, or a plugin that misbehaves in
+ * its self-test, is refused; then the same copies are read here (fsrl/untrusted_load.h). A
+ * crafted file is an error, never a crash of the caller. On failure returns NULL and writes a
  * NUL-terminated message naming the problem into `error` (if not NULL). */
 FSRL_API fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
                               size_t error_size);
-/* As fsrl_policy_load with the model's own installed plugin, but the model and the plugin each
- * need a valid signature FILE.sig beside them from a key in `trusted_keys_dir` (*.pub files from
- * `fsrl-runtime keygen`); each file's private copy is verified before it is parsed or loaded. */
+/* As fsrl_policy_load, in this process without the child: for files you made or checked
+ * yourself (`fsrl-runtime check`). libhdf5 parses the file here, so a crafted one can crash
+ * the caller. */
+FSRL_API fsrl_policy* fsrl_policy_load_trusted(const char* model_path, const char* plugin,
+                                      char* error, size_t error_size);
+/* As fsrl_policy_load_trusted with the model's own installed plugin, but the model and the plugin
+ * each need a valid signature FILE.sig beside them from a key in `trusted_keys_dir` (*.pub files
+ * from `fsrl-runtime keygen`); each file's private copy is verified before it is parsed or
+ * loaded, so libhdf5 sees only bytes a trusted key signed. */
 FSRL_API fsrl_policy* fsrl_policy_load_signed(const char* model_path, const char* trusted_keys_dir,
                                      char* error, size_t error_size);
 FSRL_API void fsrl_policy_free(fsrl_policy* policy);

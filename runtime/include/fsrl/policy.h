@@ -63,13 +63,23 @@ class FSRL_API Policy {
                                               std::shared_ptr<const BasisPlugin> plugin) {
     return create(std::move(model), std::move(plugin), Options{});
   }
-  /// Reads `model_path` and finds the plugin of the model's kernel on the plugin path.
-  /// @throws Error
+  /// Reads `model_path` as untrusted input and binds it to the installed plugin of its kernel:
+  /// the file is staged once (a private copy), checked in the validator child, where a file that
+  /// crashes, hangs or exhausts libhdf5 is refused (fsrl/isolated_check.h), and read here from
+  /// the same copy; the plugin likewise. This is load_untrusted(model_path, "") of
+  /// fsrl/untrusted_load.h: a crafted file is an Error, never a crash of this process. It
+  /// spawns the validator (fsrl-validate, beside the runtime library) twice.
+  /// @throws Error naming the file and the reason.
   static std::shared_ptr<const Policy> load(const std::string& model_path);
-  /// As load(), but the model and the plugin each need a valid signature beside them
-  /// (`FILE.sig`) from one of `trusted` (fsrl/signature.h). Each file is staged once and its
-  /// private copy verified before it is parsed or loaded, so the bytes that run are the bytes
-  /// that were signed. In this process: for untrusted files use untrusted_load.h, which also isolates.
+  /// Reads and binds `model_path` in this process, without the child: for files you made or
+  /// checked yourself (`fsrl-runtime check`), where the child's cost matters. libhdf5 parses
+  /// the file here, so a crafted one can crash the process (libhdf5's own security policy says
+  /// so). The file is opened once and read from memory (fsrl/model_file.h). @throws Error
+  static std::shared_ptr<const Policy> load_trusted(const std::string& model_path);
+  /// The model and the plugin each need a valid signature beside them (`FILE.sig`) from one of
+  /// `trusted` (fsrl/signature.h). Each file is staged once and its private copy verified
+  /// before anything parses or loads it, so libhdf5 sees only bytes a trusted key signed; then
+  /// read in this process (deploy_options.trusted_keys in untrusted_load.h also isolates).
   /// @throws Error naming the file and what is wrong with its signature.
   static std::shared_ptr<const Policy> load(const std::string& model_path, const TrustedKeys& trusted);
 
