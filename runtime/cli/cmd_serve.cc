@@ -37,7 +37,7 @@ void print_status(const Deployer& deployer) {
   const nlohmann::json j = {{"model", shown_text(s.model)},   {"plugin", shown_text(s.plugin)},
                             {"accepted", s.accepted},    {"refused", s.refused},
                             {"last_refusal", s.last_refusal}, {"version", s.version},
-                            {"kernel", shown_text(s.kernel)}};
+                            {"kernel", shown_text(s.kernel)}, {"signer_retired", s.signer_retired}};
   std::printf("%s\n", nlohmann::json{{"status", j}}
                           .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)
                           .c_str());

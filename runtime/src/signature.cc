@@ -123,7 +123,15 @@ std::shared_ptr<const TrustedKeys> TrustedKeys::load_folder(const std::string& f
   return std::shared_ptr<const TrustedKeys>(new TrustedKeys(folder, std::move(keys)));
 }
 
-void TrustedKeys::verify(const StagedFile& artefact, const std::string& signature) const {
+std::string key_prefix(const PublicKey& key) { return to_hex(key.data(), key.size()).substr(0, 16) + "..."; }
+
+bool TrustedKeys::trusts(const PublicKey& key) const {
+  bool trusted = false;
+  for (const PublicKey& k : keys_) trusted = trusted || sodium_memcmp(k.data(), key.data(), k.size()) == 0;
+  return trusted;
+}
+
+PublicKey TrustedKeys::verify(const StagedFile& artefact, const std::string& signature) const {
   const std::string what = quoted(artefact.path());
   const auto fields = fields_of(signature, what + ": signature");
   if (fields.size() != 3 || fields[0] != kSignatureTag) {
@@ -131,19 +139,18 @@ void TrustedKeys::verify(const StagedFile& artefact, const std::string& signatur
   }
   const auto key = from_hex<32>(fields[1], what + ": signature: the key");
   const auto sig = from_hex<crypto_sign_BYTES>(fields[2], what + ": signature: the signature");
-  bool trusted = false;
-  for (const PublicKey& k : keys_) trusted = trusted || sodium_memcmp(k.data(), key.data(), k.size()) == 0;
-  if (!trusted) {
-    throw Error(what + ": signed by key " + fields[1].substr(0, 16) + "..., which is not in the trusted keys " +
+  if (!trusts(key)) {
+    throw Error(what + ": signed by key " + key_prefix(key) + ", which is not in the trusted keys " +
                 quoted(folder_));
   }
   crypto_sign_state state = hash_file(artefact.copy_path(), what);
   if (crypto_sign_final_verify(&state, sig.data(), key.data()) != 0) {
     throw Error(what + ": the signature does not match its bytes (changed after signing, or signed for another file)");
   }
+  return key;
 }
 
-void TrustedKeys::verify_beside(const StagedFile& artefact) const {
+PublicKey TrustedKeys::verify_beside(const StagedFile& artefact) const {
   const std::string sig_path = artefact.path() + ".sig";
   std::string text;
   try {
@@ -152,7 +159,7 @@ void TrustedKeys::verify_beside(const StagedFile& artefact) const {
     throw Error(quoted(artefact.path()) + ": trusted keys are set, and its signature cannot be read: " +
                 e.what());
   }
-  verify(artefact, text);
+  return verify(artefact, text);
 }
 
 void generate_key_pair(const std::string& stem) {

@@ -21,7 +21,7 @@ std::string as_dropped(std::string message, const StagedFile& file) {
 UntrustedModel stage_model(const std::string& model_path, const DeployOptions& options) {
   UntrustedModel m;
   m.file = StagedFile::copy(model_path, kMaxModelFileBytes);
-  if (options.trusted_keys) options.trusted_keys->verify_beside(*m.file);
+  if (options.trusted_keys) m.signer = options.trusted_keys->verify_beside(*m.file);
   const CheckResult r = check_isolated(m.file->copy_path(), "", false, options.limits);
   if (!r.ok) throw Error(as_dropped(r.message, *m.file));
   m.model = read_model_file(m.file->copy_path());
@@ -30,11 +30,15 @@ UntrustedModel stage_model(const std::string& model_path, const DeployOptions& o
 
 std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
                                              const std::string& plugin_path,
-                                             const DeployOptions& options) {
+                                             const DeployOptions& options,
+                                             std::optional<PublicKey>* plugin_signer) {
   const std::string plugin_file =
       plugin_path.empty() ? BasisPlugin::locate(model.model.basis.kernel) : plugin_path;
   const auto plugin = StagedFile::copy(plugin_file, BasisPlugin::kMaxFileBytes);
-  if (options.trusted_keys) options.trusted_keys->verify_beside(*plugin);
+  if (options.trusted_keys) {
+    const PublicKey signer = options.trusted_keys->verify_beside(*plugin);
+    if (plugin_signer) *plugin_signer = signer;
+  }
   const CheckResult both = check_isolated(model.file->copy_path(), plugin->copy_path(),
                                           options.allow_kernel_mismatch, options.limits);
   if (!both.ok) throw Error(as_dropped(as_dropped(both.message, *model.file), *plugin));

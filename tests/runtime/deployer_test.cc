@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -241,6 +242,169 @@ TEST(DeployerTest, WithTrustedKeysASignatureDeploysItsFile) {
   EXPECT_EQ(deployer.status().version, 2u);
 }
 
+// Polls until the log holds `text` (at most 30 s).
+std::string wait_log(Log& log, const std::string& text) {
+  std::string all = log.all();
+  for (int i = 0; i < 600 && all.find(text) == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    all = log.all();
+  }
+  return all;
+}
+
+// A key that leaves the trusted folder while serving signs nothing from then on; what it
+// signed keeps serving, said loudly, until a file signed by a trusted key is deployed.
+TEST(DeployerTest, AKeyRemovedWhileServingSignsNothingMore) {
+  test::TempDir dir;
+  const fs::path models = dir.path() / "models", trusted = dir.path() / "trusted";
+  fs::create_directories(models);
+  fs::create_directories(trusted);
+  generate_key_pair(dir.file("old"));
+  generate_key_pair(dir.file("new"));
+  fs::copy_file(dir.file("old.pub"), trusted / "old.pub");
+  fs::copy_file(dir.file("new.pub"), trusted / "new.pub");
+  const std::string plugin = (dir.path() / "libfsrl_basis_cosine.so").string();
+  fs::copy_file(built_plugin("cosine"), plugin);
+  sign_file(dir.file("old.key"), plugin);
+  for (int seed : {1, 2, 3}) write_model_file(dir.file("m" + std::to_string(seed) + ".h5"), test::valid_model("cosine", seed));
+  sign_file(dir.file("old.key"), dir.file("m1.h5"));
+  sign_file(dir.file("old.key"), dir.file("m2.h5"));
+  sign_file(dir.file("new.key"), dir.file("m3.h5"));
+  Log log;
+  DeployerOptions options;
+  options.models_dir = models.string();
+  options.plugins_dir = dir.path().string();  // the signed plugin beside the models
+  options.deploy.trusted_keys = TrustedKeys::load_folder(trusted.string());
+  options.log = log.sink();
+  Deployer deployer(dir.file("m1.h5"), options);
+  EXPECT_FALSE(deployer.status().signer_retired);
+
+  fs::remove(trusted / "old.pub");
+  EXPECT_THAT(wait_log(log, "no longer in the trusted keys"),
+              HasSubstr("the served model was signed by key "));
+  DeploymentStatus s = wait_status(deployer, [](const DeploymentStatus& x) { return x.signer_retired; });
+  EXPECT_TRUE(s.signer_retired);
+  EXPECT_EQ(s.version, 1u);  // it keeps serving
+  std::string why;
+  EXPECT_FALSE(deployer.deploy_model(dir.file("m2.h5"), &why));  // signed by the key that left
+  EXPECT_THAT(why, HasSubstr("which is not in the trusted keys"));
+  EXPECT_FALSE(deployer.deploy_plugin(plugin, &why));  // not to a model whose key left
+  EXPECT_THAT(why, HasSubstr("the served model was signed by key"));
+  // m3's key is trusted, but the plugin it needs was signed by the key that left.
+  EXPECT_FALSE(deployer.deploy_model(dir.file("m3.h5"), &why));
+  EXPECT_THAT(why, HasSubstr("libfsrl_basis_cosine.so"));
+  sign_file(dir.file("new.key"), plugin);
+  EXPECT_TRUE(deployer.deploy_model(dir.file("m3.h5"), &why)) << why;
+  s = deployer.status();
+  EXPECT_FALSE(s.signer_retired);
+  EXPECT_EQ(s.version, 2u);
+  // A key added while serving is trusted at the next deploy.
+  fs::copy_file(dir.file("old.pub"), trusted / "old.pub");
+  sign_file(dir.file("old.key"), dir.file("m2.h5"));
+  EXPECT_TRUE(deployer.deploy_model(dir.file("m2.h5"), &why)) << why;
+  // An emptied folder trusts nothing: every deploy is refused, what serves keeps serving.
+  fs::remove(trusted / "old.pub");
+  fs::remove(trusted / "new.pub");
+  EXPECT_THAT(wait_log(log, "no *.pub key in it"), HasSubstr("keeps serving until a file signed by a trusted key"));
+  EXPECT_FALSE(deployer.deploy_model(dir.file("m3.h5"), &why));
+  EXPECT_THAT(why, HasSubstr("no *.pub key in it"));
+  EXPECT_EQ(deployer.status().version, 3u);
+}
+
+// Ends the process (code 99) if the test is still running after 60 s: a deadlock fails the
+// test instead of stopping the suite.
+class Watchdog {
+ public:
+  Watchdog() : thread_([this] {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!wake_.wait_for(lock, std::chrono::seconds(60), [this] { return done_; })) test::exit_now(99);
+  }) {}
+  ~Watchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+// The log callback is called with no lock held: one that deploys (here on every refusal, once)
+// neither deadlocks nor loses a line, and its deploy's lines follow in order.
+TEST(DeployerTest, ALogCallbackMayDeploy) {
+  test::TempDir dir;
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  write_model_file(dir.file("b.h5"), test::valid_model("cosine", 2));
+  Watchdog watchdog;
+  Log log;
+  Deployer* self = nullptr;
+  std::atomic<int> deployed_from_callback{0};
+  DeployerOptions options;
+  options.log = [&](LogLevel level, const std::string& line) {
+    log.sink()(level, line);
+    if (self && line.rfind("refused", 0) == 0 && deployed_from_callback++ == 0) {
+      EXPECT_TRUE(self->deploy_model(dir.file("b.h5")));
+      EXPECT_EQ(self->status().version, 2u);
+    }
+  };
+  Deployer deployer(dir.file("a.h5"), options);
+  self = &deployer;
+  EXPECT_FALSE(deployer.deploy_model(dir.file("missing.h5")));
+  EXPECT_EQ(deployer.status().version, 2u);
+  const std::string all = log.all();
+  const auto refused = all.find("refused model"), deployed = all.find("deployed model");
+  ASSERT_NE(refused, std::string::npos) << all;
+  ASSERT_NE(deployed, std::string::npos) << all;
+  EXPECT_LT(refused, deployed);
+  EXPECT_EQ(deployed_from_callback.load(), 1);
+}
+
+// A watched folder that goes away is said loudly and watched again when it is back.
+TEST(DeployerTest, AWatchedFolderThatGoesAwayIsSaidAndWatchedAgain) {
+  test::DeploySetup setup;
+  const test::TempDir& dir = setup.dir;
+  const fs::path& models = setup.models;
+  Log log;
+  DeployerOptions options;
+  options.models_dir = models.string();
+  options.log = log.sink();
+  Deployer deployer(dir.file("a.h5"), options);
+  fs::remove_all(models);
+  EXPECT_THAT(wait_log(log, "was removed or moved away"),
+              HasSubstr("the watched models folder '" + models.string() + "' was removed or moved away"));
+  fs::create_directories(models);
+  EXPECT_THAT(wait_log(log, "watching the models folder"), HasSubstr("again"));
+  test::drop(dir.file("b.h5"), models, "b.h5");
+  DeploymentStatus s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 2; });
+  EXPECT_EQ(s.version, 2u);
+  // Moved away: drops into the moved folder are not taken for drops into the watched path.
+  const fs::path moved = dir.path() / "moved";
+  fs::rename(models, moved);
+  EXPECT_THAT(wait_log(log, "moved away: nothing"), HasSubstr("looking for it every 500 ms"));
+  test::drop(dir.file("a.h5"), moved, "a.h5");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(deployer.status().version, 2u);
+  EXPECT_EQ(deployer.status().refused, 0);
+  fs::create_directories(models);
+  std::string all;
+  for (int i = 0; i < 600; ++i) {  // the second "watching ... again"
+    all = log.all();
+    const auto first = all.find("watching the models folder");
+    if (first != std::string::npos && all.find("watching the models folder", first + 1) != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  test::drop(dir.file("a.h5"), models, "a2.h5");
+  s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 3; });
+  EXPECT_EQ(s.version, 3u);
+  EXPECT_EQ(s.model, (models / "a2.h5").string());
+}
+
 TEST(DeployerCApiTest, ServesDeploysAndReportsThroughC) {
   test::TempDir dir;
   fs::create_directories(dir.file("models"));
@@ -308,6 +472,39 @@ TEST(DeployerCApiTest, ServesDeploysAndReportsThroughC) {
   EXPECT_GE(lines.load(), 4);  // serving, refused, deployed, deployed
   fsrl_reader_free(r);
   fsrl_deployer_free(d);
+}
+
+// The C callback may call fsrl_deployer_deploy (it used to deadlock on the deploy lock).
+TEST(DeployerCApiTest, ALogCallbackMayDeploy) {
+  Watchdog watchdog;
+  test::TempDir dir;
+  write_model_file(dir.file("a.h5"), test::valid_model("cosine", 1));
+  write_model_file(dir.file("b.h5"), test::valid_model("cosine", 2));
+  struct Context {
+    fsrl_deployer* deployer = nullptr;
+    std::string next;
+    int result = -1;
+  } context;
+  context.next = dir.file("b.h5");
+  fsrl_deployer_options o;
+  fsrl_deployer_options_init(&o);
+  o.log = [](void* user, int, const char* line) {
+    auto* c = static_cast<Context*>(user);
+    if (c->deployer && c->result < 0 && std::string(line).rfind("refused", 0) == 0) {
+      char err[512];
+      c->result = fsrl_deployer_deploy(c->deployer, c->next.c_str(), err, sizeof err);
+    }
+  };
+  o.log_user = &context;
+  char err[1024];
+  context.deployer = fsrl_deployer_create(dir.file("a.h5").c_str(), &o, err, sizeof err);
+  ASSERT_NE(context.deployer, nullptr) << err;
+  EXPECT_EQ(fsrl_deployer_deploy(context.deployer, dir.file("missing.h5").c_str(), err, sizeof err), 0);
+  EXPECT_EQ(context.result, 1);
+  fsrl_deployment_status st{};
+  fsrl_deployer_status(context.deployer, &st, err, sizeof err);
+  EXPECT_EQ(st.version, 2u);
+  fsrl_deployer_free(context.deployer);
 }
 
 TEST(DeployerCApiTest, SignedLoad) {

@@ -15,9 +15,20 @@
 /// never what the model's path holds now. With trusted keys, a signature `X.sig` dropped after
 /// its artefact `X` deploys `X`.
 ///
+/// Trusted keys are read from their folder at every deploy: a key removed from it signs nothing
+/// from then on, one added does. The folder is watched too: when a key that signed what serves
+/// leaves it, an error line says so and status().signer_retired is set; that version keeps
+/// serving (a robot must not stop deciding) until a file signed by a key the folder holds is
+/// deployed, and a plugin can no longer be bound to that model.
+///
+/// A watched folder that is removed or moved away is said in an error line; it is looked for
+/// every 0.5 s and watched again when it is back (an info line), files already in it then are
+/// not deployed (drop them again).
+///
 /// Thread safety: slot().decide() from any number of threads, one PolicySlot::Reader each;
-/// status(), deploy_model() and deploy_plugin() from any thread (deploys are serialised, so the
-/// log callback is called by one thread at a time).
+/// status(), deploy_model() and deploy_plugin() from any thread (deploys are serialised). The
+/// log callback is called by one thread at a time, in order, with no lock of the deployer held:
+/// it may call status(), deploy_model() and deploy_plugin() (their lines follow in order).
 /// Real-time safety: deciding through slot() is (policy_slot.h); nothing else here is.
 /// Exceptions: the constructor throws Error; nothing a dropped file does reaches the caller.
 
@@ -54,6 +65,9 @@ struct DeploymentStatus {
   long accepted = 0;          ///< deploys published after the initial one
   long refused = 0;
   std::string last_refusal;   ///< the reason, clean text; empty if none
+  /// With trusted keys: a key that signed what serves has left the trusted folder (or the folder
+  /// cannot be read). It keeps serving; the next deploy needs a key the folder holds.
+  bool signer_retired = false;
 };
 
 class FSRL_API Deployer {

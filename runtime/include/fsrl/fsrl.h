@@ -92,12 +92,14 @@ typedef struct fsrl_deployer_options {
   size_t struct_size;          /* sizeof(fsrl_deployer_options); set by fsrl_deployer_options_init */
   const char* models_dir;      /* watched for models; NULL: none */
   const char* plugins_dir;     /* watched for plugins; NULL: none (installed plugins) */
-  const char* trusted_keys_dir; /* NULL: no signatures needed; else every file needs FILE.sig */
+  const char* trusted_keys_dir; /* NULL: no signatures needed; else every file needs FILE.sig from
+                                 * a key the folder holds at that deploy (read at each one) */
   int allow_kernel_mismatch;   /* accept plugins of another kernel than the model's */
   int check_timeout_ms;        /* time limit of each out-of-process check */
   size_t max_decision_cost;    /* refuse models whose decision costs more multiply-adds */
   size_t max_readers;          /* readers (deciding threads) alive at once */
-  /* Called with one line of clean text per event (from the thread that deploys); NULL: none. */
+  /* Called with one line of clean text per event, one call at a time, in order, with no lock of
+   * the deployer held: it may call fsrl_deployer_deploy and fsrl_deployer_status. NULL: none. */
   void (*log)(void* user, int level, const char* line);
   void* log_user;
 } fsrl_deployer_options;

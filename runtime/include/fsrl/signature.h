@@ -39,12 +39,17 @@ class FSRL_API TrustedKeys {
 
   /// Checks the staged `artefact` against `signature` (the text of a signature file): the
   /// signing key must be one of these keys and the signature must verify over the staged bytes.
+  /// Returns the key that signed it.
   /// @throws Error naming the artefact (as dropped) and what is wrong.
-  void verify(const StagedFile& artefact, const std::string& signature) const;
+  PublicKey verify(const StagedFile& artefact, const std::string& signature) const;
 
   /// Reads `artefact.path() + ".sig"` once (a regular file, links not followed, at most
-  /// kMaxSignatureFileBytes) and verify()s with it. @throws Error (also when it is missing).
-  void verify_beside(const StagedFile& artefact) const;
+  /// kMaxSignatureFileBytes) and verify()s with it; returns the key that signed it.
+  /// @throws Error (also when it is missing).
+  PublicKey verify_beside(const StagedFile& artefact) const;
+
+  /// Whether `key` is one of these keys.
+  bool trusts(const PublicKey& key) const;
 
   const std::string& folder() const { return folder_; }
   std::size_t size() const { return keys_.size(); }
@@ -55,6 +60,9 @@ class FSRL_API TrustedKeys {
   std::string folder_;
   std::vector<PublicKey> keys_;
 };
+
+/// The first 16 hex digits of `key` and "...", as messages name keys.
+FSRL_API std::string key_prefix(const PublicKey& key);
 
 /// Largest signature file read (the format needs 213 bytes).
 inline constexpr std::uint64_t kMaxSignatureFileBytes = 4096;

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "fsrl/isolated_check.h"
@@ -40,6 +41,7 @@ struct DeployOptions {
 struct UntrustedModel {
   std::shared_ptr<const StagedFile> file;
   Model model;
+  std::optional<PublicKey> signer;  ///< the key that signed it, with trusted keys
 };
 
 /// Stages `model_path`, verifies its signature (with trusted keys), checks it alone in the
@@ -51,10 +53,12 @@ FSRL_API UntrustedModel stage_model(const std::string& model_path, const DeployO
 /// trusted keys), and checked in the child with the
 /// model's copy (golden examples recomputed there), then loaded from its copy; empty: the
 /// installed plugin of the model's kernel (found on the plugin path; installed plugins are
-/// trusted, but checked all the same). @throws Error with the reason.
+/// trusted, but checked all the same). With trusted keys, `plugin_signer` (if not null)
+/// receives the key that signed the plugin. @throws Error with the reason.
 FSRL_API std::shared_ptr<const Policy> bind_untrusted(const UntrustedModel& model,
                                              const std::string& plugin_path,
-                                             const DeployOptions& options = {});
+                                             const DeployOptions& options = {},
+                                             std::optional<PublicKey>* plugin_signer = nullptr);
 
 /// stage_model() then bind_untrusted().
 FSRL_API std::shared_ptr<const Policy> load_untrusted(const std::string& model_path,
