@@ -64,20 +64,19 @@ void serve_stdin(Deployer& deployer, const ServeArgs& args) {
       std::fflush(stdout);
       continue;
     }
-    const auto current = slot.current();  // for parsing by name; decisions use the slot
-    std::string err = args.format == "csv" ? parse_csv(line, state)
-                                           : parse_json(line, current->model(), state);
-    if (err.empty()) {
-      const DecideStatus st = slot.decide(
-          reader, state, [&](const Policy& p, const Workspace& ws, std::uint64_t version) {
-            if (args.format == "csv") {
-              print_csv(p, ws, args.q);
-            } else {
-              print_json(p, ws, args.q, version);
-            }
-          });
-      if (st != DecideStatus::kOk) err = to_string(st);
-    }
+    // Read by the names of the model that decides: one snapshot for both.
+    const std::string err = slot.with_current(reader, [&](const Policy& p, Workspace& ws, std::uint64_t version) {
+      std::string why = args.format == "csv" ? parse_csv(line, state) : parse_json(line, p.model(), state);
+      if (!why.empty()) return why;
+      const DecideStatus st = decide(p, state, ws);
+      if (st != DecideStatus::kOk) return std::string(to_string(st));
+      if (args.format == "csv") {
+        print_csv(p, ws, args.q);
+      } else {
+        print_json(p, ws, args.q, version);
+      }
+      return std::string();
+    });
     if (!err.empty()) std::printf("{\"error\":%s,\"line\":%zu}\n", json_text(err).c_str(), line_no);
     std::fflush(stdout);
   }

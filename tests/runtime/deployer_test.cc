@@ -242,10 +242,16 @@ TEST(DeployerTest, WithTrustedKeysASignatureDeploysItsFile) {
   EXPECT_EQ(deployer.status().version, 2u);
 }
 
-// Polls until the log holds `text` (at most 30 s).
-std::string wait_log(Log& log, const std::string& text) {
+std::size_t count_of(const std::string& s, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto at = s.find(needle); at != std::string::npos; at = s.find(needle, at + 1)) ++n;
+  return n;
+}
+
+// Polls until the log holds `text` `times` times (at most 30 s).
+std::string wait_log(Log& log, const std::string& text, std::size_t times = 1) {
   std::string all = log.all();
-  for (int i = 0; i < 600 && all.find(text) == std::string::npos; ++i) {
+  for (int i = 0; i < 600 && count_of(all, text) < times; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     all = log.all();
   }
@@ -293,7 +299,12 @@ TEST(DeployerTest, AKeyRemovedWhileServingSignsNothingMore) {
   // m3's key is trusted, but the plugin it needs was signed by the key that left.
   EXPECT_FALSE(deployer.deploy_model(dir.file("m3.h5"), &why));
   EXPECT_THAT(why, HasSubstr("libfsrl_basis_cosine.so"));
+  // The plugin's new signature arrives in the watched folder: the watcher tries to bind the
+  // plugin to what serves, whose key left, and refuses; then m3 deploys with it.
+  const long refused = deployer.status().refused;
   sign_file(dir.file("new.key"), plugin);
+  s = wait_status(deployer, [&](const DeploymentStatus& x) { return x.refused > refused; });
+  EXPECT_THAT(s.last_refusal, HasSubstr("the served model was signed by key"));
   EXPECT_TRUE(deployer.deploy_model(dir.file("m3.h5"), &why)) << why;
   s = deployer.status();
   EXPECT_FALSE(s.signer_retired);
@@ -386,19 +397,13 @@ TEST(DeployerTest, AWatchedFolderThatGoesAwayIsSaidAndWatchedAgain) {
   // Moved away: drops into the moved folder are not taken for drops into the watched path.
   const fs::path moved = dir.path() / "moved";
   fs::rename(models, moved);
-  EXPECT_THAT(wait_log(log, "moved away: nothing"), HasSubstr("looking for it every 500 ms"));
+  EXPECT_EQ(count_of(wait_log(log, "was removed or moved away", 2), "was removed or moved away"), 2u);
   test::drop(dir.file("a.h5"), moved, "a.h5");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(deployer.status().version, 2u);
-  EXPECT_EQ(deployer.status().refused, 0);
+  EXPECT_EQ(deployer.status().refused, 0) << deployer.status().last_refusal << "\n" << log.all();
   fs::create_directories(models);
-  std::string all;
-  for (int i = 0; i < 600; ++i) {  // the second "watching ... again"
-    all = log.all();
-    const auto first = all.find("watching the models folder");
-    if (first != std::string::npos && all.find("watching the models folder", first + 1) != std::string::npos) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  EXPECT_EQ(count_of(wait_log(log, "watching the models folder", 2), "watching the models folder"), 2u);
   test::drop(dir.file("a.h5"), models, "a2.h5");
   s = wait_status(deployer, [](const DeploymentStatus& x) { return x.version >= 3; });
   EXPECT_EQ(s.version, 3u);

@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -112,6 +113,75 @@ TEST(PolicySlotTest, EveryDecisionMatchesItsSnapshotWhileSwapping) {
   EXPECT_GT(decisions.load(), 10000);
   for (const auto& seen : versions_seen) EXPECT_GT(seen.size(), 10u);
   EXPECT_EQ(slot.version(), static_cast<std::uint64_t>(kSwaps) + 1);
+}
+
+// serve's pattern: a state read by the names of the model that decides it. Two models with the
+// same dimensions in another order are swapped thousands of times while a reader reads a named
+// state and decides inside one with_current(): every decision is the one its own model gives for
+// the state as its own names read it.
+TEST(PolicySlotTest, AStateReadByNameIsDecidedByTheModelThatReadIt) {
+  const Model a = test::valid_model("cosine", 4), b = test::reordered(a);
+  const auto plugin = test::build_plugin("cosine");
+  const auto pa = Policy::create(a, plugin), pb = Policy::create(b, plugin);
+  const std::vector<std::map<std::string, double>> states = {
+      {{"rho", 400}, {"gamma", 10}, {"phi", -20}, {"phaseType", 1}},
+      {{"rho", 150}, {"gamma", -30}, {"phi", 40}, {"phaseType", 0}},
+      {{"rho", 900}, {"gamma", 5}, {"phi", 0}, {"phaseType", 1}},
+      {{"rho", 60}, {"gamma", 60}, {"phi", -60}, {"phaseType", 0}}};
+  // The oracle: each model alone, its own reading of each state.
+  std::vector<std::int32_t> expected[2];
+  int told_apart = 0;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    Workspace wa(*pa), wb(*pb);
+    ASSERT_EQ(decide(*pa, test::by_names(a, states[i]), wa), DecideStatus::kOk);
+    ASSERT_EQ(decide(*pb, test::by_names(b, states[i]), wb), DecideStatus::kOk);
+    expected[0].push_back(wa.actions()[0]);
+    expected[1].push_back(wb.actions()[0]);
+    // A misread (b deciding a's reading) would differ from b's own answer: the test can fail.
+    Workspace misread(*pb);
+    ASSERT_EQ(decide(*pb, test::by_names(a, states[i]), misread), DecideStatus::kOk);
+    told_apart += misread.actions()[0] != wb.actions()[0];
+  }
+  ASSERT_GT(told_apart, 0);
+
+  PolicySlot slot(pa, 2);
+  std::atomic<bool> stop{false};
+  std::atomic<long> wrong{0}, decisions{0};
+  std::thread reader_thread([&] {
+    auto reader = slot.reader();
+    std::vector<double> s;
+    for (std::size_t i = 0; !stop.load(std::memory_order_relaxed); i = (i + 1) % states.size()) {
+      slot.with_current(reader, [&](const Policy& p, Workspace& ws, std::uint64_t version) {
+        s = test::by_names(p.model(), states[i]);
+        if (decide(p, s, ws) != DecideStatus::kOk) ++wrong;
+        const bool is_b = p.model().agents[0].action_values[0] > 500.0;
+        if (is_b != (version % 2 == 0)) ++wrong;  // versions alternate: a odd, b even
+        if (ws.actions()[0] != expected[is_b ? 1 : 0][i]) ++wrong;
+      });
+      ++decisions;
+    }
+  });
+  int swaps = 0;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  for (; (swaps < 4000 || decisions.load() < 20000) && std::chrono::steady_clock::now() < until; ++swaps) {
+    slot.publish(swaps % 2 == 0 ? pb : pa);
+  }
+  stop = true;
+  reader_thread.join();
+  EXPECT_EQ(wrong.load(), 0);
+  EXPECT_GE(swaps, 4000);
+  EXPECT_GE(decisions.load(), 20000);
+}
+
+// with_current releases its pin when the callable throws: a publish afterwards does not wait.
+TEST(PolicySlotTest, WithCurrentUnpinsWhenItsCallableThrows) {
+  const auto policy = Policy::create(test::valid_model("cosine"), test::build_plugin("cosine"));
+  PolicySlot slot(policy, 1);
+  auto reader = slot.reader();
+  EXPECT_THROW(slot.with_current(reader, [](const Policy&, Workspace&, std::uint64_t) -> int { throw Error("x"); }),
+               Error);
+  EXPECT_EQ(slot.publish(policy), 2u);  // would block forever on a pin left behind
+  EXPECT_EQ(slot.with_current(reader, [](const Policy&, Workspace&, std::uint64_t v) { return v; }), 2u);
 }
 
 TEST(PolicySlotTest, ReaderSlotsAreLimitedAndReleased) {

@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "fsrl/model_file.h"
@@ -103,6 +107,74 @@ TEST(ServeTest, SwapsDroppedFilesAndRefusesBadOnes) {
   c = test::read_file(out);
   EXPECT_THAT(c, HasSubstr("{\"error\":\"state has the wrong number of values\""));
   EXPECT_THAT(c.substr(c.rfind("{\"action_index\"")), HasSubstr("\"version\":3"));
+}
+
+// serve reads a named-field state by the names of the model that decides it: a swap storm
+// between two models with the same dimensions in another order never misreads a state.
+TEST(ServeTest, ANamedStateIsReadByTheModelThatDecidesItWhileSwapping) {
+  test::TempDir dir;
+  const fs::path models = dir.path() / "models";
+  fs::create_directories(models);
+  const Model a = test::valid_model("cosine", 4), b = test::reordered(a);
+  write_model_file(dir.file("a.h5"), a);
+  write_model_file(dir.file("b.h5"), b);
+  const std::vector<std::map<std::string, double>> states = {
+      {{"rho", 400}, {"gamma", 10}, {"phi", -20}, {"phaseType", 1}},
+      {{"rho", 150}, {"gamma", -30}, {"phi", 40}, {"phaseType", 0}},
+      {{"rho", 900}, {"gamma", 5}, {"phi", 0}, {"phaseType", 1}},
+      {{"rho", 60}, {"gamma", 60}, {"phi", -60}, {"phaseType", 0}}};
+  std::vector<std::string> lines;
+  std::vector<std::int32_t> expected[2];  // agent 0's action for each state: a, b
+  int told_apart = 0;
+  const auto pa = Policy::load_trusted(dir.file("a.h5")), pb = Policy::load_trusted(dir.file("b.h5"));
+  for (const auto& named : states) {
+    nlohmann::json j;
+    for (const auto& [name, value] : named) j[name] = value;
+    lines.push_back(j.dump());
+    Workspace wa(*pa), wb(*pb), misread(*pb);
+    ASSERT_EQ(decide(*pa, test::by_names(a, named), wa), DecideStatus::kOk);
+    ASSERT_EQ(decide(*pb, test::by_names(b, named), wb), DecideStatus::kOk);
+    ASSERT_EQ(decide(*pb, test::by_names(a, named), misread), DecideStatus::kOk);
+    expected[0].push_back(wa.actions()[0]);
+    expected[1].push_back(wb.actions()[0]);
+    told_apart += misread.actions()[0] != wb.actions()[0];
+  }
+  ASSERT_GT(told_apart, 0);  // a misread would show
+
+  const std::string out = dir.file("out.txt"), log = dir.file("log.txt");
+  test::ChildProcess serve({FSRL_CLI, "serve", "--model", dir.file("a.h5"), "--watch-models", models.string()},
+                           out, log);
+  test::wait_for_file(log, [](const std::string& c) { return c.find("serving") != std::string::npos; });
+  std::size_t written = 0;
+  int drops = 0;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+  while (std::chrono::steady_clock::now() < until) {
+    test::drop(dir.file(drops % 2 == 0 ? "b.h5" : "a.h5"), models, drops % 2 == 0 ? "b.h5" : "a.h5");
+    ++drops;
+    for (int k = 0; k < 300; ++k) serve.write_line(lines[written++ % lines.size()]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  serve.close_stdin();
+  EXPECT_EQ(serve.wait(), 0) << test::read_file(log);
+
+  std::istringstream replies(test::read_file(out));
+  std::size_t k = 0, from_b = 0;
+  std::set<std::uint64_t> versions;
+  for (std::string l; std::getline(replies, l); ++k) {
+    const auto j = nlohmann::json::parse(l);
+    ASSERT_TRUE(j.contains("action_index")) << l;
+    const std::string first = a.agents[0].name, output = a.agents[0].outputs[0];
+    const bool is_b = j["actions"][output].get<double>() > 500.0;
+    from_b += is_b;
+    versions.insert(j["version"].get<std::uint64_t>());
+    EXPECT_EQ(j["action_index"][first].get<std::int32_t>(), expected[is_b ? 1 : 0][k % lines.size()])
+        << "reply " << k << " (" << (is_b ? "b" : "a") << "): " << l;
+  }
+  EXPECT_EQ(k, written);
+  EXPECT_GT(from_b, 0u);
+  EXPECT_LT(from_b, k);
+  EXPECT_GT(versions.size(), 10u) << test::read_file(log);
+  std::printf("serve swap storm: %zu named states, %d drops, %zu versions decided with\n", k, drops, versions.size());
 }
 
 }  // namespace

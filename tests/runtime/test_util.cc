@@ -297,6 +297,19 @@ DeploySetup::DeploySetup()
   write_model_file(dir.file("b.h5"), b);
 }
 
+Model reordered(Model m) {
+  std::swap(m.state[0].name, m.state[1].name);
+  std::swap(m.state[0].unit, m.state[1].unit);
+  for (double& v : m.agents[0].action_values) v += 1000.0;
+  return m;
+}
+
+std::vector<double> by_names(const Model& model, const std::map<std::string, double>& named) {
+  std::vector<double> s;
+  for (const StateDim& d : model.state) s.push_back(named.at(d.name));
+  return s;
+}
+
 void drop(const std::string& from, const std::filesystem::path& folder, const std::string& name) {
   const auto part = folder / ("." + name + ".part");
   std::filesystem::copy_file(from, part, std::filesystem::copy_options::overwrite_existing);

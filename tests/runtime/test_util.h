@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -92,6 +93,13 @@ struct DeploySetup {
   std::filesystem::path models, plugins;
   Model a, b;
 };
+
+// `m` with its first two dimensions' names (and units) swapped, the same dimensions in another
+// order as a reader by name sees them, and agent 0's action values moved by 1000, so that a
+// decision says which of the two models made it. Its golden examples still hold.
+Model reordered(Model m);
+// A state given by names, in `model`'s order of dimensions.
+std::vector<double> by_names(const Model& model, const std::map<std::string, double>& named);
 
 // Moves a copy of `from` into `folder` as `name` atomically (a temporary, then a rename), as a
 // deployment should; replaces what is there.

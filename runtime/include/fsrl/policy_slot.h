@@ -64,6 +64,14 @@ class FSRL_API PolicySlot {
   template <typename Use>
   DecideStatus decide(Reader& reader, std::span<const double> state, Use&& use) noexcept;
 
+  /// Pins the current snapshot and calls `fn(const Policy&, Workspace&, std::uint64_t version)`
+  /// with it, returning what `fn` returns: everything `fn` does sees that one snapshot, so a
+  /// state read by the model's own names (its dimension order) is decided by that model, never
+  /// by one swapped in meanwhile. Call fsrl::decide(policy, state, workspace) inside. The pin
+  /// is released when `fn` returns or throws; a publish waits for it. Real-time safe if `fn` is.
+  template <typename Fn>
+  decltype(auto) with_current(Reader& reader, Fn&& fn);
+
   /// Publishes `next` (already validated) and returns its version (1 for the initial policy,
   /// then increasing). Blocks until the previous snapshot is unused, then frees it.
   /// @throws Error if next is null.
@@ -95,8 +103,8 @@ class FSRL_API PolicySlot {
   mutable std::mutex publish_mutex_;  // writers only; readers never touch it
 };
 
-template <typename Use>
-DecideStatus PolicySlot::decide(Reader& reader, std::span<const double> state, Use&& use) noexcept {
+template <typename Fn>
+decltype(auto) PolicySlot::with_current(Reader& reader, Fn&& fn) {
   Hazard& h = hazards_[reader.index_];
   // Pin: announce the snapshot, then check it is still current. A writer that swapped in
   // between is seen by the second load; one that swaps after it will see the pin.
@@ -107,11 +115,20 @@ DecideStatus PolicySlot::decide(Reader& reader, std::span<const double> state, U
     if (again == s) break;
     s = again;
   }
-  Workspace& ws = s->workspaces[reader.index_];
-  const DecideStatus status = fsrl::decide(*s->policy, state, ws);
-  if (status == DecideStatus::kOk) use(*s->policy, static_cast<const Workspace&>(ws), s->version);
-  h.pinned.store(nullptr, std::memory_order_release);
-  return status;
+  struct Unpin {
+    Hazard& h;
+    ~Unpin() { h.pinned.store(nullptr, std::memory_order_release); }
+  } unpin{h};
+  return fn(static_cast<const Policy&>(*s->policy), s->workspaces[reader.index_], s->version);
+}
+
+template <typename Use>
+DecideStatus PolicySlot::decide(Reader& reader, std::span<const double> state, Use&& use) noexcept {
+  return with_current(reader, [&](const Policy& p, Workspace& ws, std::uint64_t version) {
+    const DecideStatus status = fsrl::decide(p, state, ws);
+    if (status == DecideStatus::kOk) use(p, static_cast<const Workspace&>(ws), version);
+    return status;
+  });
 }
 
 }  // namespace fsrl
