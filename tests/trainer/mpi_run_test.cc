@@ -113,6 +113,11 @@ TEST(MpiRunTest, ARankKilledMidRunThenResumeGivesTheSameOutputs) {
   ASSERT_GT(victim, 0) << test::read_file(dir.file("err.txt"));
   ASSERT_EQ(::kill(victim, SIGKILL), 0);
   EXPECT_NE(job.wait(), 0);  // MPI's model: a lost rank ends the job
+  // The ranks mpirun ends say at once how to go on.
+  const std::string said = test::read_file(dir.file("err.txt"));
+  EXPECT_THAT(said, HasSubstr("mpirun ending the job because a rank was lost): every trial keeps its last "
+                              "checkpoint; to go on, run under mpirun (any number of ranks) "));
+  EXPECT_THAT(said, HasSubstr(out + " -q --no-plot " + extra + "-j 1 --resume"));
   EXPECT_FALSE(fs::exists(out + "/model.h5"));
   int unfinished = 0;
   for (const auto& e : fs::directory_iterator(out + "/checkpoints")) {

@@ -95,6 +95,7 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
 int main(int argc, char** argv) {
   using namespace fsrl::trainer;
   using namespace fsrl::trainer::cli;
+  const std::string resume = resume_command(argc, argv);
 #ifdef FSRL_WITH_MPI
   // Under mpirun every rank parses the same command line; rank 0 runs it, the others serve
   // its trials (docs/scale-out.md).
@@ -181,7 +182,17 @@ int main(int argc, char** argv) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (run.jobs <= 0) run.jobs = cores;
   if (exp.jobs <= 0) exp.jobs = cores;
+#ifdef FSRL_WITH_MPI
+  // A rank that is lost (killed, out of memory, its node gone) makes mpirun end every other rank:
+  // whichever survive long enough say at once how to go on.
+  install_stop_handlers(!cluster ? std::string()
+                                 : "fsrl-train (rank " + std::to_string(cluster->rank()) +
+                                       "): stopping (Ctrl-C, SIGTERM, or mpirun ending the job because a rank was "
+                                       "lost): every trial keeps its last checkpoint; to go on, run under mpirun "
+                                       "(any number of ranks) " + resume);
+#else
   install_stop_handlers();
+#endif
   try {
 #ifdef FSRL_WITH_MPI
     if (cluster && cluster->rank() != 0) {

@@ -17,8 +17,28 @@ namespace fsrl::trainer::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_said{false};
+std::string g_stop_line;  // written at the first signal; set before the handlers are
 
-void on_signal(int) { g_stop.store(true); }
+void on_signal(int) {
+  g_stop.store(true);
+  if (!g_stop_line.empty() && !g_said.exchange(true)) {
+    // write(2) is async-signal-safe; the text was made before the handler was installed.
+    const ssize_t ignored = ::write(STDERR_FILENO, g_stop_line.data(), g_stop_line.size());
+    (void)ignored;
+  }
+}
+
+// A word of a command line as a POSIX shell reads it back.
+std::string shell_word(const std::string& w) {
+  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%") ==
+                        std::string::npos) {
+    return w;
+  }
+  std::string q = "'";
+  for (const char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
 
 }  // namespace
 
@@ -34,7 +54,20 @@ SandboxLimits cli_limits() {
   return limits;
 }
 
-void install_stop_handlers() {
+std::string resume_command(int argc, char** argv) {
+  std::string command;
+  bool resumes = false;
+  for (int i = 0; i < argc; ++i) {
+    const std::string w = argv[i];
+    if (w == "--overwrite") continue;  // resuming keeps what the run has
+    resumes = resumes || w == "--resume";
+    command += (command.empty() ? "" : " ") + shell_word(w);
+  }
+  return resumes ? command : command + " --resume";
+}
+
+void install_stop_handlers(const std::string& say_at_stop) {
+  g_stop_line = say_at_stop.empty() ? std::string() : say_at_stop + "\n";
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 }

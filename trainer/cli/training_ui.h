@@ -17,8 +17,12 @@ inline constexpr int kExitInterrupted = 130;
 [[noreturn]] void exit_stuck(int exit_code, const char* message);
 /// Default sandbox limits with exit_stuck as the handler.
 SandboxLimits cli_limits();
-/// SIGINT and SIGTERM ask running trials to checkpoint and stop.
-void install_stop_handlers();
+/// SIGINT and SIGTERM ask running trials to checkpoint and stop; `say_at_stop`, if not empty,
+/// is written to stderr at the first of them, from the handler (under mpirun, where a lost rank
+/// makes mpirun end the others with SIGTERM, then SIGKILL, before they could say anything later).
+void install_stop_handlers(const std::string& say_at_stop = {});
+/// The command line `argv` as a shell reads it back, with --resume (and without --overwrite).
+std::string resume_command(int argc, char** argv);
 /// The flag those signals set.
 const std::atomic<bool>& stop_requested();
 /// The curve columns of a scenario's runs, and the environment's headline metrics.
