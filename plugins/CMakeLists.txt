@@ -16,7 +16,7 @@ function(fsrl_add_basis_plugin name)
 endfunction()
 
 add_custom_target(fsrl_plugins)
-foreach(kernel gaussian gaussian3sigma epanechnikov cosine triangular)
+foreach(kernel gaussian gaussian3sigma epanechnikov cosine triangular box)
   fsrl_add_basis_plugin(${kernel})
   add_dependencies(fsrl_plugins fsrl_basis_${kernel})
 endforeach()

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <random>
 
 #include "fsrl/model_tools/model_builder.h"
@@ -107,7 +108,36 @@ TEST_P(SparseDenseTest, SparseQValuesEqualTheDenseReference) {
 
 INSTANTIATE_TEST_SUITE_P(Kernels, SparseDenseTest,
                          testing::Values("gaussian", "gaussian3sigma", "epanechnikov", "cosine",
-                                         "triangular"));
+                                         "triangular", "box"));
+
+// The box plugin is a table: each state activates the core nearest to it, with value 1 (hand
+// computed on an 11 x 5 grid of unit spacing, the first dimension varying slowest); half way
+// between two cores both are active with 1/2 each; a state outside the range is clamped to it.
+TEST(FeatureMapTest, TheBoxKernelIsATableOverTheNearestCentre) {
+  const std::vector<StateDim> state = {{"x", "m", StateDim::Kind::kContinuous, 0.0, 10.0, 11},
+                                       {"y", "m", StateDim::Kind::kContinuous, -2.0, 2.0, 5}};
+  for (const bool normalised : {true, false}) {
+    FeatureMap fm(state, BasisSpec{"box", 0.5, 3.0, normalised}, test::build_plugin("box"));
+    EXPECT_EQ(fm.num_features(), 55u);
+    EXPECT_EQ(fm.max_active(), 4u);  // a window of 2 cores per dimension, one of them 0 but at a midpoint
+    auto buf = fm.make_buffers();
+    auto active = [&](std::vector<double> s) {
+      EXPECT_EQ(fm.compute(s, buf), DecideStatus::kOk);
+      std::map<std::uint32_t, float> on;
+      for (std::size_t f = 0; f < buf.count; ++f) {
+        if (buf.value[f] != 0.0f) on[buf.index[f]] = buf.value[f];
+      }
+      return on;
+    };
+    using On = std::map<std::uint32_t, float>;
+    EXPECT_EQ(active({3.4, -0.6}), (On{{3 * 5 + 1, 1.0f}}));
+    EXPECT_EQ(active({0.0, -2.0}), (On{{0, 1.0f}}));
+    EXPECT_EQ(active({9.6, 1.6}), (On{{10 * 5 + 4, 1.0f}}));
+    EXPECT_EQ(active({12.0, 5.0}), (On{{10 * 5 + 4, 1.0f}}));  // clamped
+    const float half = normalised ? 0.5f : 1.0f;
+    EXPECT_EQ(active({3.5, 0.0}), (On{{3 * 5 + 2, half}, {4 * 5 + 2, half}}));
+  }
+}
 
 TEST(FeatureMapTest, FiniteSupportTouchesAtMost27FeaturesThatSumToOne) {
   Model m = make_paper_model(Decomposition::kDecentralized, "cosine");

@@ -25,6 +25,7 @@ KERNELS = {
                lambda s, w: w / 2),
     "triangular": (lambda x, s, w: np.where(np.abs(x) < w / 2, 1 - np.abs(x) / (w / 2), 0.0),
                    lambda s, w: w / 2),
+    "box": (lambda x, s, w: np.where(np.abs(x) < 0.5 + 1e-9, 1.0, 0.0), lambda s, w: 0.5 + 2e-9),
 }
 
 
