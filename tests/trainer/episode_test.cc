@@ -137,7 +137,7 @@ TEST(EpisodeTest, ACxxTaskLearnsTheMountainCarWithoutLua) {
   const int episodes = 100;
   std::vector<double> steps;
   for (int ep = 0; ep < episodes; ++ep) {
-    chooser.set_epsilon(exploration_rate(problem.learning, ep, episodes));
+    chooser.set_exploration(exploration_rate(problem.learning, ep, episodes));
     steps.push_back(static_cast<double>(run_episode(task, *env, chooser, start, 4).decisions));
   }
   const double first = std::accumulate(steps.begin(), steps.begin() + 20, 0.0) / 20;

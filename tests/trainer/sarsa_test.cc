@@ -57,6 +57,62 @@ TEST(LearnerTest, CentralizedJointActionsAreTheProduct) {
             (std::vector<double>{0, 10, 0, 20, 0, 30, 1, 10, 1, 20, 1, 30}));
 }
 
+// Softmax by hand: agent b of tiny() on x = 0 (core 0 alone, value 1) with Q = (0, 1, 2) picks
+// its actions with probabilities exp(Q - 2) / (e^-2 + e^-1 + 1) = 0.0900, 0.2447, 0.6652 at
+// T = 1; almost always the best at T = 0.01; almost uniformly at T = 1e6.
+TEST(LearnerTest, SoftmaxDrawsActionsWithTheBoltzmannProbabilities) {
+  LearningProblem p = tiny();
+  p.learning.selection = LearningParams::Selection::kSoftmax;
+  Learner l(p, triangular());
+  for (int a = 0; a < 3; ++a) l.weights()[static_cast<std::size_t>(2 + a)] = static_cast<float>(a);
+  auto step = l.make_step();
+  const double x[] = {0.0};
+  l.evaluate(x, step);
+  ASSERT_EQ(std::vector<float>(l.q_values(step, 1).begin(), l.q_values(step, 1).end()),
+            (std::vector<float>{0, 1, 2}));
+  Rng rng(17);
+  double a_first = 0;  // agent a: its two Q-values tie (0), so each half the time
+  auto frequencies = [&](double temperature) {
+    std::array<double, 3> f{};
+    constexpr int kDraws = 200000;
+    a_first = 0;
+    for (int i = 0; i < kDraws; ++i) {
+      l.choose_softmax(step, temperature, rng);
+      f[static_cast<std::size_t>(step.actions[1])] += 1.0 / kDraws;
+      a_first += step.actions[0] == 0 ? 1.0 / kDraws : 0.0;
+    }
+    return f;
+  };
+  const double z = std::exp(-2.0) + std::exp(-1.0) + 1.0;
+  const auto at1 = frequencies(1.0);
+  EXPECT_NEAR(at1[0], std::exp(-2.0) / z, 0.004);  // 0.0900; 4 standard errors of 200,000 draws
+  EXPECT_NEAR(at1[1], std::exp(-1.0) / z, 0.004);  // 0.2447
+  EXPECT_NEAR(at1[2], 1.0 / z, 0.004);             // 0.6652
+  EXPECT_NEAR(a_first, 0.5, 0.005);
+  EXPECT_GT(frequencies(0.01)[2], 0.9999);
+  for (const double f : frequencies(1e6)) EXPECT_NEAR(f, 1.0 / 3.0, 0.005);
+}
+
+// The authors' schedule (Dribbling2d.m at e52059d): tau_k = tau_0 exp(-k ln(20) decay / episodes),
+// T = 1 + tau_k; with tau_0 = 70 and their decay 6 over 2,000 episodes, T = 71 at the start and
+// 1 + 70 x 0.05 = 4.5 after a sixth of the episodes.
+TEST(LearnerTest, SoftmaxTemperatureFollowsTheSchedule) {
+  LearningParams p;
+  p.selection = LearningParams::Selection::kSoftmax;
+  p.temperature = 70;
+  p.decay = std::log(20.0) * 6;
+  EXPECT_DOUBLE_EQ(softmax_temperature(p, 0, 2000), 71.0);
+  EXPECT_NEAR(softmax_temperature(p, 2000, 12000), 4.5, 1e-12);
+  p.exploration = LearningParams::Exploration::kGeometric;
+  p.epsilon_factor = 0.5;
+  EXPECT_DOUBLE_EQ(softmax_temperature(p, 3, 100), 1.0 + 70.0 / 8.0);
+  p.temperature_floor = 0;
+  EXPECT_THAT([&] { validate(p); }, testing::ThrowsMessage<Error>(testing::HasSubstr("temperature_floor must be")));
+  p.temperature_floor = 1;
+  p.temperature = -1;
+  EXPECT_THAT([&] { validate(p); }, testing::ThrowsMessage<Error>(testing::HasSubstr("temperature must be")));
+}
+
 TEST(LearnerTest, OneUpdateByHand) {
   Learner l(tiny(), triangular());
   auto s = l.make_step(), n = l.make_step();

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "scenario_fixture.h"
 
 namespace fsrl::trainer {
@@ -141,6 +143,33 @@ TEST_F(ScenarioTest, ThePrototypesLearningOptions) {
               HasSubstr("does not go with traces = \"true_online\""));
   EXPECT_THAT(error("bootstrap_at_cap = 1"), HasSubstr("bootstrap_at_cap"));
   EXPECT_THAT(error("epsilon_factor = \"0.99\""), HasSubstr("epsilon_factor"));
+}
+
+// Softmax (the authors' dribbling prototype): its temperature and floor; epsilon-greedy's and
+// softmax's parameters never mixed.
+TEST_F(ScenarioTest, SoftmaxSelection) {
+  const auto learning = [&](const std::string& body) {
+    return Scenario::load(write(std::string(kValid) + "learning { " + body + " }\n"))->spec().learning;
+  };
+  EXPECT_EQ(Scenario::load(write(kValid))->spec().learning.selection, LearningParams::Selection::kEpsilonGreedy);
+  const LearningParams p = learning("selection = \"softmax\", temperature = 70, decay = math.log(20) * 6");
+  EXPECT_EQ(p.selection, LearningParams::Selection::kSoftmax);
+  EXPECT_EQ(p.temperature, 70.0);
+  EXPECT_EQ(p.temperature_floor, 1.0);
+  EXPECT_NEAR(p.decay, std::log(20.0) * 6, 1e-12);
+  EXPECT_EQ(learning("selection = \"softmax\", temperature = 0, temperature_floor = 0.5").temperature_floor, 0.5);
+  const auto error = [&](const std::string& body) {
+    return load_error(std::string(kValid) + "learning { " + body + " }\n");
+  };
+  EXPECT_THAT(error("selection = \"boltzmann\""), HasSubstr("selection must be \"epsilon_greedy\" or \"softmax\""));
+  EXPECT_THAT(error("selection = \"softmax\""), HasSubstr("temperature"));
+  EXPECT_THAT(error("selection = \"softmax\", temperature = 5, epsilon = 0.1"),
+              HasSubstr("epsilon is epsilon-greedy's rate; with selection = \"softmax\" give temperature"));
+  EXPECT_THAT(error("temperature = 5"), HasSubstr("temperature and temperature_floor are softmax's"));
+  EXPECT_THAT(error("selection = \"softmax\", temperature = -1"), HasSubstr("temperature must be a finite number >= 0"));
+  EXPECT_THAT(error("selection = \"softmax\", temperature = 1, temperature_floor = 0"),
+              HasSubstr("temperature_floor must be a finite number > 0"));
+  EXPECT_THAT(error("selection = \"softmax\", temperature = 1/0"), HasSubstr("'temperature' must be finite"));
 }
 
 TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {

@@ -302,8 +302,8 @@ TEST(ScenarioTaskTest, TheLuaScenarioAndItsCxxTwinTrainAlike) {
   Rng lua_start(1), lua_explore(2), cxx_start(1), cxx_explore(2);
   SarsaChooser lua_chooser(lua_learner, lua_explore), cxx_chooser(cxx_learner, cxx_explore);
   for (int ep = 0; ep < 3; ++ep) {
-    lua_chooser.set_epsilon(0.5);
-    cxx_chooser.set_epsilon(0.5);
+    lua_chooser.set_exploration(0.5);
+    cxx_chooser.set_exploration(0.5);
     const auto a = run_episode(*scenario, *lua_env, lua_chooser, lua_start, 4);
     const auto b = run_episode(cxx_task, *cxx_env, cxx_chooser, cxx_start, 4);
     EXPECT_EQ(a.decisions, b.decisions);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -99,6 +100,38 @@ TEST(TrialTest, SameSeedSameModelBitForBit) {
   write_model_file(dir.file("b.h5"), b.model);
   unsetenv("SOURCE_DATE_EPOCH");
   EXPECT_EQ(test::read_file(dir.file("a.h5")), test::read_file(dir.file("b.h5")));  // the file too
+}
+
+// The authors' dribbling settings in a trial: softmax over a box (tabular) basis. Reproducible,
+// the curves' epsilon column holds the episode's temperature, and the model decides greedily.
+TEST(TrialTest, SoftmaxOverABoxBasisTrainsReproducibly) {
+  test::TempDir dir;
+  std::ofstream(dir.file("softmax.lua"))
+      << "local car = import 'mountain_car_common'\n"
+         "scenario { name = 'softmax_box', environment = 'mountain_car_3d' }\n"
+         "basis { kernel = 'box' }\n"
+         "learning { alpha = 0.5, gamma = 0.99, lambda = 0.9, selection = 'softmax', temperature = 20, "
+         "decay = math.log(20) * 6, episodes = 8 }\n"
+         "state(car.state)\n"
+         "agents { decomposition = 'decentralized', agent { name = 'fx', values = { -1, 0, 1 } },\n"
+         "  agent { name = 'fy', values = { -1, 0, 1 } } }\n"
+         "reset, features, terminal = car.reset, car.features, car.terminal\n"
+         "reward = car.reward_per_axis\n";
+  fs::copy_file(std::string(FSRL_SCRIPTS_DIR) + "/mountain_car_common.lua", dir.file("mountain_car_common.lua"));
+  TrialOptions o;
+  o.scenario = dir.file("softmax.lua");
+  o.seed = 5;
+  const TrialResult a = run_trial(o), b = run_trial(o);
+  ASSERT_TRUE(a.complete);
+  EXPECT_EQ(all_weights(a.model), all_weights(b.model));
+  EXPECT_EQ(a.curve, b.curve);
+  EXPECT_EQ(a.model.basis.kernel, "box");
+  ASSERT_EQ(a.columns[2], "epsilon");
+  ASSERT_EQ(a.curve.size(), 8u);
+  EXPECT_DOUBLE_EQ(a.curve[0][2], 21.0);  // 1 + 20
+  EXPECT_NEAR(a.curve[7][2], 1.0 + 20.0 * std::pow(0.05, 6.0 * 7 / 8), 1e-9);
+  o.seed = 6;
+  EXPECT_NE(all_weights(run_trial(o).model), all_weights(a.model));
 }
 
 TEST(TrialTest, StopAndResumeGiveTheUninterruptedModel) {

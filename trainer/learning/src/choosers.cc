@@ -10,8 +10,16 @@ namespace fsrl::trainer {
 void SarsaChooser::begin(std::span<const double> state, std::span<double> command) {
   learner_.begin_episode();
   learner_.evaluate(state, cur_);
-  learner_.choose(cur_, epsilon_, explore_);
+  choose(cur_);
   learner_.command(cur_, command);
+}
+
+void SarsaChooser::choose(Learner::Step& step) {
+  if (learner_.params().selection == LearningParams::Selection::kSoftmax) {
+    learner_.choose_softmax(step, exploration_, explore_);
+  } else {
+    learner_.choose(step, exploration_, explore_);
+  }
 }
 
 bool SarsaChooser::wants_state(Ending ending) const {
@@ -27,7 +35,7 @@ void SarsaChooser::next(std::span<const double> rewards, std::span<const double>
     return;
   }
   learner_.evaluate(state, next_);
-  learner_.choose(next_, epsilon_, explore_);
+  choose(next_);
   learner_.update(cur_, rewards, &next_);
   if (ending != Ending::kNone) return;
   std::swap(cur_, next_);

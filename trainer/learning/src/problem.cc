@@ -29,6 +29,14 @@ void validate(const LearningParams& p) {
   if (!(p.decay >= 0)) throw Error("learning: decay must be >= 0");
   if (!(p.epsilon >= 0 && p.epsilon <= 1)) throw Error("learning: epsilon must be in [0, 1]");
   if (p.exploration == LearningParams::Exploration::kGeometric) in01(p.epsilon_factor, "epsilon_factor", true);
+  if (p.selection == LearningParams::Selection::kSoftmax) {
+    if (!(p.temperature >= 0 && std::isfinite(p.temperature))) {
+      throw Error("learning: temperature must be a finite number >= 0");
+    }
+    if (!(p.temperature_floor > 0 && std::isfinite(p.temperature_floor))) {
+      throw Error("learning: temperature_floor must be a finite number > 0");
+    }
+  }
   if (p.episodes < 1) throw Error("learning: episodes must be an integer >= 1");
 }
 

@@ -7,12 +7,18 @@
 
 namespace fsrl::trainer {
 
-double exploration_rate(const LearningParams& p, std::int64_t episode, std::int64_t episodes) {
+double schedule_factor(const LearningParams& p, std::int64_t episode, std::int64_t episodes) {
   const auto e = static_cast<double>(episode);
-  if (p.exploration == LearningParams::Exploration::kGeometric) {
-    return p.epsilon * std::pow(p.epsilon_factor, e);
-  }
-  return p.epsilon * std::exp(-p.decay * e / static_cast<double>(episodes));
+  if (p.exploration == LearningParams::Exploration::kGeometric) return std::pow(p.epsilon_factor, e);
+  return std::exp(-p.decay * e / static_cast<double>(episodes));
+}
+
+double exploration_rate(const LearningParams& p, std::int64_t episode, std::int64_t episodes) {
+  return p.epsilon * schedule_factor(p, episode, episodes);
+}
+
+double softmax_temperature(const LearningParams& p, std::int64_t episode, std::int64_t episodes) {
+  return p.temperature_floor + p.temperature * schedule_factor(p, episode, episodes);
 }
 
 Learner::Learner(const LearningProblem& spec, std::shared_ptr<const BasisPlugin> plugin)
@@ -151,6 +157,27 @@ void Learner::choose(Step& step, double epsilon, Rng& rng) const {
       }
     }
     step.actions[k] = static_cast<std::int32_t>(best);
+  }
+}
+
+void Learner::choose_softmax(Step& step, double temperature, Rng& rng) const {
+  for (std::size_t k = 0; k < agents_.size(); ++k) {
+    const Agent& a = agents_[k];
+    const float* q = step.views[a.view].q.data() + a.offset;
+    const double best = q[greedy_action(q, a.count)];
+    double sum = 0;
+    for (std::size_t i = 0; i < a.count; ++i) sum += std::exp((q[i] - best) / temperature);
+    const double u = rng.uniform() * sum;  // sum >= 1: the best action's term is 1
+    std::size_t pick = a.count - 1;
+    double cumulative = 0;
+    for (std::size_t i = 0; i < a.count; ++i) {
+      cumulative += std::exp((q[i] - best) / temperature);
+      if (u <= cumulative) {
+        pick = i;
+        break;
+      }
+    }
+    step.actions[k] = static_cast<std::int32_t>(pick);
   }
 }
 

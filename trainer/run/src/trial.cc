@@ -153,8 +153,11 @@ class Trial {
         result_.seconds_total = seconds_since(t_start_);
         return std::move(result_);
       }
-      const double epsilon = exploration_rate(spec_.learning, ep, episodes_);
-      chooser.set_epsilon(epsilon);
+      // The curves' "epsilon" column: the rate of epsilon-greedy, or softmax's temperature.
+      const bool softmax = spec_.learning.selection == LearningParams::Selection::kSoftmax;
+      const double epsilon = softmax ? softmax_temperature(spec_.learning, ep, episodes_)
+                                     : exploration_rate(spec_.learning, ep, episodes_);
+      chooser.set_exploration(epsilon);
       const EpisodeResult episode = run_episode(*scenario_, *env_, chooser, start_rng_, spec_.state.size(), hooks);
       metrics_->metrics(metrics);
       std::vector<double> row = {episode.ret, static_cast<double>(episode.decisions), epsilon};

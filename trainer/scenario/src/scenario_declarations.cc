@@ -262,14 +262,31 @@ int decl_learning(lua_State* L) {
   return declaration(L, [L](int line) {
     auto& d = decl_of(L);
     DeclTable t(L, "learning",
-                {"alpha", "gamma", "lambda", "epsilon", "decay", "epsilon_factor", "traces",
-                 "trace_features", "trace_cutoff", "bootstrap_at_terminal", "bootstrap_at_cap",
-                 "greedy_ties", "episodes"});
+                {"alpha", "gamma", "lambda", "selection", "epsilon", "temperature", "temperature_floor",
+                 "decay", "epsilon_factor", "traces", "trace_features", "trace_cutoff",
+                 "bootstrap_at_terminal", "bootstrap_at_cap", "greedy_ties", "episodes"});
     d.once("learning", line);
     LearningParams& p = d.spec->learning;
     p.alpha = t.number("alpha", p.alpha);
     p.gamma = t.number("gamma", p.gamma);
     p.lambda = t.number("lambda", p.lambda);
+    const std::string selection = t.string("selection", "epsilon_greedy");
+    if (selection == "softmax") {
+      p.selection = LearningParams::Selection::kSoftmax;
+      if (t.has("epsilon")) {
+        throw ScriptError("learning: epsilon is epsilon-greedy's rate; with selection = \"softmax\" "
+                          "give temperature (and temperature_floor)");
+      }
+      p.temperature = t.number("temperature");
+      p.temperature_floor = t.number("temperature_floor", p.temperature_floor);
+    } else if (selection == "epsilon_greedy") {
+      if (t.has("temperature") || t.has("temperature_floor")) {
+        throw ScriptError("learning: temperature and temperature_floor are softmax's; give "
+                          "selection = \"softmax\" to use them");
+      }
+    } else {
+      throw ScriptError("learning: selection must be \"epsilon_greedy\" or \"softmax\"");
+    }
     p.epsilon = t.number("epsilon", p.epsilon);
     if (t.has("epsilon_factor")) {
       if (t.has("decay")) {

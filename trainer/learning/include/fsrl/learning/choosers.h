@@ -16,16 +16,17 @@
 
 namespace fsrl::trainer {
 
-/// Learns while it decides: epsilon-greedy choices from `explore`, one Sarsa(lambda) update per
-/// step (sarsa.h), one reward per agent. At an ending it bootstraps from the state reached
+/// Learns while it decides: epsilon-greedy or softmax choices from `explore`, as the learner's
+/// parameters select, one Sarsa(lambda) update per step (sarsa.h), one reward per agent. At an ending it bootstraps from the state reached
 /// (choosing its next actions, which draws from `explore`) where the learner's parameters say
 /// so (LearningParams::bootstrap_at_terminal, bootstrap_at_cap).
 class SarsaChooser final : public Chooser {
  public:
   SarsaChooser(Learner& learner, Rng& explore)
       : learner_(learner), explore_(explore), cur_(learner.make_step()), next_(learner.make_step()) {}
-  /// The exploration rate of the episodes from now on.
-  void set_epsilon(double epsilon) { epsilon_ = epsilon; }
+  /// The exploration of the episodes from now on: epsilon-greedy's rate, or softmax's
+  /// temperature (LearningParams::selection).
+  void set_exploration(double value) { exploration_ = value; }
   std::size_t num_rewards() const override { return learner_.num_agents(); }
   bool wants_state(Ending ending) const override;
   void begin(std::span<const double> state, std::span<double> command) override;
@@ -35,7 +36,8 @@ class SarsaChooser final : public Chooser {
  private:
   Learner& learner_;
   Rng& explore_;
-  double epsilon_ = 0;
+  void choose(Learner::Step& step);
+  double exploration_ = 0;
   Learner::Step cur_, next_;
 };
 

@@ -42,13 +42,22 @@ struct LearningParams {
   double alpha = 0.1;
   double gamma = 0.99;
   double lambda = 0.9;
-  /// Exploration per episode (exploration_rate): the paper's epsilon * exp(-decay * episode /
-  /// episodes), or the prototypes' geometric epsilon * epsilon_factor^episode.
+  /// How actions are chosen while learning: epsilon-greedy (the paper), or softmax (Boltzmann:
+  /// action a with probability exp((Q(a) - max Q) / T) over the sum of those, T =
+  /// temperature_floor + temperature * the schedule's factor; the authors' dribbling prototype,
+  /// softmax_selection.m, has T = 1 + tau).
+  enum class Selection { kEpsilonGreedy, kSoftmax };
+  Selection selection = Selection::kEpsilonGreedy;
+  /// The schedule of exploration per episode (schedule_factor): the paper's exp(-decay *
+  /// episode / episodes), or the prototypes' geometric epsilon_factor^episode; it scales
+  /// epsilon (exploration_rate) or the temperature (softmax_temperature).
   enum class Exploration { kExponential, kGeometric };
   Exploration exploration = Exploration::kExponential;
-  double epsilon = 1;           ///< at episode 0
+  double epsilon = 1;           ///< kEpsilonGreedy: at episode 0
   double decay = 15;            ///< kExponential
   double epsilon_factor = 0.99; ///< kGeometric: the factor per episode
+  double temperature = 0;       ///< kSoftmax: tau at episode 0
+  double temperature_floor = 1; ///< kSoftmax: T at tau = 0 (> 0)
   /// Eligibility traces (sarsa.h): replacing (the default), accumulating, or the dutch traces of
   /// true online Sarsa(lambda) (van Seijen et al., JMLR 17(145), 2016).
   enum class Traces { kReplacing, kAccumulating, kTrueOnline };
@@ -84,7 +93,8 @@ struct LearningProblem {
 
 /// @throws Error naming the first parameter out of its range (alpha, gamma and lambda in (0, 1],
 /// trace_cutoff in (0, 1), epsilon in [0, 1], decay >= 0, epsilon_factor in (0, 1] for the
-/// geometric schedule, episodes >= 1) or two options that do not go together (unnormalised
+/// geometric schedule, for softmax a finite temperature >= 0 and temperature_floor > 0,
+/// episodes >= 1) or two options that do not go together (unnormalised
 /// trace features with true online traces), as "learning: alpha must be in (0, 1]".
 void validate(const LearningParams& params);
 

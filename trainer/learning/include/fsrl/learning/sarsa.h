@@ -40,8 +40,13 @@
 
 namespace fsrl::trainer {
 
-/// The exploration rate of episode `episode` (0-based) of `episodes` (LearningParams).
+/// The schedule's factor at episode `episode` (0-based) of `episodes`: exp(-decay * episode /
+/// episodes), or epsilon_factor^episode (LearningParams::exploration).
+double schedule_factor(const LearningParams& p, std::int64_t episode, std::int64_t episodes);
+/// Epsilon-greedy's rate at that episode: epsilon * schedule_factor.
 double exploration_rate(const LearningParams& p, std::int64_t episode, std::int64_t episodes);
+/// Softmax's temperature at that episode: temperature_floor + temperature * schedule_factor.
+double softmax_temperature(const LearningParams& p, std::int64_t episode, std::int64_t episodes);
 
 class Learner {
  public:
@@ -69,6 +74,11 @@ class Learner {
   /// (greedy_action, the runtime's rule), or, with LearningParams::random_greedy_ties, to one of
   /// the tied actions drawn from `rng` (a draw only where two or more tie).
   void choose(Step& step, double epsilon, Rng& rng) const;
+  /// Softmax per agent at temperature `temperature` > 0: action a with probability
+  /// exp((Q(a) - max Q) / T) / sum, drawn with one uniform number u per agent as the first
+  /// action whose cumulative weight reaches u times the sum (the prototypes'
+  /// softmax_selection.m).
+  void choose_softmax(Step& step, double temperature, Rng& rng) const;
   /// Greedy per agent by the runtime's rule, whatever the learning options: what a model
   /// written from these weights decides.
   void greedy(Step& step) const;
