@@ -22,6 +22,7 @@
 
 #include "fsrl/scenario/lua_sandbox.h"
 #include "fsrl/environments/mountain_car_3d.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/scenario/scenario.h"
 
 namespace {
@@ -49,6 +50,13 @@ class Generator {
       for (int i = 0, n = pick(5); i < n; ++i) s += "  " + guarded(1) + "\n";
       s += "  return " + result(f) + "\nend\n";
     }
+    if (chance(0.3)) {  // declared metrics, whose values the host reads at each episode's end
+      s += "metrics { metric { name = 'm' }, metric { name = 'r', summary = 'rate' } }\n"
+           "function episode_metrics(obs, event)\n";
+      for (int i = 0, n = pick(3); i < n; ++i) s += "  " + guarded(1) + "\n";
+      s += chance(0.5) ? "  return { m = " + value() + ", r = " + value() + " }\nend\n"
+                       : "  return " + value() + "\nend\n";
+    }
     return s;
   }
 
@@ -71,7 +79,10 @@ class Generator {
           "agent { name = 'fy', min = 0, max = 1, count = 4096 } }",
           "for i = 1, 1e6 do discrete { name = 'd', values = 2 } end",
           "basis { kernel = ('k'):rep(300), sigma = -1 }",
-          "learning { alpha = 0/0, episodes = math.maxinteger }"};
+          "learning { alpha = 0/0, episodes = math.maxinteger }",
+          "metrics { metric { name = ('m'):rep(1e6) } }",
+          "for i = 1, 1e6 do metric { name = 'm' } end",
+          "metrics { score = setmetatable({}, { __len = function() return 1e9 end }) }"};
       return std::string(one(bad)) + "\n";
     }
     return "scenario { name = 'fuzz', environment = 'mountain_car_3d' }\n"
@@ -249,6 +260,9 @@ class Generator {
         if (s->terminal()) break;
         s->state(state);
       }
+      const JoinedMetrics metrics(metrics_of(env), s->episode_metrics());  // the episode's end
+      std::vector<double> values(metrics.metric_names().size());
+      metrics.metrics(values);
     }
   } catch (const ScriptError& e) {
     if (verbose) {

@@ -205,7 +205,7 @@ TEST_F(AttackTest, HugeImportNamesAndDeclarationStringsAreRefusedCheaply) {
   EXPECT_THAT(episode("scenario { name = ('n'):rep(1000000), environment = 'mountain_car_3d' }"),
               HasSubstr("scenario.lua:1: scenario: 'name' is 1000000 bytes long, more than the limit of 256"));
   EXPECT_THAT(episode("for i = 1, 1e6 do continuous { name = 'x', min = 0, max = 1, cores = 2 } end"),
-              HasSubstr("more than 256 continuous, discrete and agent declarations"));
+              HasSubstr("more than 256 continuous, discrete, agent and metric declarations"));
   EXPECT_THAT(episode("agent { name = 'a', min = 0, max = 1, count = 1e9 }"),
               HasSubstr("count = 1000000000 is more than the limit of 4096 actions"));
   EXPECT_THAT(episode("local v = {} for i = 1, 100000 do v[i] = i end agent { name = 'a', values = v }"),

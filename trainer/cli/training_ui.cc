@@ -84,7 +84,9 @@ std::vector<std::string> headline(const std::vector<std::string>& headline_metri
 ScenarioColumns columns_of(const std::string& scenario) {
   auto s = Scenario::load(scenario, cli_limits());
   const auto env = make_environment(s->spec().environment, s->spec().decision_period);
-  return {curve_columns(*env), metrics_of(*env).headline_metrics()};
+  s->bind(*env);
+  const JoinedMetrics metrics(metrics_of(*env), s->episode_metrics());
+  return {curve_columns(metrics), metrics.headline_metrics()};
 }
 
 static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {

@@ -5,6 +5,7 @@ add_library(fsrl_learning STATIC
   src/choosers.cc
   src/environment.cc
   src/episode.cc
+  src/metrics.cc
   src/parallel.cc
   src/problem.cc
   src/record.cc

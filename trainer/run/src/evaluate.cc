@@ -200,7 +200,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
   const ScenarioSpec& spec = scenario->spec();
-  const EpisodeMetrics& metrics = metrics_of(*env);
+  const JoinedMetrics metrics(metrics_of(*env), scenario->episode_metrics());
   Rng start_rng(derive_seed(o.seed, 100)), action_rng(derive_seed(o.seed, 101));
   PolicyChooser* greedy = nullptr;
   const std::unique_ptr<Chooser> chooser = make_chooser(o, spec, *env, action_rng, greedy);

@@ -11,6 +11,7 @@ ScenarioStepper::ScenarioStepper(const std::string& scenario, std::uint64_t seed
       env_(make_environment(scenario_->spec().environment, scenario_->spec().decision_period)),
       start_rng_(derive_seed(seed, 0)) {
   scenario_->bind(*env_);
+  metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());
   // The basis plugin is loaded and checked against the state as training would, though no
   // features are computed here: a scenario that cannot train fails now, not at its first step.
   FeatureMap(scenario_->spec().state, scenario_->spec().basis, BasisPlugin::find(scenario_->spec().basis.kernel));

@@ -63,9 +63,9 @@ std::string intermediate_model_path(const std::string& prefix, std::int64_t epis
 
 }  // namespace
 
-std::vector<std::string> curve_columns(const Environment& env) {
+std::vector<std::string> curve_columns(const EpisodeMetrics& metrics) {
   std::vector<std::string> columns = {"return", "decisions", "epsilon"};
-  for (const auto& m : metrics_of(env).metric_names()) columns.push_back(m);
+  for (const auto& m : metrics.metric_names()) columns.push_back(m);
   return columns;
 }
 
@@ -86,7 +86,7 @@ class Trial {
     scenario_ = Scenario::load(o.scenario, limits);
     env_ = make_environment(scenario_->spec().environment, scenario_->spec().decision_period);
     scenario_->bind(*env_);
-    metrics_ = &metrics_of(*env_);
+    metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());
     spec_ = scenario_->spec();
     if (!o.kernel.empty()) spec_.basis.kernel = o.kernel;
     episodes_ = o.episodes > 0 ? o.episodes : spec_.learning.episodes;
@@ -94,7 +94,7 @@ class Trial {
     plugin_hash_ = file_hash(plugin_->path());
     learner_ = std::make_unique<Learner>(spec_, plugin_);
     result_.episodes = episodes_;
-    result_.columns = curve_columns(*env_);
+    result_.columns = curve_columns(*metrics_);
     result_.score_metrics = metrics_->score_metrics();
     result_.headline_metrics = metrics_->headline_metrics();
     result_.success_metric = metrics_->success_metric();
@@ -247,7 +247,7 @@ class Trial {
   std::shared_ptr<const BasisPlugin> plugin_;
   std::string plugin_hash_;
   std::unique_ptr<Learner> learner_;
-  const EpisodeMetrics* metrics_ = nullptr;  // the environment's, or none
+  std::unique_ptr<JoinedMetrics> metrics_;  // the environment's, then the scenario's
   TrialResult result_;
   Rng start_rng_{derive_seed(o_.seed, 0)}, explore_rng_{derive_seed(o_.seed, 1)};
   std::int64_t first_ = 0;

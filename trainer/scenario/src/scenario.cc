@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <optional>
+#include <set>
 
 #include "fsrl/error.h"
 #include "fsrl/text.h"
@@ -103,6 +104,29 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
     s->where_.push_back(std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": " +
                         names[i]);
     *refs[i] = luaL_ref(L, LUA_REGISTRYINDEX);
+  }
+  // episode_metrics: with declared metrics, and only then.
+  lua_pushliteral(L, "episode_metrics");
+  const int metrics_type = lua_rawget(L, -2);
+  if (!s->spec_.metrics.empty() && metrics_type != LUA_TFUNCTION) {
+    const std::string got = luaL_typename(L, -1);
+    lua_pop(L, 2);
+    throw ScriptError(path + ": metrics at line " + std::to_string(s->decl_->declared["metrics"]) +
+                      " declares metrics, but there is no function 'episode_metrics' (got " + got + ")");
+  }
+  if (metrics_type != LUA_TNIL && s->spec_.metrics.empty()) {
+    lua_pop(L, 2);
+    throw ScriptError(path + ": episode_metrics is defined, but no metric is declared (metrics { metric { "
+                      "name = ... }, ... })");
+  }
+  if (metrics_type == LUA_TFUNCTION) {
+    lua_Debug ar;
+    lua_pushvalue(L, -1);
+    lua_getinfo(L, ">S", &ar);
+    s->where_.push_back(std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": episode_metrics");
+    s->metrics_ = luaL_ref(L, LUA_REGISTRYINDEX);
+  } else {
+    lua_pop(L, 1);
   }
   lua_pop(L, 1);
   // Reused tables: observation, event, world; the rng handle.
@@ -209,14 +233,117 @@ void Scenario::bind(const Environment& env) {
     spec_.joint_actions = std::move(rows);
   }
   spec_.actions = std::move(ordered);
+  // The metrics: none of the environment's names again; score, headline and success name one
+  // of the environment's or the scenario's own.
+  const auto env_names = metrics_of(env).metric_names();
+  std::set<std::string> all(env_names.begin(), env_names.end());
+  const std::string at = spec_.file + ":" + std::to_string(decl_->declared.count("metrics") ? decl_->declared["metrics"] : 0) +
+                         ": metrics: ";
+  for (const MetricSpec& m : spec_.metrics) {
+    if (!all.insert(m.name).second) {
+      throw ScriptError(at + "'" + m.name + "' is a metric of environment '" + spec_.environment +
+                        "' already: name yours otherwise");
+    }
+  }
+  auto known = [&](const std::string& name, const char* key) {
+    if (all.count(name)) return;
+    std::string list;
+    for (const auto& n : all) list += (list.empty() ? "" : ", ") + n;
+    throw ScriptError(at + key + " names '" + name + "', which is not a metric (" +
+                      (list.empty() ? std::string("there are none") : list) + ")");
+  };
+  for (const auto& n : spec_.score_metrics) known(n, "score");
+  for (const auto& n : spec_.headline_metrics) known(n, "headline");
+  if (!spec_.success_metric.empty()) known(spec_.success_metric, "success");
 }
 
 std::string Scenario::where(int ref, const char* name) const {
-  const int refs[] = {reset_, features_, reward_, terminal_};
-  for (int i = 0; i < 4; ++i) {
-    if (refs[i] == ref) return where_[static_cast<std::size_t>(i)];
+  const int refs[] = {reset_, features_, reward_, terminal_, metrics_};
+  for (std::size_t i = 0; i < where_.size(); ++i) {
+    if (refs[i] == ref) return where_[i];
   }
   return name;
+}
+
+std::vector<std::string> Scenario::metric_names() const {
+  std::vector<std::string> names;
+  for (const MetricSpec& m : spec_.metrics) names.push_back(m.name);
+  return names;
+}
+
+namespace {
+
+// A number as a message shows it: NaN and infinities by name, whatever their sign bit.
+std::string shown_number(double v) {
+  if (std::isnan(v)) return "NaN";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", v);
+  return text;
+}
+
+}  // namespace
+
+// episode_metrics(obs, event): exactly the declared names (read rawly), numbers or, for rates,
+// booleans or 0 or 1.
+void Scenario::metrics(std::span<double> out) const {
+  if (spec_.metrics.empty()) return;
+  auto& self = const_cast<Scenario&>(*this);  // the Lua state is the scenario's mutable part
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  self.call_function(metrics_, "episode_metrics", 2);
+  const std::string here = where(metrics_, "episode_metrics");
+  auto names = [&] {
+    std::string s;
+    for (const MetricSpec& m : spec_.metrics) s += (s.empty() ? "" : ", ") + m.name;
+    return s;
+  };
+  if (lua_type(L, -1) != LUA_TTABLE) {
+    const std::string got = luaL_typename(L, -1);
+    lua_settop(L, top);
+    throw ScriptError(here + " returned a " + got + ", expected a table of the metrics (" + names() + ")");
+  }
+  std::size_t entries = 0;
+  lua_pushnil(L);
+  while (lua_next(L, -2) != 0 && ++entries <= spec_.metrics.size()) lua_pop(L, 1);
+  if (entries != spec_.metrics.size()) {
+    lua_settop(L, top);
+    const std::string count = entries > spec_.metrics.size() ? "more than " + std::to_string(spec_.metrics.size())
+                                                             : std::to_string(entries);
+    throw ScriptError(here + " returned a table of " + count + " entries, expected one per metric (" +
+                      names() + ")");
+  }
+  for (std::size_t i = 0; i < spec_.metrics.size(); ++i) {
+    const MetricSpec& m = spec_.metrics[i];
+    lua_pushlstring(L, m.name.data(), m.name.size());
+    const int type = lua_rawget(L, -2);
+    const bool rate = m.summary == MetricSpec::Summary::kRate;
+    double v = 0;
+    std::string problem;
+    if (type == LUA_TBOOLEAN && rate) {
+      v = lua_toboolean(L, -1) ? 1.0 : 0.0;
+    } else if (type == LUA_TNUMBER) {
+      v = lua_tonumber(L, -1);
+      if (!std::isfinite(v) || std::abs(v) > 1e9) {
+        problem = shown_number(v) + ", expected a finite number of magnitude at most 1e9";
+      } else if (rate && v != 0.0 && v != 1.0) {
+        problem = shown_number(v) + ", expected a boolean (or 0 or 1) for a rate";
+      }
+    } else {
+      problem = std::string("a ") + (type == LUA_TNIL ? "nothing" : luaL_typename(L, -1)) + ", expected " +
+                (rate ? "a boolean" : "a number");
+    }
+    lua_pop(L, 1);
+    if (!problem.empty()) {
+      lua_settop(L, top);
+      throw ScriptError(here + " returned for metric '" + m.name + "' " + problem);
+    }
+    out[i] = v;
+  }
+  lua_settop(L, top);
 }
 
 void Scenario::call_function(int ref, const char* name, int nargs) {

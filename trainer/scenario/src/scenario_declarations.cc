@@ -337,7 +337,7 @@ int decl_learning(lua_State* L) {
 int decl_continuous(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "continuous", {"name", "unit", "min", "max", "cores"});
-    Scenario::Declarations::Item item{"continuous", line, {}, {}};
+    Scenario::Declarations::Item item{"continuous", line, {}, {}, {}};
     item.dim.name = t.name();
     item.dim.unit = t.string("unit", "");
     item.dim.kind = StateDim::Kind::kContinuous;
@@ -352,7 +352,7 @@ int decl_continuous(lua_State* L) {
 int decl_discrete(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "discrete", {"name", "values"});
-    Scenario::Declarations::Item item{"discrete", line, {}, {}};
+    Scenario::Declarations::Item item{"discrete", line, {}, {}, {}};
     item.dim.name = t.name();
     item.dim.kind = StateDim::Kind::kDiscrete;
     item.dim.count = static_cast<std::int32_t>(t.integer("values", 1));
@@ -365,7 +365,7 @@ int decl_discrete(lua_State* L) {
 int decl_agent(lua_State* L) {
   return declaration(L, [L](int line) {
     DeclTable t(L, "agent", {"name", "unit", "min", "max", "count", "values", "observes"});
-    Scenario::Declarations::Item item{"agent", line, {}, {}};
+    Scenario::Declarations::Item item{"agent", line, {}, {}, {}};
     item.action.name = t.name();
     item.action.unit = t.string("unit", "");
     if (t.has("observes")) item.action.observes = t.names("observes", kMaxStateDims);
@@ -389,6 +389,52 @@ int decl_agent(lua_State* L) {
     }
     if (item.action.values.empty()) throw ScriptError("agent: no action values");
     return decl_of(L).push_marker(L, std::move(item));
+  });
+}
+
+int decl_metric(lua_State* L) {
+  return declaration(L, [L](int line) {
+    DeclTable t(L, "metric", {"name", "unit", "summary"});
+    Scenario::Declarations::Item item{"metric", line, {}, {}, {}};
+    item.metric.name = t.name();
+    item.metric.unit = t.string("unit", "");
+    const std::string summary = t.string("summary", "mean");
+    if (summary == "rate") {
+      item.metric.summary = MetricSpec::Summary::kRate;
+    } else if (summary != "mean") {
+      throw ScriptError("metric: summary must be \"mean\" or \"rate\"");
+    }
+    return decl_of(L).push_marker(L, std::move(item));
+  });
+}
+
+// The scenario's metrics, and what ranks, heads and marks success (names of these metrics or of
+// the environment's: bind() checks those against the environment).
+int decl_metrics(lua_State* L) {
+  return declaration(L, [L](int line) {
+    auto& d = decl_of(L);
+    DeclTable t(L, "metrics", {"score", "headline", "success"}, true);
+    d.once("metrics", line);
+    std::set<std::string> names;
+    if (lua_rawlen(L, 1) > 0) {
+      for (const auto* item : d.listed(L, "metrics", {"metric"})) {
+        if (!names.insert(item->metric.name).second) {
+          throw ScriptError("metrics: '" + item->metric.name + "' is declared twice");
+        }
+        d.spec->metrics.push_back(item->metric);
+      }
+    }
+    if (t.has("score")) d.spec->score_metrics = t.names("score", kMaxDeclarations);
+    if (t.has("headline")) d.spec->headline_metrics = t.names("headline", kMaxDeclarations);
+    if (t.has("success")) {
+      d.spec->success_metric = t.string("success");
+      if (!is_model_name(d.spec->success_metric)) throw ScriptError("metrics: success must name a metric");
+    }
+    d.spec->declares_ranking = t.has("score") || t.has("headline") || t.has("success");
+    if (d.spec->metrics.empty() && !d.spec->declares_ranking) {
+      throw ScriptError("metrics lists nothing: declare metric { ... } entries, score, headline or success");
+    }
+    return 0;
   });
 }
 
@@ -472,7 +518,8 @@ void install_declarations(lua_State* L, int env, Scenario::Declarations* decl) {
   const std::pair<const char*, lua_CFunction> functions[] = {
       {"scenario", decl_scenario}, {"basis", decl_basis},       {"learning", decl_learning},
       {"state", decl_state},       {"agents", decl_agents},     {"continuous", decl_continuous},
-      {"discrete", decl_discrete}, {"agent", decl_agent}};
+      {"discrete", decl_discrete}, {"agent", decl_agent},       {"metrics", decl_metrics},
+      {"metric", decl_metric}};
   for (const auto& [name, fn] : functions) {
     lua_pushlightuserdata(L, decl);
     lua_pushcclosure(L, fn, 1);

@@ -1,6 +1,6 @@
 #pragma once
 // The declaration functions of a scenario script (scenario, basis, learning, state, agents,
-// continuous, discrete, agent; docs/scenario-api.md): each reads its table argument strictly
+// continuous, discrete, agent, metrics, metric; docs/scenario-api.md): each reads its table argument strictly
 // and records what it declares, checking budgets before anything is allocated from them.
 // Internal to fsrl_scenario. Thread safety: as the Sandbox they run in.
 
@@ -20,10 +20,11 @@ inline constexpr const char* kMarker = "fsrl_declaration";
 
 struct Scenario::Declarations {
   struct Item {
-    std::string kind;  // "continuous", "discrete", "agent"
+    std::string kind;  // "continuous", "discrete", "agent", "metric"
     int line = 0;
     StateDim dim;
     ActionDim action;
+    MetricSpec metric;
   };
   ScenarioSpec* spec = nullptr;
   std::vector<Item> items;
@@ -39,7 +40,7 @@ struct Scenario::Declarations {
   int push_marker(lua_State* L, Item item) {
     if (items.size() >= kMaxDeclarations) {
       throw std::runtime_error(item.kind + ": more than " + std::to_string(kMaxDeclarations) +
-                               " continuous, discrete and agent declarations");
+                               " continuous, discrete, agent and metric declarations");
     }
     items.push_back(std::move(item));
     lua_createtable(L, 0, 1);

@@ -34,4 +34,25 @@ class EpisodeMetrics {
 /// The metrics of `env`, or an empty set (no names, no values) if it reports none.
 const EpisodeMetrics& metrics_of(const Environment& env);
 
+/// An episode's metrics as one set: the environment's, then the task's (Task::episode_metrics:
+/// a Lua scenario's declared ones). Each of the task's score, headline and success metrics
+/// replaces the environment's where the task names any. Holds references: both must outlive
+/// it.
+class JoinedMetrics final : public EpisodeMetrics {
+ public:
+  /// `task` may be nullptr (the environment's alone). @throws Error if a name is reported twice.
+  JoinedMetrics(const EpisodeMetrics& env, const EpisodeMetrics* task);
+  std::vector<std::string> metric_names() const override { return names_; }
+  void metrics(std::span<double> out) const override;
+  std::vector<std::string> score_metrics() const override;
+  std::vector<std::string> headline_metrics() const override;
+  std::string success_metric() const override;
+
+ private:
+  const EpisodeMetrics& env_;
+  const EpisodeMetrics* task_;
+  std::vector<std::string> names_;
+  std::size_t env_count_ = 0;
+};
+
 }  // namespace fsrl::trainer

@@ -11,6 +11,7 @@
 #include <span>
 
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/learning/rng.h"
 
 namespace fsrl::trainer {
@@ -29,6 +30,10 @@ class Task {
   /// the episode's return (that value; the agents' mean when they differ).
   virtual double reward(std::span<double> per_agent) = 0;
   virtual bool terminal() = 0;
+  /// The metrics the task itself reports per episode, after the environment's (JoinedMetrics,
+  /// metrics.h); nullptr: none. Its score, headline and success metrics, where it names any,
+  /// replace the environment's.
+  virtual const EpisodeMetrics* episode_metrics() const { return nullptr; }
 };
 
 }  // namespace fsrl::trainer

@@ -36,7 +36,8 @@ class ScenarioStepper {
   /// Per agent, how many actions it picks from (one agent over the joint actions for C-RL).
   const std::vector<std::size_t>& action_counts() const { return counts_; }
   const std::vector<std::string>& agent_names() const { return names_; }
-  std::vector<std::string> metric_names() const { return metrics_of(*env_).metric_names(); }
+  /// The episode's metrics: the environment's, then the scenario's (JoinedMetrics).
+  std::vector<std::string> metric_names() const { return metrics_->metric_names(); }
 
   /// Starts an episode, first reseeding the start generator if `seed` is given; the state.
   /// @throws what the scenario or the environment throw.
@@ -54,12 +55,14 @@ class ScenarioStepper {
   std::span<const double> state() const { return state_; }
   /// The last step's reward of each agent.
   std::span<const double> rewards() const { return rewards_; }
-  /// The environment's metrics of the episode so far (metric_names() order).
-  void metrics(std::span<double> out) const { metrics_of(*env_).metrics(out); }
+  /// The metrics of the episode so far (metric_names() order; the scenario's from its
+  /// episode_metrics). @throws ScriptError for what the script returns.
+  void metrics(std::span<double> out) const { metrics_->metrics(out); }
 
  private:
   std::unique_ptr<Scenario> scenario_;
   std::unique_ptr<Environment> env_;
+  std::unique_ptr<JoinedMetrics> metrics_;
   std::vector<AgentActions> agents_;  // each agent's action-to-command map
   Rng start_rng_;
   std::vector<double> state_, rewards_, command_;

@@ -77,7 +77,8 @@ struct TrialResult {
 /// fit).
 TrialResult run_trial(const TrialOptions& options);
 
-/// The curve columns of a trial in `env`: return, decisions, epsilon, then its metrics.
-std::vector<std::string> curve_columns(const Environment& env);
+/// The curve columns of a trial: return, decisions, epsilon, then its episodes' metrics (the
+/// environment's and the scenario's, JoinedMetrics).
+std::vector<std::string> curve_columns(const EpisodeMetrics& metrics);
 
 }  // namespace fsrl::trainer

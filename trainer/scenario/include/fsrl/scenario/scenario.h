@@ -15,12 +15,24 @@
 
 #include "fsrl/model.h"
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/metrics.h"
 #include "fsrl/scenario/lua_sandbox.h"
 #include "fsrl/learning/problem.h"
 #include "fsrl/learning/rng.h"
 #include "fsrl/learning/task.h"
 
 namespace fsrl::trainer {
+
+/// A per-episode metric the scenario reports (metrics { metric { ... } }): the value
+/// episode_metrics(obs, event) returns for it at the end of each episode.
+struct MetricSpec {
+  std::string name;
+  std::string unit;  ///< e.g. "%", "m"; may be empty
+  /// How episodes summarise it: their mean, or a rate (each episode 0 or 1, a boolean in Lua;
+  /// its mean is the share of episodes where it held).
+  enum class Summary { kMean, kRate };
+  Summary summary = Summary::kMean;
+};
 
 /// What a scenario declares: the learning problem and where it runs.
 struct ScenarioSpec : LearningProblem {
@@ -32,10 +44,19 @@ struct ScenarioSpec : LearningProblem {
   std::string environment;  ///< a registered environment (environment.h)
   double decision_period = 0;  ///< seconds; 0: once per gait half-step
   std::string hash;  ///< FNV-1a 64 of the script and the modules it imported, hex
+  /// The scenario's own metrics (after the environment's, in this order), and, where declared
+  /// (`declares_ranking`), the metrics that rank trials (`score`, lower is better), head the
+  /// tables (`headline`) and mark a success (`success`): these replace the environment's. They
+  /// may name the environment's metrics as well as the scenario's (checked by bind()).
+  std::vector<MetricSpec> metrics;
+  bool declares_ranking = false;
+  std::vector<std::string> score_metrics, headline_metrics;
+  std::string success_metric;
 };
 
-/// The Lua implementation of a Task (task.h).
-class Scenario final : public Task {
+/// The Lua implementation of a Task (task.h), with the metrics it declares (EpisodeMetrics:
+/// the script's episode_metrics(obs, event), checked on every call).
+class Scenario final : public Task, private EpisodeMetrics {
  public:
   /// Runs `path` in a sandbox and checks its declarations.
   /// @throws ScriptError naming the file, line and key.
@@ -62,6 +83,13 @@ class Scenario final : public Task {
   double reward(std::span<double> per_agent) override;
   /// terminal(obs, event): a boolean.
   bool terminal() override;
+  /// The scenario's metrics (nullptr if it declares none): their values are what
+  /// episode_metrics(obs, event) returns now, a table of exactly the declared names, each a
+  /// finite number (magnitude at most 1e9) or, for a rate, a boolean or 0 or 1.
+  /// @throws ScriptError naming the function, the metric and what it returned.
+  const EpisodeMetrics* episode_metrics() const override {
+    return spec_.metrics.empty() && !spec_.declares_ranking ? nullptr : this;
+  }
 
   Sandbox& sandbox() { return *sandbox_; }
 
@@ -70,6 +98,13 @@ class Scenario final : public Task {
  private:
   Scenario() = default;
   void call_function(int ref, const char* name, int nargs);
+  // EpisodeMetrics (the script's episode_metrics; const as the interface, the Lua state is the
+  // scenario's own mutable part).
+  std::vector<std::string> metric_names() const override;
+  void metrics(std::span<double> out) const override;
+  std::vector<std::string> score_metrics() const override { return spec_.score_metrics; }
+  std::vector<std::string> headline_metrics() const override { return spec_.headline_metrics; }
+  std::string success_metric() const override { return spec_.success_metric; }
   std::string where(int ref, const char* name) const;
   std::string agent_names() const;
   int agent_line(const std::string& name) const;  // where agent `name` is declared
@@ -77,7 +112,7 @@ class Scenario final : public Task {
   ScenarioSpec spec_;
   std::unique_ptr<Sandbox> sandbox_;
   std::unique_ptr<Declarations> decl_;
-  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0;  // registry references
+  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0, metrics_ = 0;  // registry references
   int obs_ = 0, event_ = 0, world_ = 0, rng_ = 0;
   std::vector<std::string> where_;  // "file:line: name" of each function, by ref order
 };
