@@ -2,8 +2,9 @@
 
 - Policy: the runtime's validated load, decide, decide_batch (without the GIL), inspect.
 - train: a training run of the trainer's core, the same files as `fsrl-train train`.
-- KickEnv: a scenario's world one step at a time with the Gymnasium API (reset, step,
-  observation_space, action_space), for a learner of one's own. Gymnasium itself is not needed
+- ScenarioEnv: any scenario's world one step at a time with the Gymnasium API (reset, step,
+  observation_space, action_space), for a learner of one's own; KickEnv is its name for the
+  in-walk kick. Gymnasium itself is not needed
   (it is not in Debian 12): the spaces here follow gymnasium.spaces' Box, Discrete and
   MultiDiscrete, and tests/python/test_kick_env.py checks the contract as Gymnasium's
   env checker does.
@@ -13,7 +14,8 @@ import numpy as np
 
 from ._fsrl import Error, Policy, ScenarioStepper, ScriptError, train
 
-__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioStepper", "ScriptError", "train"]
+__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioEnv", "ScenarioStepper",
+           "ScriptError", "train"]
 
 
 class _Space:
@@ -106,9 +108,9 @@ class MultiDiscrete(_Space):
         return f"MultiDiscrete({self.nvec.tolist()})"
 
 
-class KickEnv:
-    """A scenario's world one step at a time, with the Gymnasium API (the in-walk kick by
-    default; any scenario file works, the 3-D Mountain Car's too).
+class ScenarioEnv:
+    """Any scenario's world one step at a time, with the Gymnasium API (the in-walk kick, the
+    3-D Mountain Car, a behaviour of one's own).
 
     - observation: the scenario's state features, float64 [dims]. observation_space is a Box
       unbounded for continuous features (a script's features may lie outside the declared
@@ -121,7 +123,8 @@ class KickEnv:
       reward per agent, which a decentralized learner uses as the paper's agents do.
     - terminated: the task's terminal (a goal, the ball out); truncated: the environment's own
       end (its time limit). info["metrics"] at the end of an episode: the environment's metrics
-      (for the kick: distance_error, angle_error, touched, goal, sim_time).
+      (for the kick: distance_error, angle_error, touched, goal, sim_time), then those the
+      scenario declares (metrics { metric { ... } }, its episode_metrics).
     - reset(seed=s) reseeds the starts: the same seed gives the same starts as
       `fsrl-train train --seed s` draws for its first trial.
     """
@@ -160,4 +163,10 @@ class KickEnv:
         pass
 
     def __repr__(self):
-        return f"KickEnv({self._env.name}: {self._env.environment}, {self.observation_space}, {self.action_space})"
+        return (f"{type(self).__name__}({self._env.name}: {self._env.environment}, {self.observation_space}, "
+                f"{self.action_space})")
+
+
+class KickEnv(ScenarioEnv):
+    """ScenarioEnv under the name of its first behaviour, the in-walk kick (any scenario file
+    works here too)."""

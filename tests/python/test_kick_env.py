@@ -157,3 +157,37 @@ def test_training_into_a_folder_that_holds_a_run_is_refused(tmp_path):
     with pytest.raises(fsrl.Error, match="holds a run .*--resume.*--overwrite"):
         fsrl.train(KICK, out, episodes=2, validate=0)
     fsrl.train(KICK, out, episodes=2, validate=0, overwrite=True)
+
+
+def test_scenario_env_runs_any_scenario_with_its_declared_metrics(tmp_path):
+    """fsrl.ScenarioEnv takes any scenario; the metrics a scenario declares follow the
+    environment's in info["metrics"] (KickEnv is the same class under the kick's name)."""
+    import shutil
+    shutil.copy(os.path.join(SCRIPTS, "mountain_car_common.lua"), tmp_path)
+    text = open(CAR).read() + """
+metrics { headline = { "pushes" }, metric { name = "pushes" }, metric { name = "moved", summary = "rate" } }
+local pushes, moved = 0, false
+local plain_reset, plain_reward = reset, reward
+function reset(rng, world) pushes, moved = 0, false return plain_reset(rng, world) end
+function reward(obs, event)
+  pushes = pushes + 1
+  moved = moved or math.abs(obs.vx) > 0.001
+  return plain_reward(obs, event)
+end
+function episode_metrics(obs, event) return { pushes = pushes, moved = moved } end
+"""
+    (tmp_path / "car.lua").write_text(text)
+    env = fsrl.ScenarioEnv(tmp_path / "car.lua", seed=3)
+    assert repr(env).startswith("ScenarioEnv(mountain_car_3d")
+    assert issubclass(fsrl.KickEnv, fsrl.ScenarioEnv)
+    env.reset(seed=1)
+    env.action_space.seed(2)
+    steps = 0
+    while True:
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        if terminated or truncated:
+            break
+    assert list(info["metrics"])[-2:] == ["pushes", "moved"]  # after the environment's own
+    assert info["metrics"]["pushes"] == steps
+    assert info["metrics"]["moved"] in (0.0, 1.0)
