@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Learning curves of fsrl training runs as a PNG: mean and standard error over trials per
-episode (smoothed by a moving average), one panel per metric, one line per run; on the kick's
+episode (smoothed by a moving average), one panel per metric (the kick's and the Mountain Car's
+by their paper names; a run whose headline metrics are others, declared by its scenario, gets
+one panel for each of those), one line per run; on the kick's
 error panels, each run's bar (half of its first 100 episodes' mean) dotted; a uniformly random
 policy's level dashed where the curves file holds it; the title names each run's scenario file
 and its summary line (e.g. the reward's K).
@@ -40,12 +42,14 @@ def main():
     p.add_argument("--window", type=int, default=50)
     p.add_argument("runs", nargs="+")
     a = p.parse_args()
-    runs, scenarios, random_levels = [], [], []
+    runs, scenarios, random_levels, headlines = [], [], [], []
     for spec in a.runs:
         label, _, path = spec.rpartition("=")
         with h5py.File(path, "r") as f:
             cols = [c.decode() if isinstance(c, bytes) else c for c in f["columns"][()]]
             runs.append((label, {c: f[c][()] for c in cols}))
+            headlines.append([h.decode() if isinstance(h, bytes) else h for h in f["headline"][()]]
+                             if "headline" in f else [])
             text = lambda v: v.decode() if isinstance(v, bytes) else str(v)
             name = text(f.attrs["scenario"])
             summary = text(f.attrs.get("summary", ""))
@@ -58,8 +62,12 @@ def main():
                 level["episodes"] = int(f.attrs["random_policy_episodes"])
             random_levels.append(level)
     first = runs[0][1]
+    labels = dict(PANELS)
     panels = [c for c in PANELS if c in first]
-    if "distance_error" in first:
+    if headlines[0] and any(h not in PANELS for h in headlines[0]):
+        panels = headlines[0]  # the scenario's own metrics, by their names
+        labels.update({h: h for h in panels if h not in labels})
+    elif "distance_error" in first:
         panels = [c for c in panels if c != "return"]
     elif "steps" in first:
         panels = ["steps"]
@@ -87,7 +95,7 @@ def main():
                 ax.text(x[-1], bar, " half of the first 100", color=line.get_color(), fontsize=7,
                         va="bottom", ha="right")
         ax.set_xlabel("episode")
-        ax.set_ylabel(PANELS[col])
+        ax.set_ylabel(labels[col])
         if col == "steps":  # from thousands down to a few hundred: both ends readable
             ax.set_yscale("log")
             ax.set_yticks([100, 200, 300, 500, 1000, 2000, 5000])

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -70,15 +71,28 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
               o.random_policy ? "a uniformly random policy" : o.oracle ? "the oracle (best candidate per start)" : o.model.c_str(),
               o.episodes, o.random_policy || o.oracle ? "" : "greedy ", o.scenario.c_str(),
               static_cast<unsigned long long>(o.seed));
-  const std::pair<const char*, const char*> names[] = {
+  // The kick's and the Mountain Car's metrics under the paper's names; a scenario whose
+  // headline metrics are others (declared in Lua) gets those, by their own names.
+  const std::vector<std::pair<std::string, std::string>> known = {
       {"distance_error", "DistanceError"}, {"angle_error", "AngleError"}, {"goal", "goal rate"},
       {"touched", "touch rate"},           {"steps", "steps"},            {"return", "return"},
       {"decisions", "decisions"}};
-  for (const auto& [key, label] : names) {
+  const bool own = std::any_of(r.headline_metrics.begin(), r.headline_metrics.end(), [&](const std::string& m) {
+    return std::none_of(known.begin(), known.end(), [&](const auto& k) { return k.first == m; });
+  });
+  std::vector<std::pair<std::string, std::string>> rows;
+  if (own) {
+    for (const std::string& m : r.headline_metrics) rows.emplace_back(m, m);
+    rows.emplace_back("return", "return");
+    rows.emplace_back("decisions", "decisions");
+  } else {
+    rows = known;
+  }
+  for (const auto& [key, label] : rows) {
     const int i = at(key);
     if (i < 0) continue;
     const auto k = static_cast<std::size_t>(i);
-    std::printf("  %-14s %10.3f +- %.3f\n", label, r.mean[k], r.standard_error[k]);
+    std::printf("  %-14s %10.3f +- %.3f\n", label.c_str(), r.mean[k], r.standard_error[k]);
   }
   if (!o.random_policy && !o.oracle) {
     std::printf("  %-14s %10.0f ns median, %.0f ns p99 (runtime decide: features, Q-values, argmax)\n",

@@ -7,6 +7,7 @@
 #include "fsrl/error.h"
 #include "fsrl/learning/rng.h"
 #include "fsrl/h5/h5.h"
+#include "fsrl/text.h"
 
 namespace fsrl::trainer {
 
@@ -53,6 +54,7 @@ void write_curves(const std::string& path, const Curves& c) {
     for (const auto s : c.seeds) seeds.push_back(std::to_string(s));
     h5::write_strings(file, "seeds", seeds);
     h5::write_strings(file, "columns", c.columns);
+    if (!c.headline_metrics.empty()) h5::write_strings(file, "headline", c.headline_metrics);
     const std::size_t episodes = c.episodes();
     for (std::size_t col = 0; col < c.columns.size(); ++col) {
       std::vector<double> data;
@@ -110,6 +112,14 @@ Curves read_curves(const std::string& path) {
     }
   }
   const auto links = h5::link_names(file.get(), path);
+  if (std::find(links.begin(), links.end(), "headline") != links.end()) {
+    const auto dims = h5::dataset_dims(file.get(), "headline", path, 1);
+    if (dims[0] > c.columns.size()) throw Error(path + ": /headline: more names than columns");
+    c.headline_metrics = h5::read_strings(file.get(), "headline", path, dims[0]);
+    for (const auto& name : c.headline_metrics) {
+      if (c.column(name) < 0) throw Error(path + ": /headline: '" + escape_text(name) + "' is not a column");
+    }
+  }
   if (version >= 2 && std::find(links.begin(), links.end(), "random_policy") != links.end()) {
     const auto dims = h5::dataset_dims(file.get(), "random_policy", path, 1);
     if (dims[0] != c.columns.size()) {

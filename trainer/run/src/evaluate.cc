@@ -213,6 +213,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   Pictures pictures(o, *env, spec.environment);
 
   EvaluationResult r;
+  r.headline_metrics = metrics.headline_metrics();
   r.metrics = {"return", "decisions"};
   for (const auto& m : metrics.metric_names()) r.metrics.push_back(m);
   std::vector<double> values(r.metrics.size() - 2);

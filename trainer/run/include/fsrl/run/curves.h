@@ -23,9 +23,11 @@ struct Curves {
   std::vector<std::uint64_t> seeds;
   /// [trial][episode][column]; every trial has the same number of episodes.
   std::vector<std::vector<std::vector<double>>> trials;
-  /// The environment's ranking and headline metrics (in memory only: not in curves.h5).
+  /// The ranking and headline metrics (the environment's, or the scenario's where it declares
+  /// them). The headline ones are in curves.h5 as /headline (what plots show), where there are
+  /// any; the other two in memory only.
   std::vector<std::string> score_metrics, headline_metrics;
-  std::string success_metric;  ///< in memory only, as the two above
+  std::string success_metric;
 
   /// Index of `column`, or -1.
   int column(const std::string& name) const;

@@ -36,7 +36,8 @@ struct EvaluationOptions {
 };
 
 struct EvaluationResult {
-  std::vector<std::string> metrics;   ///< return, decisions, then the environment's
+  std::vector<std::string> metrics;   ///< return, decisions, then the environment's and the scenario's
+  std::vector<std::string> headline_metrics;  ///< what tables show first (EpisodeMetrics)
   std::vector<double> mean, standard_error;
   std::vector<std::vector<double>> rows;  ///< per episode
   double decide_ns_median = 0;  ///< runtime decision latency (features + Q + argmax)
