@@ -1,5 +1,5 @@
 // Simulator speed: wall time per episode with the fast path, and simulated seconds per wall
-// second with full integration, side by side.
+// second with full integration, side by side: a kick, 200 s without a touch, a dribble.
 //
 // Run: build/bin/fsrl_bench_sim   (medians of 5 repetitions)
 #include <benchmark/benchmark.h>
@@ -48,8 +48,36 @@ void no_touch_episode(benchmark::State& st, bool fast) {
       benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 
+// A dribble: the ball 0.3 m in front of the robot 6.5 m from the goal line, the robot walking
+// straight at 0.1 m/s (the authors' top dribbling speed) and so pushing the ball again and again
+// until it is within 0.2 m of the line or 400 half-steps (105 s) have passed. Counters: the
+// touches and the simulated seconds per episode.
+void dribble_episode(benchmark::State& st, bool fast) {
+  WorldParams p;
+  p.fast_path = fast;
+  World world(p);
+  double simulated = 0, touches = 0, episodes = 0;
+  for (auto _ : st) {
+    StepResult r;
+    r.observation = world.reset({{6.5, 0.05, M_PI}, 6.2, 0.0, 0.0, 0.0});
+    for (int i = 0; i < 400 && r.observation.ball.x > 0.2; ++i) {
+      r = world.step({0.10, 0, 0});
+      touches += r.events.contact ? 1 : 0;
+    }
+    benchmark::DoNotOptimize(r.observation.ball.x);
+    simulated += r.observation.time;
+    episodes += 1;
+  }
+  st.counters["touches"] = touches / episodes;
+  st.counters["simulated_s"] = simulated / episodes;
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(dribble_episode, fast_path, true)->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(dribble_episode, full_integration, false)->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)->ReportAggregatesOnly(true)->Iterations(1);
 BENCHMARK_CAPTURE(kick_episode, fast_path, true)->Unit(benchmark::kMillisecond)
     ->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(kick_episode, full_integration, false)->Unit(benchmark::kMillisecond)

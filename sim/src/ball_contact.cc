@@ -69,6 +69,11 @@ class BallContact : public SimTK::Force::Custom::Implementation {
       world_->touch_time = s.getTime();
       world_->touch_foot = which;
     }
+    if (!world_->contact || s.getTime() < world_->contact_time) {
+      world_->contact = true;
+      world_->contact_time = s.getTime();
+      world_->contact_foot = which;
+    }
     if (n[2] < -0.5) world_->stepped_on = true;
   }
 

@@ -157,10 +157,16 @@ std::string start_map_svg(const StartMap& m) {
   out << "<rect y='" << num(h) << "' width='100%' height='48' fill='#1b5e20'/>\n";
   out << "<text x='8' y='" << num(h + 19) << "' font-family='sans-serif' font-size='14' fill='white'>"
       << xml_text(m.title) << "</text>\n";
+  // The legend, best outcome first; an outcome without a name is not one this map has.
+  const char* const colour_names[3] = {"red", "orange", "white"};
+  std::string legend;
+  for (int k = 2; k >= 0; --k) {
+    if (m.names[static_cast<std::size_t>(k)].empty()) continue;
+    legend += std::string(legend.empty() ? "" : ", ") + colour_names[k] + ": " +
+              xml_text(m.names[static_cast<std::size_t>(k)]) + " (" + std::to_string(counts[k]) + ")";
+  }
   out << "<text x='8' y='" << num(h + 39) << "' font-family='sans-serif' font-size='12' fill='white'>"
-      << "white: " << xml_text(m.names[2]) << " (" << counts[2] << "), orange: "
-      << xml_text(m.names[1]) << " (" << counts[1] << "), red: " << xml_text(m.names[0]) << " (" << counts[0]
-      << ")</text>\n</svg>\n";
+      << legend << "</text>\n</svg>\n";
   return out.str();
 }
 

@@ -123,6 +123,7 @@ StepResult World::step(const WalkCommand& command) {
   StepResult r;
   r.command = w.engine->begin_phase(command);  // throws for a non-finite command, unchanged
   w.forget_motions();
+  w.contact = false;
   w.phase_start = w.clock;
   const bool touched_before = w.touched;
   const double T = params_.walk.half_step;
@@ -192,6 +193,11 @@ StepResult World::step(const WalkCommand& command) {
   if (r.events.touched) {
     r.events.touch_foot = w.touch_foot;
     r.events.touch_time = w.touch_time;
+  }
+  r.events.contact = w.contact;
+  if (w.contact) {
+    r.events.contact_foot = w.contact_foot;
+    r.events.contact_time = w.contact_time;
   }
   r.events.stepped_on_ball = w.stepped_on;
   r.events.timeout = r.observation.time >= params_.timeout;

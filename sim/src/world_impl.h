@@ -72,6 +72,10 @@ struct World::Impl {
   mutable bool touched = false, stepped_on = false;
   mutable double touch_time = 0;
   mutable Foot touch_foot = Foot::kLeft;
+  // The same for the current step alone (every touch, not only the first): cleared by step().
+  mutable bool contact = false;
+  mutable double contact_time = 0;
+  mutable Foot contact_foot = Foot::kLeft;
   bool ignore_feet = false;
   bool ignore_phase_end = false;  // outcome(): the robot holds still after the last phase
   Vec3d touch_position;

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "fsrl/error.h"
@@ -94,6 +96,48 @@ TEST(KickEnvironmentTest, AnEpisodeEndsAtTheTouchWithTheOutcomeInItsEvents) {
   EXPECT_EQ(after.get("touched"), 0);
   EXPECT_FALSE(after.has("psi_error"));
   EXPECT_FALSE(env.ended());
+}
+
+// soccer_field: the same world plays on. Walking straight through the ball, the robot pushes
+// it again and again: each touch is an event with its foot and counted, nothing ends the
+// episode but the world's time limit, and the ball travels towards the goal.
+TEST(KickEnvironmentTest, OnTheSoccerFieldTheWorldPlaysOnAfterATouch) {
+  KickEnvironment env(0, sim::WorldParams{}, KickRules::kPlayOn);
+  EXPECT_EQ(env.oracle(), nullptr);
+  EXPECT_THAT(env.metric_names(), ElementsAre("touches", "ball_travel", "sim_time"));
+  Record start("start");
+  write_start(start, 0.05, 2.2);  // the ball 0.3 m in front of the robot
+  env.reset(start);
+  const std::vector<double> forward = {0.12, 0, 0};
+  int touch_steps = 0, first_touch = -1, last_touches = 0;
+  std::set<std::string> feet;
+  for (int step = 0; step < 120; ++step) {
+    env.step(forward);
+    ASSERT_FALSE(env.ended()) << "ended at step " << step;
+    Record event("event"), obs("obs");
+    env.events(event);
+    env.observe(obs);
+    if (event.get("touched") == 1) {
+      ++touch_steps;
+      if (first_touch < 0) first_touch = step;
+      feet.insert(event.text("foot"));
+    } else {
+      EXPECT_FALSE(event.has("foot"));
+    }
+    EXPECT_EQ(obs.get("touches"), touch_steps);
+    last_touches = static_cast<int>(obs.get("touches"));
+  }
+  EXPECT_GE(first_touch, 0);
+  EXPECT_GE(touch_steps, 3) << "pushed once only";  // touched again after the first
+  EXPECT_FALSE(feet.empty());
+  std::vector<double> m(3);
+  env.metrics(m);
+  EXPECT_EQ(m[0], last_touches);
+  EXPECT_GT(m[1], 0.5);  // pushed along
+  EXPECT_LT(env.observation().ball.x, 2.2 - 0.5);  // towards the goal line at x = 0
+  EXPECT_NEAR(m[2], 120 * env.world().params().walk.half_step, 1e-9);
+  EXPECT_THAT([] { KickEnvironment(0.2, sim::WorldParams{}, KickRules::kPlayOn); },
+              testing::ThrowsMessage<Error>(HasSubstr("'soccer_field' decides once per gait half-step")));
 }
 
 TEST(KickEnvironmentTest, AFixedPeriodDecidesInsideAPhase) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <deque>
 
+#include "fsrl/error.h"
 #include "fsrl/sim/world.h"
 #include "fsrl/learning/environment.h"
 #include "fsrl/environments/kick_environment.h"
@@ -31,11 +32,18 @@ void vec(RecordWriter& parent, const char* key, const sim::Vec3d& v) {
 const bool registered = register_environment("inwalk_kick", [](double decision_period) {
   return std::make_unique<KickEnvironment>(decision_period);
 });
+const bool registered_field = register_environment("soccer_field", [](double decision_period) {
+  return std::make_unique<KickEnvironment>(decision_period, sim::WorldParams{}, KickRules::kPlayOn);
+});
 
 }  // namespace
 
-KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params)
-    : world_(params), period_(decision_period) {
+KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params, KickRules rules)
+    : world_(params), period_(decision_period), rules_(rules) {
+  if (play_on() && period_ > 0) {
+    throw Error("environment 'soccer_field' decides once per gait half-step (decision = \"half_step\"): "
+                "with a period, the touches inside a phase would be lost");
+  }
   outputs_ = {{"vx", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vy", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vtheta", {{"deg/s", M_PI / 180}, {"rad/s", 1.0}}}};
@@ -58,7 +66,12 @@ sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title, bool 
   sim::EpisodeTrace t = recorded_;
   t.title = title;
   t.goal_width = kGoalWidth;
-  if (metrics_.touched) {
+  if (play_on()) {
+    char caption[160];
+    std::snprintf(caption, sizeof caption, "%d touch%s, the ball moved %.2f m", touches_, touches_ == 1 ? "" : "es",
+                  ball_travel());
+    t.caption = caption;
+  } else if (metrics_.touched) {
     t.outcome = outcome_;
     char caption[160];  // a thumbnail's is short enough for its width
     std::snprintf(caption, sizeof caption, short_caption ? "%s, rolled %.2f m; DE %.3f, AE %.3f"
@@ -87,7 +100,12 @@ std::string KickEnvironment::thumbnail(const std::string& title) const {
 }
 
 EpisodeDrawing::StartMark KickEnvironment::start_mark() const {
+  if (play_on()) return {start_.robot.x, start_.robot.y, touches_ > 0 ? 2 : 0};
   return {start_.robot.x, start_.robot.y, metrics_.goal ? 2 : metrics_.touched ? 1 : 0};
+}
+
+double KickEnvironment::ball_travel() const {
+  return std::hypot(obs_.ball.x - ball_start_.x, obs_.ball.y - ball_start_.y);
 }
 
 std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, const std::string& title) const {
@@ -99,7 +117,8 @@ std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, cons
   m.field = world_.params().field;
   m.goal_width = kGoalWidth;
   m.title = title;
-  m.names = {"no touch", "touched, no goal", "goal"};
+  m.names = play_on() ? std::array<std::string, 3>{"no touch", "", "touched"}
+                      : std::array<std::string, 3>{"no touch", "touched, no goal", "goal"};
   return sim::start_map_svg(m);
 }
 
@@ -166,11 +185,20 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   events_ = {};
   metrics_ = no_touch_metrics(ball_start_, s.target_x, s.target_y);
   outcome_ = {};
+  touches_ = 0;
   over_ = false;
 }
 
 void KickEnvironment::step(std::span<const double> command) {
   const sim::WalkCommand c{command[0], command[1], command[2]};
+  if (play_on()) {  // one phase per decision (the constructor refuses a period)
+    const sim::StepResult r = world_.step(c);
+    events_ = r.events;
+    obs_ = r.observation;
+    touches_ += events_.contact ? 1 : 0;
+    over_ = events_.timeout;
+    return;
+  }
   if (period_ > 0 && !captured_.empty()) {  // a decision inside the phase already simulated
     obs_ = captured_.front();
     captured_.pop_front();
@@ -213,9 +241,24 @@ void KickEnvironment::observe(RecordWriter& obs) const {
   obs.number("phase_type", obs_.phase_type);
   obs.number("phase_time", obs_.phase_time);
   obs.number("time", obs_.time);
+  if (play_on()) obs.number("touches", touches_);
 }
 
 void KickEnvironment::events(RecordWriter& event) const {
+  if (play_on()) {
+    event.boolean("touched", events_.contact);
+    if (events_.contact) {
+      event.string("foot", events_.contact_foot == sim::Foot::kLeft ? "left" : "right");
+    } else {
+      event.clear("foot");
+    }
+    event.boolean("ball_at_rest", events_.ball_at_rest);
+    event.boolean("stepped_on_ball", events_.stepped_on_ball);
+    event.boolean("robot_off_field", events_.robot_off_field);
+    event.boolean("ball_off_field", events_.ball_off_field);
+    event.boolean("timeout", events_.timeout);
+    return;
+  }
   event.boolean("touched", events_.touched);
   if (events_.touched) {
     event.string("foot", events_.touch_foot == sim::Foot::kLeft ? "left" : "right");
@@ -239,10 +282,17 @@ void KickEnvironment::events(RecordWriter& event) const {
 }
 
 std::vector<std::string> KickEnvironment::metric_names() const {
+  if (play_on()) return {"touches", "ball_travel", "sim_time"};
   return {"distance_error", "angle_error", "touched", "goal", "sim_time"};
 }
 
 void KickEnvironment::metrics(std::span<double> out) const {
+  if (play_on()) {
+    out[0] = touches_;
+    out[1] = ball_travel();
+    out[2] = obs_.time;
+    return;
+  }
   out[0] = metrics_.distance_error;
   out[1] = metrics_.angle_error;
   out[2] = metrics_.touched ? 1 : 0;

@@ -47,7 +47,7 @@ struct StartMap {
   FieldParams field;
   double goal_width = 1.5;
   std::string title;
-  std::array<std::string, 3> names = {"failed", "partly", "succeeded"};
+  std::array<std::string, 3> names = {"failed", "partly", "succeeded"};  ///< empty: not in the legend
 };
 
 /// The SVG document; text is escaped for XML.

@@ -85,9 +85,15 @@ struct Observation {
 };
 
 struct Events {
-  bool touched = false;  ///< a foot touched the ball during this step
+  bool touched = false;  ///< the episode's first touch happened during this step
   Foot touch_foot = Foot::kLeft;
   double touch_time = 0;
+  /// A foot touched the ball during this step (any touch: the first, or one after it), first
+  /// at `contact_time` with `contact_foot`. As for the first touch, a contact is noted where the
+  /// contact force acts, trial states of the integrator included.
+  bool contact = false;
+  Foot contact_foot = Foot::kLeft;
+  double contact_time = 0;
   bool stepped_on_ball = false;  ///< a foot came down on top of the ball
   bool ball_at_rest = false;     ///< after a touch, the ball stopped
   bool robot_off_field = false;  ///< body centre left the carpet

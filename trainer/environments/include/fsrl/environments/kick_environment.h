@@ -5,6 +5,14 @@
 /// and given to reward() as event.psi_error, event.alpha_error, event.rest, ...) or at the
 /// world's timeout; everything else (off the field, stepping on the ball) is the script's call.
 ///
+/// The same world plays on as `soccer_field` (KickRules::kPlayOn): a touch ends nothing, the
+/// ball rolls on and the robot may push it again and again; every touch (event.touched with
+/// event.foot, obs.touches counting them), the ball at rest, the robot or the ball off the
+/// field, a foot on the ball and the time are events, and the episode ends when the scenario's
+/// terminal says so or at the world's time limit (200 s, event.timeout: the environment's own
+/// end). Metrics: touches, ball_travel (from the start, m), sim_time. No oracle. Decisions once
+/// per half-step (a period is refused: its events inside a phase would be lost).
+///
 /// Decision timing: once per gait half-step (period 0), or every `period` seconds. With a fixed
 /// period the walk engine still reads the command once per phase: a phase starting at time T
 /// holds the last decision made at or before T (the Markov violation the paper points out);
@@ -23,12 +31,17 @@
 
 namespace fsrl::trainer {
 
+/// What ends an episode in the kick world: the first touch (the kick), or nothing (play on).
+enum class KickRules { kEndAtFirstTouch, kPlayOn };
+
 class KickEnvironment final : public Environment,
                               public EpisodeMetrics,
                               public EpisodeDrawing,
                               public Oracle {
  public:
-  explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {});
+  /// @throws Error for kPlayOn with a decision period (half-step decisions only).
+  explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {},
+                           KickRules rules = KickRules::kEndAtFirstTouch);
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
   void describe(RecordWriter& world) const override;
   void reset(RecordReader& start) override;
@@ -38,22 +51,27 @@ class KickEnvironment final : public Environment,
   bool ended() const override { return over_; }
   const EpisodeMetrics* episode_metrics() const override { return this; }
   EpisodeDrawing* drawing() override { return this; }
-  const Oracle* oracle() const override { return this; }
+  const Oracle* oracle() const override { return play_on() ? nullptr : this; }
 
-  /// Metrics: the paper's errors, the touch, the goal, the simulated time (kick_metrics.h).
+  /// Metrics: the paper's errors, the touch, the goal, the simulated time (kick_metrics.h);
+  /// playing on: the touches, the ball's travel, the simulated time.
   std::vector<std::string> metric_names() const override;
   void metrics(std::span<double> out) const override;
-  /// The paper's errors rank trials and head tables, with the goal rate.
-  std::vector<std::string> score_metrics() const override { return {"distance_error", "angle_error"}; }
+  /// The paper's errors rank trials and head tables, with the goal rate (playing on: the
+  /// return ranks; the touches and the ball's travel head).
+  std::vector<std::string> score_metrics() const override {
+    return play_on() ? std::vector<std::string>{} : std::vector<std::string>{"distance_error", "angle_error"};
+  }
   std::vector<std::string> headline_metrics() const override {
-    return {"distance_error", "angle_error", "goal"};
+    return play_on() ? std::vector<std::string>{"touches", "ball_travel"}
+                     : std::vector<std::string>{"distance_error", "angle_error", "goal"};
   }
 
   /// Pictures: the episode's report-interval observations, drawn top-down (sim/top_down_svg.h);
   /// notable: the ball was touched.
   void set_recording(bool on) override;
   std::string picture(const std::string& title) const override;
-  bool notable() const override { return metrics_.touched; }
+  bool notable() const override { return play_on() ? touches_ > 0 : metrics_.touched; }
   const char* notable_name() const override { return "with a touch"; }
   /// Thumbnails: the field from behind the goal to past the starts (x -0.5 to 2.7 m, y -1.2 to
   /// 1.2 m) at 100 pixels per metre; the start map: the robot's start, white for a goal, orange
@@ -63,22 +81,26 @@ class KickEnvironment final : public Environment,
   std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const override;
   /// The scripted controller of kick_oracle.h, candidate `index`.
   std::unique_ptr<Chooser> candidate(int index, const std::vector<CommandRange>& ranges) const override;
-  std::string success_metric() const override { return "goal"; }
+  std::string success_metric() const override { return play_on() ? "" : "goal"; }
 
   /// Starts an episode from a checked start (what reset() does after reading the record).
   void start_reset(const sim::EpisodeStart& start);
   const sim::Observation& observation() const { return obs_; }
   const KickMetrics& kick() const { return metrics_; }
   const sim::World& world() const { return world_; }
+  bool play_on() const { return rules_ == KickRules::kPlayOn; }
 
  private:
   static bool terminal_event(const sim::Events& e);
+  double ball_travel() const;  // from the start to now [m]
   sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
   void install_trace();
   bool recording_ = false;
   sim::EpisodeTrace recorded_;
   sim::World world_;
   double period_;
+  KickRules rules_;
+  int touches_ = 0;  // playing on: the touches so far
   std::vector<OutputSpec> outputs_;
   sim::EpisodeStart start_;
   sim::Vec3d ball_start_;
