@@ -1,5 +1,6 @@
--- A behaviour in one file, no C++: walk to a pose behind the ball, facing the goal, without
--- touching the ball (the set-up a kick or a dribble starts from). The tutorial of
+-- A behaviour in one file, no C++ (it borrows one helper, the angle wrap, from the kick's
+-- module): walk to a pose behind the ball, facing the goal, without touching the ball (the
+-- set-up a kick or a dribble starts from). The tutorial of
 -- docs/scenario-api.md ("A new behaviour in one file") walks through it.
 --
 -- The pose: on the line from the target through the ball, `behind` metres beyond the ball,
@@ -12,12 +13,7 @@ local reach, aim = 0.10, 15           -- m, deg: the pose counts as reached with
 local time_limit = 40                 -- s of simulated time per episode
 local d_max, bearing_max, heading_max = 1500, 180, 90  -- mm, deg, deg: the state's ranges
 local deg = 180 / math.pi
-
-local function wrap(a)  -- to (-180, 180] degrees
-  a = math.fmod(a + 180, 360)
-  if a <= 0 then a = a + 360 end
-  return a - 180
-end
+local wrap = (import "inwalk_kick_common").wrap  -- an angle to (-180, 180] degrees
 
 scenario {
   name = "walk_to_pose",

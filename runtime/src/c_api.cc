@@ -50,24 +50,26 @@ Result guarded(char* error, std::size_t size, const char* function, Result faile
   return failed;
 }
 
+bool is_plugin_path(const char* plugin) { return plugin != nullptr && std::strchr(plugin, '/') != nullptr; }
+
+// A load entry point: the error cleared, a NULL model path refused, `load` guarded.
+template <typename Load>
+fsrl_policy* load_entry(const char* function, const char* model_path, char* error, size_t error_size, Load&& load) {
+  set_error(error, error_size, "");
+  if (model_path == nullptr) {
+    set_error(error, error_size, (std::string(function) + ": model_path is NULL").c_str());
+    return nullptr;
+  }
+  return guarded(error, error_size, function, static_cast<fsrl_policy*>(nullptr), load);
+}
+
 }  // namespace
 
 extern "C" {
 
-namespace {
-
-bool is_plugin_path(const char* plugin) { return plugin != nullptr && std::strchr(plugin, '/') != nullptr; }
-
-}  // namespace
-
 fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
                               size_t error_size) {
-  set_error(error, error_size, "");
-  if (model_path == nullptr) {
-    set_error(error, error_size, "fsrl_policy_load: model_path is NULL");
-    return nullptr;
-  }
-  return guarded(error, error_size, "fsrl_policy_load", static_cast<fsrl_policy*>(nullptr), [&] {
+  return load_entry("fsrl_policy_load", model_path, error, error_size, [&] {
     std::string plugin_path;  // empty: the model's own kernel, installed
     if (is_plugin_path(plugin)) {
       plugin_path = plugin;
@@ -80,12 +82,7 @@ fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* 
 
 fsrl_policy* fsrl_policy_load_trusted(const char* model_path, const char* plugin, char* error,
                                       size_t error_size) {
-  set_error(error, error_size, "");
-  if (model_path == nullptr) {
-    set_error(error, error_size, "fsrl_policy_load_trusted: model_path is NULL");
-    return nullptr;
-  }
-  return guarded(error, error_size, "fsrl_policy_load_trusted", static_cast<fsrl_policy*>(nullptr), [&] {
+  return load_entry("fsrl_policy_load_trusted", model_path, error, error_size, [&] {
     fsrl::Model model = fsrl::read_model_file(model_path);
     std::shared_ptr<const fsrl::BasisPlugin> basis;
     if (is_plugin_path(plugin)) {
