@@ -6,6 +6,7 @@
 
 #include <fstream>
 
+#include "fsrl/error.h"
 #include "fsrl/run/scenario_stepper.h"
 #include "test_util.h"
 
@@ -42,6 +43,15 @@ metrics { metric { name = "seen", unit = "touches" } }
 function episode_metrics(obs, event) return { seen = touches_seen } end
 )";
 
+// kPush on the kick world, with a time limit in its start.
+std::string bad_kick() {
+  std::string s = kPush;
+  s.replace(s.find("soccer_field"), 12, "inwalk_kick");
+  const std::string from = "target = { x = 0, y = 0 } }";
+  s.replace(s.find(from), from.size(), "target = { x = 0, y = 0 }, time_limit = 10 }");
+  return s;
+}
+
 TEST(SoccerFieldTest, AScenarioSeesEveryTouchAndEndsTheEpisodeItself) {
   test::TempDir dir;
   std::ofstream(dir.file("push.lua")) << kPush;
@@ -62,6 +72,41 @@ TEST(SoccerFieldTest, AScenarioSeesEveryTouchAndEndsTheEpisodeItself) {
   EXPECT_EQ(m[3], m[0]);  // the script saw each touch
   EXPECT_GT(m[1], 5.9);   // from x = 6.2 to within 0.2 m of the line
   EXPECT_LT(m[2], 90);
+}
+
+// A start may give the episode a time limit of its own: the environment ends it there (truncated,
+// event.timeout), as at the world's 200 s; a limit beyond those is refused, and the kick world,
+// which ends at the first touch, knows no such key.
+TEST(SoccerFieldTest, AStartDeclaresItsEpisodesTimeLimit) {
+  test::TempDir dir;
+  std::string text = kPush;
+  const std::string from = "target = { x = 0, y = 0 } }";
+  text.replace(text.find(from), from.size(), "target = { x = 0, y = 0 }, time_limit = 10 }");
+  std::ofstream(dir.file("limited.lua")) << text;
+  ScenarioStepper stepper(dir.file("limited.lua"), 1);
+  stepper.reset();
+  const std::int64_t still[] = {0, 0, 0};
+  ScenarioStepper::StepResult r;
+  int steps = 0;
+  while (!r.terminated && !r.truncated && steps < 500) {
+    r = stepper.step(still);
+    ++steps;
+  }
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_EQ(steps, 39);  // the first half-step at or past 10 s: 39 x 0.2625 s = 10.24 s
+  for (const auto& [limit, message] : {std::pair{"0", "start: time_limit 0 must be in (0, 200] s"},
+                                       std::pair{"201", "time_limit 201 must be in (0, 200] s"}}) {
+    std::string bad = kPush;
+    bad.replace(bad.find(from), from.size(), std::string("target = { x = 0, y = 0 }, time_limit = ") + limit + " }");
+    std::ofstream(dir.file("bad.lua")) << bad;
+    ScenarioStepper s(dir.file("bad.lua"), 1);
+    EXPECT_THAT([&] { s.reset(); }, testing::ThrowsMessage<Error>(testing::HasSubstr(message)));
+  }
+  std::string kick = bad_kick();
+  std::ofstream(dir.file("kick.lua")) << kick;
+  ScenarioStepper k(dir.file("kick.lua"), 1);
+  EXPECT_THAT([&] { k.reset(); }, testing::ThrowsMessage<ScriptError>(testing::HasSubstr("time_limit")));
 }
 
 }  // namespace

@@ -165,7 +165,19 @@ void KickEnvironment::reset(RecordReader& start) {
     s.target_y = target.number("y");
     target.finish();
   }
+  // Playing on, a start may end its episode earlier than the world's time limit.
+  double limit = world_.params().timeout;
+  if (play_on() && start.present("time_limit")) {
+    limit = start.number("time_limit");
+    if (!(limit > 0 && limit <= world_.params().timeout)) {
+      char message[128];
+      std::snprintf(message, sizeof message, "start: time_limit %g must be in (0, %g] s", limit,
+                    world_.params().timeout);
+      throw Error(message);
+    }
+  }
   start_reset(s);
+  time_limit_ = limit;
 }
 
 void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
@@ -186,6 +198,7 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   metrics_ = no_touch_metrics(ball_start_, s.target_x, s.target_y);
   outcome_ = {};
   touches_ = 0;
+  time_limit_ = world_.params().timeout;
   over_ = false;
 }
 
@@ -196,6 +209,7 @@ void KickEnvironment::step(std::span<const double> command) {
     events_ = r.events;
     obs_ = r.observation;
     touches_ += events_.contact ? 1 : 0;
+    events_.timeout = events_.timeout || obs_.time >= time_limit_ - 1e-9;
     over_ = events_.timeout;
     return;
   }

@@ -126,6 +126,13 @@ double TableReader::number(const char* key) {
   return v;
 }
 
+bool TableReader::present(const char* key) {
+  lua_pushstring(L_, key);
+  const bool there = lua_rawget(L_, index_) != LUA_TNIL;
+  lua_pop(L_, 1);
+  return there;
+}
+
 RecordReader& TableReader::table(const char* key) {
   release_child();
   read_.insert(key);

@@ -9,8 +9,8 @@
 /// ball rolls on and the robot may push it again and again; every touch (event.touched with
 /// event.foot, obs.touches counting them), the ball at rest, the robot or the ball off the
 /// field, a foot on the ball and the time are events, and the episode ends when the scenario's
-/// terminal says so or at the world's time limit (200 s, event.timeout: the environment's own
-/// end). Metrics: touches, ball_travel (from the start, m), sim_time. No oracle. Decisions once
+/// terminal says so or at its time limit (event.timeout: the environment's own end), the
+/// world's 200 s or less where the start (what reset returns) gives `time_limit` in seconds. Metrics: touches, ball_travel (from the start, m), sim_time. No oracle. Decisions once
 /// per half-step (a period is refused: its events inside a phase would be lost).
 ///
 /// Decision timing: once per gait half-step (period 0), or every `period` seconds. With a fixed
@@ -101,6 +101,7 @@ class KickEnvironment final : public Environment,
   double period_;
   KickRules rules_;
   int touches_ = 0;  // playing on: the touches so far
+  double time_limit_ = 0;  // playing on: the episode's end (the start's time_limit, or the world's)
   std::vector<OutputSpec> outputs_;
   sim::EpisodeStart start_;
   sim::Vec3d ball_start_;

@@ -51,6 +51,8 @@ class RecordReader {
   virtual RecordReader& table(const char* key) = 0;
   /// @throws ScriptError if the record has a key that was not read.
   virtual void finish() = 0;
+  /// Whether the record holds `key`, for an optional value (read it then, or finish() refuses it).
+  virtual bool present(const char* key) = 0;
 
  protected:
   ~RecordReader() = default;
@@ -78,6 +80,7 @@ class Record final : public RecordWriter, public RecordReader {
   void finish() override;
 
   bool has(const std::string& key) const { return values_.count(key) != 0; }
+  bool present(const char* key) override { return has(key); }
   /// A number or a boolean (1 or 0). @throws ScriptError if missing or of another type.
   double get(const std::string& key) const;
   /// A string. @throws ScriptError if missing or of another type.

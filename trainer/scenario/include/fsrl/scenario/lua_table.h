@@ -54,6 +54,8 @@ class TableReader final : public RecordReader {
   RecordReader& table(const char* key) override;
   /// @throws ScriptError if the table has a key that was not read.
   void finish() override;
+  /// Whether the table holds `key` (read rawly).
+  bool present(const char* key) override;
 
  private:
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
