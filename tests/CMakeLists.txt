@@ -161,6 +161,19 @@ add_test(NAME sim_cli_names_an_overflowing_command
 set_tests_properties(sim_cli_names_an_overflowing_command PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "commands_out_of_range.txt:3: vtheta 1e\\+308 deg/s is out of range")
 
+# The pictures agree with the numbers printed beside them (fsrl-sim, evaluate), and a gallery
+# of 12 episodes stays under 300 KB.
+if(FSRL_SYSTEM_PYTHON)
+  add_test(NAME pictures_tell_the_truth
+    COMMAND ${FSRL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sim/pictures_tell_the_truth.py
+            --sim $<TARGET_FILE:fsrl_sim_cli> --train $<TARGET_FILE:fsrl_train_cli>
+            --model ${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5
+            --scenario ${PROJECT_SOURCE_DIR}/scripts/inwalk_kick_sharp.lua
+            --work ${CMAKE_CURRENT_BINARY_DIR}/pictures)
+  set_tests_properties(pictures_tell_the_truth PROPERTIES LABELS unit
+    ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
+endif()
+
 # Full integration as the reference for the fast path: slow, so not run in sanitizer builds.
 add_executable(fsrl_sim_fast_path_test sim/fast_path_test.cc)
 target_link_libraries(fsrl_sim_fast_path_test PRIVATE fsrl_sim GTest::gtest GTest::gtest_main

@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
       char title[160];
       if (touched) {
         const Outcome out = world.outcome();
+        trace.outcome = out;  // the picture draws the touch and the path to where it rests
         std::printf("ball rolled %.3f m, heading %.1f deg, rests at (%.3f, %.3f)\n", out.distance,
                     out.direction * 180 / M_PI, out.rest_position.x, out.rest_position.y);
         std::snprintf(title, sizeof title, "touch in phase %d, roll %.2f m", phase + 1, out.distance);

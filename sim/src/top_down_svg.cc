@@ -88,9 +88,31 @@ std::string top_down_svg(const EpisodeTrace& t) {
       footprint(out, v, b.right_foot, "#ff9800");
     }
   }
-  out << "<polyline fill='none' stroke='#1565c0' stroke-width='3' points='";
-  for (const Observation& o : t.samples) out << num(v.px(o.robot.x)) << "," << num(v.py(o.robot.y)) << " ";
-  out << "'/>\n";
+  // A polyline's points as drawn: a point within half a pixel of the last one drawn adds nothing
+  // (a resting ball, a robot standing still, the 5 ms samples of a slow walk), the last one is
+  // always drawn.
+  auto points = [&](const std::vector<std::pair<double, double>>& xy) {
+    std::string s;
+    double lx = 0, ly = 0;
+    for (std::size_t i = 0; i < xy.size(); ++i) {
+      const double x = v.px(xy[i].first), y = v.py(xy[i].second);
+      const bool last = i + 1 == xy.size();
+      if (!s.empty() && std::hypot(x - lx, y - ly) < 0.5 && !last) continue;
+      const std::string p = num(x) + "," + num(y);
+      if (last && s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0) continue;
+      s += (s.empty() ? "" : " ") + p;
+      lx = x;
+      ly = y;
+    }
+    return s;
+  };
+  std::vector<std::pair<double, double>> robot_path, ball_path;
+  for (const Observation& o : t.samples) {
+    robot_path.emplace_back(o.robot.x, o.robot.y);
+    ball_path.emplace_back(o.ball.x, o.ball.y);
+  }
+  if (t.outcome) ball_path.emplace_back(t.outcome->rest_position.x, t.outcome->rest_position.y);
+  out << "<polyline fill='none' stroke='#1565c0' stroke-width='3' points='" << points(robot_path) << "'/>\n";
   if (!t.samples.empty()) {  // the start pose: an arrow along the robot's heading
     const Pose2& r = t.samples.front().robot;
     const double c = std::cos(r.theta), s = std::sin(r.theta), L = 0.15, W = 0.06;
@@ -99,10 +121,8 @@ std::string top_down_svg(const EpisodeTrace& t) {
         << " " << num(v.px(r.x + W * s)) << "," << num(v.py(r.y - W * c)) << "'/>\n";
   }
   // Ball path, through the touch, to where it came to rest.
-  out << "<polyline fill='none' stroke='white' stroke-dasharray='6,4' stroke-width='2' points='";
-  for (const Observation& o : t.samples) out << num(v.px(o.ball.x)) << "," << num(v.py(o.ball.y)) << " ";
-  if (t.outcome) out << num(v.px(t.outcome->rest_position.x)) << "," << num(v.py(t.outcome->rest_position.y));
-  out << "'/>\n";
+  out << "<polyline fill='none' stroke='white' stroke-dasharray='6,4' stroke-width='2' points='"
+      << points(ball_path) << "'/>\n";
   auto ball = [&](const Vec3d& at, const char* style) {
     out << "<circle cx='" << num(v.px(at.x)) << "' cy='" << num(v.py(at.y)) << "' r='"
         << num(0.05 * v.scale) << "' " << style << "/>\n";

@@ -247,10 +247,16 @@ Outcome World::outcome(double max_time) {
     out.direction = std::atan2(dy, dx);
     return out;
   };
-  auto analytic_rest = [&] {
+  // The analytic glide to rest from time `from`, traced every 20 ms as the integrated roll is.
+  auto analytic_rest = [&](double from) {
     const Impl::Glide& g = w.glide;
-    const double travel = g.motion->at(g.motion->time_to_speed(params_.rest_speed)).distance;
-    return rest_at(g.p0 + g.dir * travel);
+    const double to_rest = g.motion->time_to_speed(params_.rest_speed);
+    if (w.trace) {
+      const double stop = g.t0 + to_rest;
+      for (double t = from + 0.02; t < stop; t += 0.02) w.trace(w.observe_at(t));
+      w.trace(w.observe_at(stop));
+    }
+    return rest_at(g.p0 + g.dir * g.motion->at(to_rest).distance);
   };
   // Fast path: a gliding ball that can never reach the resting feet again stops where the
   // analytic glide says. (In the phase clock, the feet rest at the end of the last phase.)
@@ -259,7 +265,7 @@ Outcome World::outcome(double max_time) {
     return w.first_reach(w.clock - w.phase_start, std::max(stop, w.clock - w.phase_start)) < 0;
   };
   if (params_.fast_path && w.glide.on) {
-    if (path_clear()) return analytic_rest();
+    if (path_clear()) return analytic_rest(w.clock);
     w.end_glide(w.clock);
   } else {
     w.restart_at(w.clock);  // the robot stopped: prescribe it so
@@ -271,7 +277,7 @@ Outcome World::outcome(double max_time) {
     if (w.trace) w.trace(w.observe());
     const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator.getState());
     if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
-    if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest();
+    if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest(t);
     w.glide.on = false;
   }
   return rest_at(w.ball.getBodyOriginLocation(w.integrator.getState()));

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 namespace fsrl::sim {
 namespace {
@@ -46,19 +48,32 @@ TEST(TopDownSvgTest, TheBallRollsToWhereItStopped) {
   trace.title = "kick <b>&</b> 'roll'";
   trace.caption = "Goal";
   const std::string svg = top_down_svg(trace);
-  // The ball's path ends at the rest position, far beyond the last sample (the glide has none).
+  // The trace holds the whole roll, the analytic glide's too: its last sample is the rest.
   const Vec3d rest = trace.outcome->rest_position;
-  EXPECT_GT(std::hypot(rest.x - trace.samples.back().ball.x, rest.y - trace.samples.back().ball.y), 0.5);
+  EXPECT_LT(std::hypot(rest.x - trace.samples.back().ball.x, rest.y - trace.samples.back().ball.y), 1e-3);
   const std::size_t ball_path = svg.find("stroke-dasharray='6,4'");
   ASSERT_NE(ball_path, std::string::npos);
   const std::string path = svg.substr(ball_path, svg.find("/>", ball_path) - ball_path);
-  // Every sample, then the rest (one comma more: the dash pattern).
-  EXPECT_EQ(count(path, ","), trace.samples.size() + 2);
-  // The rest, drawn last, lies left of (towards the goal from) every sampled position.
-  const std::string last = path.substr(path.rfind(' ') + 1);
-  const double last_x = std::stod(last.substr(0, last.find(',')));
-  const std::string first = path.substr(path.find("points='") + 8);
-  EXPECT_LT(last_x, std::stod(first.substr(0, first.find(','))) - 0.5 * 400);
+  const std::string points = path.substr(path.find("points='") + 8, path.rfind('\'') - path.find("points='") - 8);
+  // No point twice in a row (a resting ball adds none), and far fewer points than samples.
+  std::vector<std::string> drawn;
+  for (std::size_t at = 0; at < points.size();) {
+    const std::size_t end = std::min(points.find(' ', at), points.size());
+    drawn.push_back(points.substr(at, end - at));
+    at = end + 1;
+  }
+  for (std::size_t i = 1; i < drawn.size(); ++i) EXPECT_NE(drawn[i], drawn[i - 1]);
+  EXPECT_LT(drawn.size(), trace.samples.size());
+  // The path ends where the rest is drawn (the white ball with a black edge), left of (towards
+  // the goal from) the start.
+  const std::size_t rest_circle = svg.find("fill='white' stroke='black'");
+  ASSERT_NE(rest_circle, std::string::npos);
+  const std::size_t circle = svg.rfind("<circle cx='", rest_circle);
+  const std::string cx = svg.substr(circle + 12, svg.find('\'', circle + 12) - circle - 12);
+  const std::size_t cy_at = svg.find("cy='", circle) + 4;
+  const std::string cy = svg.substr(cy_at, svg.find('\'', cy_at) - cy_at);
+  EXPECT_EQ(drawn.back(), cx + "," + cy);
+  EXPECT_LT(std::stod(cx), std::stod(drawn.front().substr(0, drawn.front().find(','))) - 0.5 * 400);
   EXPECT_EQ(count(svg, "stroke='#e53935'"), 1);  // the touch
   EXPECT_THAT(svg, testing::HasSubstr("kick &lt;b&gt;&amp;&lt;/b&gt; &apos;roll&apos;"));
   EXPECT_THAT(svg, testing::Not(testing::HasSubstr("<b>")));
