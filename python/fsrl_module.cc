@@ -22,6 +22,7 @@
 
 #include "fsrl/error.h"
 #include "fsrl/policy.h"
+#include "fsrl/version.h"
 #include "fsrl/learning/record.h"
 #include "fsrl/run/scenario_stepper.h"
 #include "fsrl/run/training_run.h"
@@ -144,6 +145,7 @@ struct PyPolicy {
 
 PYBIND11_MODULE(_fsrl, m) {
   m.doc() = "fsrl: decentralized RL over finite-support basis functions; the runtime's policies";
+  m.attr("version") = fsrl::version();
   static py::exception<fsrl::Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<fsrl::trainer::ScriptError> script_error(m, "ScriptError", error.ptr());
   py::register_exception_translator([](std::exception_ptr p) {

@@ -38,7 +38,7 @@ set_target_properties(fsrl_runtime PROPERTIES CXX_VISIBILITY_PRESET hidden VISIB
 target_link_options(fsrl_runtime PRIVATE
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/src/exports.map)
 set_property(TARGET fsrl_runtime APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/exports.map)
-target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS})
+target_compile_definitions(fsrl_runtime PRIVATE ${HDF5_DEFINITIONS} FSRL_VERSION="${PROJECT_VERSION}")
 # Calls inside the library need not go through the PLT: nothing may interpose them.
 target_compile_options(fsrl_runtime PRIVATE -fno-semantic-interposition)
 # Same bits from every SIMD clone of the Q-value kernel (q_kernel.cc) and on every architecture

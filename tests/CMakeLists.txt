@@ -49,6 +49,7 @@ add_executable(fsrl_runtime_tests
   runtime/state_line_fuzz_test.cc
   runtime/text_test.cc)
 target_link_libraries(fsrl_runtime_tests PRIVATE fsrl_test_util nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(fsrl_runtime_tests PRIVATE FSRL_PROJECT_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(fsrl_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # Concurrency: hot-swap under load, the deployer's watcher beside deciding threads. Also built
@@ -160,6 +161,13 @@ add_test(NAME sim_cli_names_an_overflowing_command
           --svg ${CMAKE_CURRENT_BINARY_DIR}/never_written.svg)
 set_tests_properties(sim_cli_names_an_overflowing_command PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "commands_out_of_range.txt:3: vtheta 1e\\+308 deg/s is out of range")
+
+# Every command says the project's version.
+foreach(command fsrl_runtime_cli fsrl_train_cli fsrl_sim_cli)
+  add_test(NAME ${command}_version COMMAND ${command} --version)
+  set_tests_properties(${command}_version PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "^fsrl-(runtime|train|sim) ${PROJECT_VERSION}\n$")
+endforeach()
 
 # The pictures agree with the numbers printed beside them (fsrl-sim, evaluate), and a gallery
 # of 12 episodes stays under 300 KB.

@@ -13,6 +13,7 @@
 import numpy as np
 
 from ._fsrl import Error, Policy, ScenarioStepper, ScriptError, train
+from ._fsrl import version as __version__
 
 __all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioEnv", "ScenarioStepper",
            "ScriptError", "train"]

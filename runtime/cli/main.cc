@@ -2,11 +2,13 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
+#include "fsrl/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
       "fsrl-runtime: inspect, validate and run fsrl policy models (HDF5) with basis plugins.\n"
       "Plugins are found on $FSRL_PLUGIN_PATH, then beside the runtime library."};
+  app.set_version_flag("--version", std::string("fsrl-runtime ") + fsrl::version());
   app.require_subcommand(1);
   int exit_code = fsrl::cli::kExitOk;
   fsrl::cli::add_inspect(app, exit_code);

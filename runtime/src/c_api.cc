@@ -12,6 +12,7 @@
 #include "fsrl/policy.h"
 #include "fsrl/signature.h"
 #include "fsrl/untrusted_load.h"
+#include "fsrl/version.h"
 
 struct fsrl_policy {
   std::shared_ptr<const fsrl::Policy> policy;
@@ -65,7 +66,15 @@ fsrl_policy* load_entry(const char* function, const char* model_path, char* erro
 
 }  // namespace
 
+namespace fsrl {
+
+const char* version() { return FSRL_VERSION; }
+
+}  // namespace fsrl
+
 extern "C" {
+
+const char* fsrl_version(void) { return FSRL_VERSION; }
 
 fsrl_policy* fsrl_policy_load(const char* model_path, const char* plugin, char* error,
                               size_t error_size) {

@@ -196,3 +196,10 @@ def test_the_generated_hostile_corpus_raises_with_each_files_reason(tmp_path):
         with pytest.raises(fsrl.Error) as e:
             fsrl.Policy.load(entry["file"])
         assert re.search(entry["expect"], str(e.value)), (entry["file"], str(e.value))
+
+
+def test_the_version_is_the_runtimes():
+    """fsrl.__version__ is what `fsrl-runtime --version` says (one version, from CMakeLists.txt)."""
+    out = subprocess.run([CLI, "--version"], capture_output=True, text=True, check=True).stdout
+    assert out == f"fsrl-runtime {fsrl.__version__}\n"
+    assert re.fullmatch(r"\d+\.\d+\.\d+", fsrl.__version__)

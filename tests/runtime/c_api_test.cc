@@ -1,5 +1,6 @@
 // The C API gives the C++ API's decisions and turns every failure into a message or a status.
 #include "fsrl/fsrl.h"
+#include "fsrl/version.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -99,6 +100,12 @@ TEST(CApiTest, AccessorsRefuseWhatDecideRefuses) {
   fsrl_workspace_free(w);
   fsrl_policy_free(joint);
   fsrl_policy_free(small);
+}
+
+// One version everywhere: the project's (CMakeLists.txt), through C and C++.
+TEST(CApiTest, TheVersionIsTheProjects) {
+  EXPECT_STREQ(fsrl_version(), FSRL_PROJECT_VERSION);
+  EXPECT_STREQ(fsrl::version(), FSRL_PROJECT_VERSION);
 }
 
 TEST(CApiTest, LoadFailuresReturnNullAndAMessage) {

@@ -19,6 +19,7 @@
 #include "fsrl/run/evaluate.h"
 #include "fsrl/scenario/scenario.h"
 #include "fsrl/run/training_run.h"
+#include "fsrl/version.h"
 #include "paths.h"
 #include "training_ui.h"
 #ifdef FSRL_WITH_MPI
@@ -123,6 +124,7 @@ int main(int argc, char** argv) {
 #endif
   CLI::App app{"fsrl-train: learn behaviours offline from Lua scenarios (Sarsa(lambda), D-RL over "
                "finite-support bases), evaluate models through the runtime, reproduce the paper"};
+  app.set_version_flag("--version", std::string("fsrl-train ") + fsrl::version());
   app.require_subcommand(1);
 
   RunOptions run;

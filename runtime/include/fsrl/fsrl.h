@@ -16,6 +16,9 @@
 extern "C" {
 #endif
 
+/* The version of the runtime library in use, "MAJOR.MINOR.PATCH" (static storage). */
+FSRL_API const char* fsrl_version(void);
+
 typedef struct fsrl_policy fsrl_policy;       /* an immutable loaded policy */
 typedef struct fsrl_workspace fsrl_workspace; /* per-caller decision buffers */
 
