@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -174,6 +175,56 @@ TEST(TrainingRunTest, AFolderThatHoldsARunIsRefusedUnlessResumedOrOverwritten) {
   o.out = dir.file("a") + std::string(1, '\0') + "b";
   EXPECT_THAT([&] { run_training(o); }, testing::ThrowsMessage<Error>(testing::HasSubstr("holds a NUL byte")));
   EXPECT_FALSE(fs::exists(dir.file("a")));
+}
+
+// progress.csv per trial: the curve as it grows (a header, one line per episode, the curves'
+// numbers to 17 digits), and after a stop and a resume the same bytes as without.
+TEST(TrainingRunTest, EachTrialLogsItsCurveToACsvThatAResumeRewritesTheSame) {
+  test::TempDir dir;
+  namespace fs = std::filesystem;
+  RunOptions o;
+  o.scenario = kScripts + "/mountain_car_3d.lua";
+  o.episodes = 8;
+  o.trials = 2;
+  o.checkpoint_every = 3;
+  o.random_policy_episodes = 0;
+  o.validation_episodes = 0;
+  o.out = dir.file("straight");
+  run_training(o);
+  const Curves c = read_curves(dir.file("straight/curves.h5"));
+  for (int t = 0; t < 2; ++t) {
+    std::ifstream in(dir.file("straight/trial-0" + std::to_string(t + 1) + ".progress.csv"));
+    std::string line;
+    std::getline(in, line);
+    std::string header = "episode";
+    for (const auto& col : c.columns) header += "," + col;
+    EXPECT_EQ(line, header);
+    for (std::size_t e = 0; e < c.episodes(); ++e) {
+      ASSERT_TRUE(std::getline(in, line)) << "episode " << e;
+      std::vector<double> values;
+      for (std::size_t at = line.find(',') + 1; at != 0; at = line.find(',', at) + 1) values.push_back(std::stod(line.substr(at)));
+      EXPECT_EQ(line.substr(0, line.find(',')), std::to_string(e));
+      EXPECT_EQ(values, c.trials[static_cast<std::size_t>(t)][e]);  // the curves' numbers, exactly
+    }
+    EXPECT_FALSE(std::getline(in, line));
+  }
+  // Stopped after the first episodes, then resumed: the same bytes.
+  std::atomic<bool> stop{false};
+  o.out = dir.file("resumed");
+  o.stop = &stop;
+  o.on_episode = [&](int, std::int64_t episode, const std::vector<double>&) {
+    if (episode == 4) stop = true;
+  };
+  EXPECT_FALSE(run_training(o).complete);
+  EXPECT_LT(test::read_file(dir.file("resumed/trial-01.progress.csv")).size(),
+            test::read_file(dir.file("straight/trial-01.progress.csv")).size());
+  stop = false;
+  o.on_episode = nullptr;
+  o.resume = true;
+  EXPECT_TRUE(run_training(o).complete);
+  for (const char* f : {"trial-01.progress.csv", "trial-02.progress.csv"}) {
+    EXPECT_EQ(test::read_file(dir.file(std::string("resumed/") + f)), test::read_file(dir.file(std::string("straight/") + f))) << f;
+  }
 }
 
 // --models-every: every trial's model after every N episodes, in intermediate/, before the last.

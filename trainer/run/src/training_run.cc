@@ -110,8 +110,12 @@ std::vector<std::filesystem::path> run_outputs(const std::filesystem::path& out)
   std::vector<fs::path> found;
   std::error_code ec;
   if (!fs::is_directory(out, ec)) return found;
-  auto is_trial_file = [](const std::string& name) {  // trial-01.h5, trial-01.ckpt.h5, trial-01-episode-...h5
-    return name.rfind("trial-", 0) == 0 && name.size() > 3 && name.compare(name.size() - 3, 3, ".h5") == 0;
+  auto ends = [](const std::string& name, const std::string& suffix) {
+    return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  // trial-01.h5, trial-01.ckpt.h5, trial-01-episode-...h5, trial-01.progress.csv
+  auto is_trial_file = [&](const std::string& name) {
+    return name.rfind("trial-", 0) == 0 && (ends(name, ".h5") || ends(name, ".progress.csv"));
   };
   for (const char* folder : {"checkpoints", "intermediate"}) {
     if (!fs::is_directory(out / folder, ec)) continue;
@@ -167,6 +171,7 @@ RunResult run_training(const RunOptions& o) {
     to.checkpoint_every = o.checkpoint_every;
     to.models_every = o.models_every;
     to.models_prefix = (fs::path(o.out) / "intermediate" / trial_name(t, "")).string();
+    to.progress_csv = (fs::path(o.out) / trial_name(t, ".progress.csv")).string();
     to.resume = o.resume;
     to.stop = o.stop;
     to.limits = o.limits;

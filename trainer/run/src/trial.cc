@@ -1,9 +1,11 @@
 #include "fsrl/run/trial.h"
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -147,6 +149,7 @@ class Trial {
       recent_.emplace_back(s.begin(), s.end());
       if (recent_.size() > kGolden) recent_.erase(recent_.begin());
     };
+    open_progress();
     for (std::int64_t ep = first_; ep < episodes_; ++ep) {
       if (o_.stop && o_.stop->load()) {
         save(ep);
@@ -163,6 +166,7 @@ class Trial {
       std::vector<double> row = {episode.ret, static_cast<double>(episode.decisions), epsilon};
       row.insert(row.end(), metrics.begin(), metrics.end());
       result_.curve.push_back(row);
+      log_progress(ep, row);
       result_.decisions += episode.decisions;
       if (o_.on_episode) o_.on_episode(ep, row);
       // The intermediate model before the checkpoint: a trial killed between the two writes
@@ -187,6 +191,29 @@ class Trial {
   }
 
  private:
+  struct CloseFile {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+
+  // progress.csv from the start: the header and the curve so far (a resumed trial's checkpoint).
+  void open_progress() {
+    if (o_.progress_csv.empty()) return;
+    progress_.reset(std::fopen(o_.progress_csv.c_str(), "w"));
+    if (!progress_) throw Error(o_.progress_csv + ": cannot write: " + std::strerror(errno));
+    std::string header = "episode";
+    for (const std::string& c : result_.columns) header += "," + c;
+    std::fprintf(progress_.get(), "%s\n", header.c_str());
+    for (std::size_t e = 0; e < result_.curve.size(); ++e) log_progress(static_cast<std::int64_t>(e), result_.curve[e]);
+  }
+
+  void log_progress(std::int64_t episode, const std::vector<double>& row) {
+    if (!progress_) return;
+    std::fprintf(progress_.get(), "%lld", static_cast<long long>(episode));
+    for (const double v : row) std::fprintf(progress_.get(), ",%.17g", v);
+    std::fputc('\n', progress_.get());
+    std::fflush(progress_.get());
+  }
+
   // The checkpoint of the trial before episode `next`.
   void save(std::int64_t next) const {
     if (o_.checkpoint.empty()) return;
@@ -252,6 +279,7 @@ class Trial {
   Rng start_rng_{derive_seed(o_.seed, 0)}, explore_rng_{derive_seed(o_.seed, 1)};
   std::int64_t first_ = 0;
   std::vector<std::vector<double>> recent_;  // last distinct states, for the golden examples
+  std::unique_ptr<std::FILE, CloseFile> progress_;  // progress_csv, while training
 };
 
 TrialResult run_trial_uninterrupted(const TrialOptions& o) {

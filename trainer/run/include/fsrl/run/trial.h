@@ -46,6 +46,12 @@ struct TrialOptions {
   /// run_trial throws Error before training if models_every > 0 and models_prefix is empty.
   std::int64_t models_every = 0;
   std::string models_prefix;
+  /// A CSV log of the curve as it grows: a header `episode,` and the columns (TrialResult::
+  /// columns), then one line per episode (0-based), numbers to 17 significant digits, flushed
+  /// after each line, so `tail -f` and pandas read it during the run. A resumed trial writes it
+  /// again from its checkpoint's curve, so it holds what an uninterrupted trial's holds. Empty:
+  /// none. @throws Error (when the trial starts) if it cannot be written.
+  std::string progress_csv;
   SandboxLimits limits;
   /// Set from another thread (Ctrl-C): the trial checkpoints at the next episode boundary and
   /// returns incomplete; a script call still running kStopSeconds later is interrupted, and the
