@@ -124,7 +124,7 @@ py::dict train(const std::string& scenario, const std::string& out, int trials, 
   py::dict d;
   d["model"] = out + "/model.h5";
   d["curves"] = out + "/curves.h5";
-  d["best_trial"] = r.best_trial;
+  d["best_trial"] = r.best_trial + 1;  // numbered as the files are: trial-01.h5 is 1
   d["seeds"] = r.curves.seeds;
   d["columns"] = r.curves.columns;
   d["validation_score"] = r.validation_score;
@@ -225,7 +225,7 @@ PYBIND11_MODULE(_fsrl, m) {
         "the scenario (seeds seed, seed+1, ...), `episodes` each (0: the scenario's), on `jobs` threads "
         "(0: the cores), model.h5 picked on `validate` greedy validation episodes per trial (0: by the "
         "training curves); the same files in `out`, with `models_every` > 0 also each trial's model after "
-        "every that many episodes in `out`/intermediate/ (trial-01-episode-000250.h5 ...). Returns a dict: model, curves, best_trial, seeds, "
+        "every that many episodes in `out`/intermediate/ (trial-01-episode-000250.h5 ...). Returns a dict: model, curves, best_trial (numbered as the files, trial-01.h5 is 1), seeds, "
         "columns, validation_score, seconds. A folder that holds a run is refused (fsrl.Error) unless resume=True "
         "(go on) or overwrite=True (start over). Raises fsrl.ScriptError for a bad scenario, fsrl.Error for "
         "other bad input; Ctrl-C checkpoints the trials and raises KeyboardInterrupt (resume=True goes on).");

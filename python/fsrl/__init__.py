@@ -130,7 +130,7 @@ class ScenarioEnv:
       `fsrl-train train --seed s` draws for its first trial.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": []}  # no rendering yet: the pictures are SVG (evaluate --svg)
     render_mode = None
 
     def __init__(self, scenario, seed=0):
@@ -147,13 +147,36 @@ class ScenarioEnv:
         self.state_names = [d["name"] for d in dims]
         self.agent_names = list(self._env.agent_names)
         self.spec = None
+        self._np_random = None
+
+    @property
+    def unwrapped(self):
+        """Gymnasium's base environment: this one (nothing wraps it)."""
+        return self
+
+    @property
+    def np_random(self):
+        """Gymnasium's generator for the environment's own draws (a numpy Generator), seeded by
+        reset(seed=...). The starts are drawn by the scenario's seeded generator, not by this."""
+        if self._np_random is None:
+            self._np_random = np.random.default_rng()
+        return self._np_random
 
     def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._np_random = np.random.default_rng(int(seed))
         obs = self._env.reset(None if seed is None else int(seed))
         return obs, {}
 
     def step(self, action):
         actions = np.atleast_1d(np.asarray(action, dtype=np.int64))
+        # A bad action is the caller's ValueError (Gymnasium's convention), named as the runtime names it.
+        counts = self._env.action_counts
+        if actions.ndim != 1 or actions.shape[0] != len(counts):
+            raise ValueError(f"{actions.size} actions for {len(counts)} agents")
+        for name, a, n in zip(self.agent_names, actions, counts):
+            if not 0 <= a < n:
+                raise ValueError(f"action {a} of agent '{name}' is not in [0, {n})")
         obs, reward, terminated, truncated, rewards = self._env.step(actions)
         info = {"rewards": rewards}
         if terminated or truncated:

@@ -102,11 +102,16 @@ def test_episodes_end_with_the_environments_metrics():
 def test_bad_actions_and_scenarios_raise_with_the_reason(tmp_path):
     env = fsrl.KickEnv(KICK, seed=0)
     env.reset()
-    with pytest.raises(fsrl.Error, match="action 15 of agent 'vy' is not in \\[0, 15\\)"):
+    with pytest.raises(ValueError, match="action 15 of agent 'vy' is not in \\[0, 15\\)"):
         env.step([0, 15, 0])
     env.reset()
-    with pytest.raises(fsrl.Error, match="2 actions for 3 agents"):
+    with pytest.raises(ValueError, match="2 actions for 3 agents"):
         env.step([0, 0])
+    with pytest.raises(ValueError, match="action -1 of agent 'vx'"):
+        env.step([-1, 0, 0])
+    # The engine underneath keeps its own checks (fsrl.Error), for callers of ScenarioStepper.
+    with pytest.raises(fsrl.Error, match="action 15 of agent 'vy' is not in \\[0, 15\\)"):
+        env._env.step(np.array([0, 15, 0], dtype=np.int64))
     env.reset()
     with pytest.raises(ValueError, match="one action index per agent"):
         env._env.step(np.zeros((1, 3), dtype=np.int64))
@@ -191,3 +196,14 @@ function episode_metrics(obs, event) return { pushes = pushes, moved = moved } e
     assert list(info["metrics"])[-2:] == ["pushes", "moved"]  # after the environment's own
     assert info["metrics"]["pushes"] == steps
     assert info["metrics"]["moved"] in (0.0, 1.0)
+
+
+def test_gymnasium_conventions_unwrapped_and_np_random():
+    env = fsrl.KickEnv(KICK, seed=0)
+    assert env.unwrapped is env
+    env.reset(seed=5)
+    a = env.np_random.integers(0, 1000, 5)
+    env.reset(seed=5)
+    assert (env.np_random.integers(0, 1000, 5) == a).all()  # seeded by reset(seed=...)
+    assert env.metadata["render_modes"] == [] and env.render_mode is None
+    env.close()

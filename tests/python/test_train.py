@@ -29,7 +29,9 @@ def test_train_writes_what_the_command_line_writes(tmp_path):
     r = fsrl.train(KICK, str(tmp_path / "py"), trials=3, seed=5, episodes=15, jobs=2, validate=4)
     assert r["seeds"] == [5, 6, 7]
     assert r["model"] == str(tmp_path / "py" / "model.h5")
-    assert len(r["validation_score"]) == 3 and 0 <= r["best_trial"] < 3
+    assert len(r["validation_score"]) == 3 and 1 <= r["best_trial"] <= 3
+    # numbered as the files are: model.h5 is a copy of trial-<best_trial>.h5
+    assert read(tmp_path / "py" / "model.h5") == read(tmp_path / "py" / f"trial-{r['best_trial']:02d}.h5")
     subprocess.run([os.environ["FSRL_TRAIN_CLI"], "train", KICK, "-o", str(tmp_path / "cli"), "--trials", "3",
                     "--seed", "5", "--episodes", "15", "-j", "1", "--validate", "4", "-q", "--no-plot"],
                    check=True, capture_output=True)
