@@ -8,6 +8,7 @@
   (it is not in Debian 12): the spaces here follow gymnasium.spaces' Box, Discrete and
   MultiDiscrete, and tests/python/test_kick_env.py checks the contract as Gymnasium's
   env checker does.
+- ParallelEnv: a decentralized scenario's agents, PettingZoo's parallel API (one reward each).
 - Error (a RuntimeError) for bad input, ScriptError (an Error) for a bad scenario.
 """
 import numpy as np
@@ -15,8 +16,8 @@ import numpy as np
 from ._fsrl import Error, Policy, ScenarioStepper, ScriptError, train
 from ._fsrl import version as __version__
 
-__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "Policy", "ScenarioEnv", "ScenarioStepper",
-           "ScriptError", "train"]
+__all__ = ["Box", "Discrete", "Error", "KickEnv", "MultiDiscrete", "ParallelEnv", "Policy", "ScenarioEnv",
+           "ScenarioStepper", "ScriptError", "train"]
 
 
 class _Space:
@@ -194,3 +195,68 @@ class ScenarioEnv:
 class KickEnv(ScenarioEnv):
     """ScenarioEnv under the name of its first behaviour, the in-walk kick (any scenario file
     works here too)."""
+
+
+class ParallelEnv:
+    """A decentralized scenario's agents as a PettingZoo-style parallel environment (the
+    `pettingzoo.ParallelEnv` API, written from its documentation: the package is not in Debian
+    12 and not a dependency). Each agent is one of the scenario's (`vx`, `vy`, `vtheta` for the
+    kick), acts with an index into its own actions, and observes the scenario's state; its
+    reward is its own where the scenario gives one per agent, else the shared one.
+
+    - reset(seed=None, options=None) -> (observations, infos), dicts keyed by agent.
+    - step(actions: {agent: index}) -> (observations, rewards, terminations, truncations, infos);
+      once an episode ends, `agents` is empty until the next reset. infos[agent]["metrics"] at
+      the end: the episode's metrics (the environment's, then the scenario's).
+    - observation_space(agent) and action_space(agent) return the same object on every call.
+    """
+
+    metadata = {"render_modes": [], "name": "fsrl_parallel_v0"}
+    render_mode = None
+
+    def __init__(self, scenario, seed=0):
+        self._single = ScenarioEnv(scenario, seed=seed)
+        self.possible_agents = list(self._single.agent_names)
+        self.agents = []
+        counts = self._single._env.action_counts
+        obs_space = self._single.observation_space
+        self._observation_spaces = {a: obs_space for a in self.possible_agents}
+        self._action_spaces = {a: Discrete(int(n)) for a, n in zip(self.possible_agents, counts)}
+
+    def observation_space(self, agent):
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent):
+        return self._action_spaces[agent]
+
+    @property
+    def unwrapped(self):
+        return self
+
+    def reset(self, seed=None, options=None):
+        obs, _ = self._single.reset(seed=seed, options=options)
+        self.agents = list(self.possible_agents)
+        return {a: obs for a in self.agents}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        if not self.agents:
+            raise RuntimeError("step: the episode has ended or not started: call reset()")
+        if set(actions) != set(self.agents):
+            missing = sorted(set(self.agents) - set(actions))
+            extra = sorted(set(actions) - set(self.agents))
+            raise ValueError(f"step: one action per agent ({', '.join(self.agents)}); "
+                             f"missing {missing}, unknown {extra}")
+        obs, _, terminated, truncated, info = self._single.step([int(actions[a]) for a in self.agents])
+        rewards = info["rewards"]
+        per_agent = len(rewards) == len(self.agents)
+        out = ({a: obs for a in self.agents},
+               {a: float(rewards[i] if per_agent else rewards[0]) for i, a in enumerate(self.agents)},
+               {a: bool(terminated) for a in self.agents},
+               {a: bool(truncated) for a in self.agents},
+               {a: ({"metrics": info["metrics"]} if "metrics" in info else {}) for a in self.agents})
+        if terminated or truncated:
+            self.agents = []
+        return out
+
+    def close(self):
+        pass
