@@ -43,6 +43,15 @@ metrics { metric { name = "seen", unit = "touches" } }
 function episode_metrics(obs, event) return { seen = touches_seen } end
 )";
 
+// An episode from reset with the same actions at every step, until it ends (at most 500
+// half-steps); `steps` receives how many it took.
+ScenarioStepper::StepResult run_episode_of(ScenarioStepper& stepper, const std::int64_t (&actions)[3], int& steps) {
+  stepper.reset();
+  ScenarioStepper::StepResult r;
+  for (steps = 0; !r.terminated && !r.truncated && steps < 500; ++steps) r = stepper.step(actions);
+  return r;
+}
+
 // kPush on the kick world, with a time limit in its start.
 std::string bad_kick() {
   std::string s = kPush;
@@ -57,14 +66,9 @@ TEST(SoccerFieldTest, AScenarioSeesEveryTouchAndEndsTheEpisodeItself) {
   std::ofstream(dir.file("push.lua")) << kPush;
   ScenarioStepper stepper(dir.file("push.lua"), 1);
   EXPECT_EQ(stepper.metric_names(), (std::vector<std::string>{"touches", "ball_travel", "sim_time", "seen"}));
-  stepper.reset();
   const std::int64_t forward[] = {1, 0, 0};
-  ScenarioStepper::StepResult r;
   int steps = 0;
-  while (!r.terminated && !r.truncated && steps < 500) {
-    r = stepper.step(forward);
-    ++steps;
-  }
+  const ScenarioStepper::StepResult r = run_episode_of(stepper, forward, steps);
   EXPECT_TRUE(r.terminated) << "after " << steps << " half-steps";
   std::vector<double> m(4);
   stepper.metrics(m);
@@ -84,14 +88,9 @@ TEST(SoccerFieldTest, AStartDeclaresItsEpisodesTimeLimit) {
   text.replace(text.find(from), from.size(), "target = { x = 0, y = 0 }, time_limit = 10 }");
   std::ofstream(dir.file("limited.lua")) << text;
   ScenarioStepper stepper(dir.file("limited.lua"), 1);
-  stepper.reset();
   const std::int64_t still[] = {0, 0, 0};
-  ScenarioStepper::StepResult r;
   int steps = 0;
-  while (!r.terminated && !r.truncated && steps < 500) {
-    r = stepper.step(still);
-    ++steps;
-  }
+  const ScenarioStepper::StepResult r = run_episode_of(stepper, still, steps);
   EXPECT_TRUE(r.truncated);
   EXPECT_FALSE(r.terminated);
   EXPECT_EQ(steps, 39);  // the first half-step at or past 10 s: 39 x 0.2625 s = 10.24 s
