@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "fsrl/error.h"
@@ -15,17 +16,21 @@ void add_decide(CLI::App& app, int& exit_code) {
       "decide",
       "Decide for states read one per line (CSV: values in state order; JSON lines: an array, or "
       "an object keyed by state names). Prints each agent's action values (and Q-values with "
-      "--q). Exit code 1 if any line was invalid.");
+      "--q), one line per input line: a bad line is answered in place with an error line "
+      "(CSV: 'error: line N: why'; JSON: {\"error\": ..., \"line\": N}) and on stderr. Exit code 1 if "
+      "any line was invalid.");
   struct Args {
-    std::string model, input = "-", format = "csv", plugin;
+    std::string model, input = "-", format = "auto", plugin;
     bool q = false, mismatch = false;
     Isolation isolation;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("model", a->model, "model file (.h5)")->required();
   cmd->add_option("-i,--input", a->input, "file of states, - for stdin")->capture_default_str();
-  cmd->add_option("--format", a->format, "csv or jsonl (output uses the same format)")
-      ->check(CLI::IsMember({"csv", "jsonl"}))
+  cmd->add_option("--format", a->format,
+                  "auto (a line starting with [ or { is JSON, any other CSV; each answered in its own "
+                  "format), csv or jsonl")
+      ->check(CLI::IsMember({"auto", "csv", "jsonl"}))
       ->capture_default_str();
   cmd->add_flag("--q", a->q, "also print Q-values (all agents, agent after agent)");
   cmd->add_option("--plugin", a->plugin, "plugin file or kernel name (default: the model's)");
@@ -56,26 +61,37 @@ void add_decide(CLI::App& app, int& exit_code) {
     std::string line;
     std::size_t line_no = 0, bad = 0;
     bool too_long = false;
+    // A bad line: answered in place (in the line's format) and on stderr.
+    auto refuse = [&](bool json, const std::string& why) {
+      if (json) {
+        std::printf("{\"error\":%s,\"line\":%zu}\n",
+                    nlohmann::json(why).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str(),
+                    line_no);
+      } else {
+        std::printf("error: line %zu: %s\n", line_no, why.c_str());
+      }
+      std::fflush(stdout);
+      std::fprintf(stderr, "line %zu: %s\n", line_no, why.c_str());
+      ++bad;
+    };
     while (read_line(in, line, too_long)) {
       ++line_no;
       if (too_long) {
-        std::fprintf(stderr, "line %zu: longer than %zu bytes\n", line_no, kMaxLineBytes);
-        ++bad;
+        refuse(a->format == "jsonl", "longer than " + std::to_string(kMaxLineBytes) + " bytes");
         continue;
       }
       if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-      std::string err = a->format == "csv" ? parse_csv(line, state)
-                                           : parse_json(line, policy->model(), state);
+      const bool json = is_json_line(line, a->format);
+      std::string err = json ? parse_json(line, policy->model(), state) : parse_csv(line, state);
       if (err.empty()) {
         const DecideStatus st = decide(*policy, state, ws);
         if (st != DecideStatus::kOk) err = to_string(st);
       }
       if (!err.empty()) {
-        std::fprintf(stderr, "line %zu: %s\n", line_no, err.c_str());
-        ++bad;
+        refuse(json, err);
         continue;
       }
-      if (a->format == "csv") {
+      if (!json) {
         print_csv(*policy, ws, a->q);
       } else {
         print_json(*policy, ws, a->q);

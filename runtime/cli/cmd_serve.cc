@@ -21,7 +21,7 @@ namespace fsrl::cli {
 namespace {
 
 struct ServeArgs {
-  std::string model, models_dir, plugins_dir, trusted_keys, format = "jsonl";
+  std::string model, models_dir, plugins_dir, trusted_keys, format = "auto";
   bool q = false, mismatch = false;
   int timeout_ms = 10000;
   std::size_t max_decision_cost = Policy::Options{}.max_decision_cost;
@@ -66,11 +66,12 @@ void serve_stdin(Deployer& deployer, const ServeArgs& args) {
     }
     // Read by the names of the model that decides: one snapshot for both.
     const std::string err = slot.with_current(reader, [&](const Policy& p, Workspace& ws, std::uint64_t version) {
-      std::string why = args.format == "csv" ? parse_csv(line, state) : parse_json(line, p.model(), state);
+      const bool json = is_json_line(line, args.format);
+      std::string why = json ? parse_json(line, p.model(), state) : parse_csv(line, state);
       if (!why.empty()) return why;
       const DecideStatus st = decide(p, state, ws);
       if (st != DecideStatus::kOk) return std::string(to_string(st));
-      if (args.format == "csv") {
+      if (!json) {
         print_csv(p, ws, args.q);
       } else {
         print_json(p, ws, args.q, version);
@@ -97,8 +98,10 @@ void add_serve(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--watch-plugins", a->plugins_dir, "folder to watch for basis plugins")
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--format", a->format, "csv or jsonl, for input and output")
-      ->check(CLI::IsMember({"csv", "jsonl"}))
+  cmd->add_option("--format", a->format,
+                  "auto (a line starting with [ or { is JSON, any other CSV; each answered in its own "
+                  "format), csv or jsonl")
+      ->check(CLI::IsMember({"auto", "csv", "jsonl"}))
       ->capture_default_str();
   cmd->add_flag("--q", a->q, "also print Q-values");
   cmd->add_flag("--allow-kernel-mismatch", a->mismatch,

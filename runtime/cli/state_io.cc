@@ -35,6 +35,12 @@ int json_depth(const std::string& text) {
 
 }  // namespace
 
+bool is_json_line(const std::string& line, const std::string& format) {
+  if (format != "auto") return format == "jsonl";
+  const std::size_t first = line.find_first_not_of(" \t");
+  return first != std::string::npos && (line[first] == '[' || line[first] == '{');
+}
+
 bool read_line(std::istream& in, std::string& line, bool& too_long) {
   line.clear();
   too_long = false;

@@ -19,6 +19,11 @@ inline constexpr int kMaxJsonDepth = 2;
 // longer than kMaxLineBytes is read to its end but not kept: `too_long` says so.
 bool read_line(std::istream& in, std::string& line, bool& too_long);
 
+// The input format rule of `decide` and `serve`: "auto" (the default) reads a line that starts
+// (after blanks) with '[' or '{' as JSON and any other as CSV, and answers each line in its own
+// format; "csv" and "jsonl" read and answer every line so.
+bool is_json_line(const std::string& line, const std::string& format);
+
 // Parses "1, 2.5, 3" into values; returns an error text or "". Values beyond the range of a
 // double are refused; every error text is clean (input shown escaped, fsrl/text.h).
 std::string parse_csv(const std::string& line, std::vector<double>& out);

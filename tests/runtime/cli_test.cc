@@ -41,8 +41,10 @@ TEST(CliTest, MakeInspectCheckDecide) {
                                            "1,2\n0,0,0,1\n";
   const auto d = test::run_command(kCli + " decide " + m + " -i " + dir.file("states.csv") +
                                    " 2>" + dir.file("err.txt"));
-  EXPECT_EQ(d.exit_code, 1);  // two bad lines
-  EXPECT_EQ(std::count(d.output.begin(), d.output.end(), '\n'), 2);
+  EXPECT_EQ(d.exit_code, 1);  // two bad lines, answered in place
+  EXPECT_EQ(std::count(d.output.begin(), d.output.end(), '\n'), 4);
+  EXPECT_THAT(d.output, HasSubstr("\nerror: line 3: state value is NaN or infinite\nerror: line 4: state has the "
+                                  "wrong number of values\n"));
   std::ifstream err(dir.file("err.txt"));
   const std::string errors((std::istreambuf_iterator<char>(err)), {});
   EXPECT_THAT(errors, HasSubstr("line 3: state value is NaN or infinite"));

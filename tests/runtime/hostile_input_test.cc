@@ -58,9 +58,15 @@ TEST(HostileInputTest, DecideAnswersEveryLineAfterAHostileOne) {
   const auto r = test::run_command(std::string(FSRL_CLI) + " decide --format jsonl " + dir.file("m.h5") +
                                    " -i " + dir.file("in.jsonl") + " 2>" + dir.file("err.txt"));
   EXPECT_EQ(r.exit_code, 1);  // some lines were invalid; no signal, no abort
+  // Every line answered in place: the hostile one with an error line, the good one decided.
   const auto answers = lines_of(r.output);
-  EXPECT_EQ(answers.size(), hostile_json_lines().size());
-  for (const auto& a : answers) EXPECT_THAT(a, HasSubstr("\"action_index\""));
+  ASSERT_EQ(answers.size(), 2 * hostile_json_lines().size());
+  for (std::size_t i = 0; i < hostile_json_lines().size(); ++i) {
+    const auto error = nlohmann::json::parse(answers[2 * i]);
+    EXPECT_EQ(error["line"], 2 * i + 1);
+    EXPECT_THAT(error["error"].get<std::string>(), HasSubstr(hostile_json_lines()[i].second.substr(0, 20)));
+    EXPECT_THAT(answers[2 * i + 1], HasSubstr("\"action_index\""));
+  }
   const std::string err = test::read_file(dir.file("err.txt"));
   for (std::size_t i = 0; i < hostile_json_lines().size(); ++i) {
     EXPECT_THAT(err, HasSubstr("line " + std::to_string(2 * i + 1) + ": " + hostile_json_lines()[i].second))
@@ -77,7 +83,14 @@ TEST(HostileInputTest, DecideCsvRefusesOutOfRangeAndEscapesWhatItQuotes) {
   const auto r = test::run_command(std::string(FSRL_CLI) + " decide " + dir.file("m.h5") + " -i " +
                                    dir.file("in.csv") + " 2>" + dir.file("err.txt"));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(lines_of(r.output).size(), 3u);
+  // Every line answered in place: an error line for each bad one, the decision for each good one.
+  const auto answers = lines_of(r.output);
+  ASSERT_EQ(answers.size(), 6u);
+  EXPECT_EQ(answers[0], "error: line 1: '1e400' is out of the range of a double");
+  EXPECT_EQ(answers[2], "error: line 3: '4\\xff\\x1b[2J' is not a number");
+  EXPECT_EQ(answers[4].rfind("error: line 5: ", 0), 0u);
+  for (const std::size_t i : {1u, 3u, 5u}) EXPECT_EQ(answers[i], answers[1]);
+  EXPECT_THAT(r.output, Not(HasSubstr("\x1b")));
   const std::string err = test::read_file(dir.file("err.txt"));
   EXPECT_THAT(err, HasSubstr("line 1: '1e400' is out of the range of a double"));
   EXPECT_THAT(err, HasSubstr("line 3: '4\\xff\\x1b[2J' is not a number"));
@@ -91,7 +104,8 @@ TEST(HostileInputTest, ServeKeepsDecidingAndItsStatusStaysJson) {
   fs::create_directories(models);
   write_model_file(dir.file("m.h5"), test::valid_model("cosine", 1));
   const std::string out = dir.file("out.txt"), log = dir.file("log.txt");
-  test::ChildProcess serve({FSRL_CLI, "serve", "--model", dir.file("m.h5"), "--watch-models", models.string()},
+  test::ChildProcess serve({FSRL_CLI, "serve", "--model", dir.file("m.h5"), "--watch-models", models.string(),
+                            "--format", "jsonl"},
                            out, log);
   test::wait_for_file(log, [](const std::string& c) { return c.find("serving") != std::string::npos; }, 20000);
   // A refused drop whose name forges a log line and is not UTF-8 (dropped again until the

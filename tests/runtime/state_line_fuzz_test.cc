@@ -88,15 +88,15 @@ TEST_P(StateLineFuzzTest, DecideAndServeAnswerEveryLine) {
     std::istringstream out(r.output);
     int decided = 0, errors = 0;
     for (std::string l; std::getline(out, l);) {
-      if (l.find("\"error\"") != std::string::npos) {
+      if (l.find("\"error\"") != std::string::npos || l.rfind("error: line ", 0) == 0) {
         ++errors;
       } else {
         ++decided;
       }
     }
     const std::string err = test::read_file(dir.file("err.txt"));
-    if (command.rfind("decide", 0) == 0) {
-      errors = static_cast<int>(std::count(err.begin(), err.end(), '\n'));
+    if (command.rfind("decide", 0) == 0) {  // decide also says each bad line on stderr
+      EXPECT_EQ(errors, static_cast<int>(std::count(err.begin(), err.end(), '\n')));
     }
     EXPECT_GE(decided, kLines);
     EXPECT_LE(decided + errors, 2 * kLines);
