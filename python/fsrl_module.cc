@@ -74,7 +74,7 @@ Batch decide_rows(const fsrl::Policy& policy, const double* states, std::size_t 
 // watches for Ctrl-C (KeyboardInterrupt): then the trials checkpoint and stop, and it is raised.
 py::dict train(const std::string& scenario, const std::string& out, int trials, std::uint64_t seed,
                std::int64_t episodes, int jobs, const std::string& kernel, int validate, bool resume,
-               std::int64_t models_every, bool overwrite) {
+               std::int64_t models_every, bool overwrite, const std::vector<std::string>& overrides) {
   fsrl::trainer::RunOptions o;
   o.scenario = scenario;
   o.out = out;
@@ -87,6 +87,7 @@ py::dict train(const std::string& scenario, const std::string& out, int trials, 
   o.resume = resume;
   o.overwrite = overwrite;
   o.models_every = models_every;
+  o.overrides = overrides;
   if (trials < 1) throw py::value_error("train: trials must be at least 1");
   if (models_every < 0) throw py::value_error("train: models_every must be 0 (none) or a number of episodes");
   std::atomic<bool> stop{false}, done{false};
@@ -221,12 +222,14 @@ PYBIND11_MODULE(_fsrl, m) {
   m.def("train", &train, py::arg("scenario"), py::arg("out"), py::arg("trials") = 1, py::arg("seed") = 1,
         py::arg("episodes") = 0, py::arg("jobs") = 0, py::arg("kernel") = "", py::arg("validate") = 100,
         py::arg("resume") = false, py::arg("models_every") = 0, py::arg("overwrite") = false,
+        py::arg("overrides") = std::vector<std::string>{},
         "A training run as `fsrl-train train` does it (fsrl/run/training_run.h): `trials` trials of "
         "the scenario (seeds seed, seed+1, ...), `episodes` each (0: the scenario's), on `jobs` threads "
         "(0: the cores), model.h5 picked on `validate` greedy validation episodes per trial (0: by the "
         "training curves); the same files in `out`, with `models_every` > 0 also each trial's model after "
         "every that many episodes in `out`/intermediate/ (trial-01-episode-000250.h5 ...). Returns a dict: model, curves, best_trial (numbered as the files, trial-01.h5 is 1), seeds, "
-        "columns, validation_score, seconds. A folder that holds a run is refused (fsrl.Error) unless resume=True "
+        "columns, validation_score, seconds. `overrides`: [\"learning.alpha=0.2\", ...] over the scenario's "
+        "declarations, as `fsrl-train train --set`. A folder that holds a run is refused (fsrl.Error) unless resume=True "
         "(go on) or overwrite=True (start over). Raises fsrl.ScriptError for a bad scenario, fsrl.Error for "
         "other bad input; Ctrl-C checkpoints the trials and raises KeyboardInterrupt (resume=True goes on).");
 

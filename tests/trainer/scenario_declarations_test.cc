@@ -172,6 +172,44 @@ TEST_F(ScenarioTest, SoftmaxSelection) {
   EXPECT_THAT(error("selection = \"softmax\", temperature = 1/0"), HasSubstr("'temperature' must be finite"));
 }
 
+// --set SECTION.KEY=VALUE over the script's declarations: checked as the script's own keys,
+// typed from their text, part of the hash; a section the script lacks or another one is refused.
+TEST_F(ScenarioTest, OverridesSetDeclarationKeysAsTheScriptWould) {
+  const std::string path = write(std::string(kValid) + "learning { alpha = 0.1, episodes = 100 }\n"
+                                                       "basis { kernel = 'epanechnikov' }\n");
+  const auto plain = Scenario::load(path);
+  const auto set = Scenario::load(path, {}, {"learning.alpha=0.25", "learning.lambda=0.5", "basis.kernel=cosine",
+                                             "scenario.summary=tried", "learning.greedy_ties=random",
+                                             "learning.bootstrap_at_cap=true"});
+  EXPECT_EQ(set->spec().learning.alpha, 0.25);
+  EXPECT_EQ(set->spec().learning.lambda, 0.5);
+  EXPECT_EQ(set->spec().learning.episodes, 100);  // the script's own, where not set
+  EXPECT_EQ(set->spec().summary, "tried");
+  EXPECT_TRUE(set->spec().learning.random_greedy_ties);
+  EXPECT_TRUE(set->spec().learning.bootstrap_at_cap);
+  EXPECT_EQ(set->spec().basis.kernel, "cosine");
+  EXPECT_EQ(plain->spec().basis.kernel, "epanechnikov");
+  EXPECT_NE(set->spec().hash, plain->spec().hash);
+  EXPECT_EQ(Scenario::load(path, {}, {"learning.alpha=0.25"})->spec().hash,
+            Scenario::load(path, {}, {"learning.alpha=0.25"})->spec().hash);
+  auto error = [&](const std::vector<std::string>& o, const std::string& file) {
+    try {
+      Scenario::load(file, {}, o);
+    } catch (const ScriptError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(error({"learning.alpha=2"}, path), HasSubstr("alpha must be in (0, 1]"));
+  EXPECT_THAT(error({"learning.alphax=0.2"}, path), HasSubstr("learning: unknown key 'alphax'"));
+  EXPECT_THAT(error({"learning.alpha=fast"}, path), HasSubstr("alpha"));
+  EXPECT_THAT(error({"state.rho=1"}, path), HasSubstr("only the keys of scenario, basis and learning can be set"));
+  EXPECT_THAT(error({"alpha=0.2"}, path), HasSubstr("expected SECTION.KEY=VALUE"));
+  EXPECT_THAT(error({"learning.=1"}, path), HasSubstr("expected SECTION.KEY=VALUE"));
+  EXPECT_THAT(error({"basis.kernel=cosine"}, write(kValid, "nobasis.lua")),
+              HasSubstr("--set basis.kernel: the scenario declares no basis { ... } to set it in"));
+}
+
 TEST_F(ScenarioTest, MissingDeclarationsAndFunctions) {
   EXPECT_THAT(load_error(replaced("agents {", "local unused = {")), HasSubstr("missing declaration 'agents { ... }'"));
   EXPECT_THAT(load_error(replaced("function reward(obs, event) return -1 end", "")),

@@ -14,6 +14,7 @@
 #include "fsrl/run/checkpoint.h"
 #include "fsrl/run/curves.h"
 #include "scripts.h"
+#include "fsrl/model_file.h"
 #include "test_util.h"
 
 namespace fsrl::trainer {
@@ -48,6 +49,33 @@ TEST(TrainCliTest, BrokenScriptExits3NamingFileAndLine) {
   const auto usage = test::run_command(std::string(FSRL_TRAIN_CLI) + " train 2>&1");
   EXPECT_EQ(usage.exit_code, 2);
   EXPECT_THAT(usage.output, HasSubstr("scenario is required"));
+}
+
+// --set over the scenario's declarations: recorded in the model's provenance; a resume with
+// other overrides is refused (the scenario's hash covers them); a bad one exits 3 naming it;
+// evaluate takes them too.
+TEST(TrainCliTest, SetOverridesTheScenariosDeclarations) {
+  test::TempDir dir;
+  const std::string train = std::string(FSRL_TRAIN_CLI) + " train " + kKick +
+                            " --episodes 3 --validate 0 --random-level 0 -q --no-plot -o " + dir.file("o");
+  const auto r = test::run_command(train + " --set learning.alpha=0.2 --set learning.lambda=0.8 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Model m = read_model_file(dir.file("o/model.h5"));
+  EXPECT_EQ(std::get<std::string>(m.provenance.at("overrides")), "learning.alpha=0.2 learning.lambda=0.8");
+  const auto resumed = test::run_command(train + " --resume --set learning.alpha=0.3 2>&1");
+  EXPECT_EQ(resumed.exit_code, 1);
+  EXPECT_THAT(resumed.output, HasSubstr("cannot resume: the scenario changed"));
+  EXPECT_EQ(test::run_command(train + " --resume --set learning.alpha=0.2 --set learning.lambda=0.8 2>&1").exit_code, 0);
+  const auto bad = test::run_command(train + "2 --set learning.alpha=7 2>&1");
+  EXPECT_EQ(bad.exit_code, 3);
+  EXPECT_THAT(bad.output, HasSubstr("alpha must be in (0, 1]"));
+  const auto e = test::run_command(std::string(FSRL_TRAIN_CLI) + " evaluate --random -s " + kKick +
+                                   " -n 2 --set scenario.decision=0.2 --json 2>&1");
+  EXPECT_EQ(e.exit_code, 0) << e.output;
+  const auto unknown = test::run_command(std::string(FSRL_TRAIN_CLI) + " evaluate --random -s " + kKick +
+                                         " -n 2 --set scenario.colour=red 2>&1");
+  EXPECT_EQ(unknown.exit_code, 3);
+  EXPECT_THAT(unknown.output, HasSubstr("scenario: unknown key 'colour'"));
 }
 
 // Without -j the trials run on one thread per core (at most one per trial); -j sets it.

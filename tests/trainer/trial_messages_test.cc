@@ -26,6 +26,8 @@ Job sample_job() {
   j.options.checkpoint_every = 25;
   j.options.models_every = 250;
   j.options.models_prefix = "/shared/out/intermediate/trial-42";
+  j.options.progress_csv = "/shared/out/trial-42.progress.csv";
+  j.options.overrides = {"learning.alpha=0.2", "", "basis.kernel=cosine"};
   j.options.resume = true;
   j.options.limits.memory_bytes = std::size_t{3} << 30;
   j.options.limits.instructions = 123'456'789;
@@ -46,6 +48,8 @@ TEST(TrialMessagesTest, EveryKindComesBackAsItWent) {
   EXPECT_EQ(j.options.checkpoint_every, e.options.checkpoint_every);
   EXPECT_EQ(j.options.models_every, e.options.models_every);
   EXPECT_EQ(j.options.models_prefix, e.options.models_prefix);
+  EXPECT_EQ(j.options.progress_csv, e.options.progress_csv);
+  EXPECT_EQ(j.options.overrides, e.options.overrides);
   EXPECT_TRUE(j.options.resume);
   EXPECT_EQ(j.options.limits.memory_bytes, e.options.limits.memory_bytes);
   EXPECT_EQ(j.options.limits.instructions, e.options.limits.instructions);

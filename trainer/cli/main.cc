@@ -139,6 +139,11 @@ int main(int argc, char** argv) {
   train->add_option("--seed", run.seed, "seed of the first trial")->capture_default_str();
   train->add_option("--episodes", run.episodes, "episodes per trial (default: the scenario's)")->check(CLI::Range(1, 100000000));
   train->add_option("--kernel", run.kernel, "basis kernel plugin (default: the scenario's)");
+  train->add_option("--set", run.overrides,
+                    "SECTION.KEY=VALUE over the scenario's declarations (scenario, basis, learning), e.g. "
+                    "--set learning.alpha=0.2 --set basis.kernel=cosine: checked as the script's own; "
+                    "recorded in the models' provenance; a resume needs the same")
+      ->take_all();
   train->add_option("--checkpoint-every", run.checkpoint_every, "episodes between checkpoints")->capture_default_str()->check(CLI::Range(1, 100000000));
   train->add_option("--models-every", run.models_every, "also write each trial's model after every N episodes (OUT/intermediate/trial-01-episode-000250.h5 ...), to evaluate what it knew then")->check(CLI::Range(1, 100000000));
   run.validation_episodes = 100;
@@ -164,6 +169,8 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features")->required()->check(CLI::ExistingFile);
   evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
+  evaluate_cmd->add_option("--set", eval.overrides, "SECTION.KEY=VALUE over the scenario's declarations (as train's)")
+      ->take_all();
   evaluate_cmd->add_option("--gallery", eval.gallery,
                            "draw the first 12 episodes side by side at one scale and a map of where every "
                            "episode started and how it went (SVG); the same --seed gives every model the same starts");

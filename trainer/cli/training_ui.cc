@@ -81,22 +81,22 @@ std::vector<std::string> headline(const std::vector<std::string>& headline_metri
   return {"return", "decisions"};
 }
 
-ScenarioColumns columns_of(const std::string& scenario) {
-  auto s = Scenario::load(scenario, cli_limits());
+ScenarioColumns columns_of(const std::string& scenario, const std::vector<std::string>& overrides) {
+  auto s = Scenario::load(scenario, cli_limits(), overrides);
   const auto env = make_environment(s->spec().environment, s->spec().decision_period);
   s->bind(*env);
   const JoinedMetrics metrics(metrics_of(*env), s->episode_metrics());
   return {curve_columns(metrics), metrics.headline_metrics()};
 }
 
-static std::int64_t episodes_of(const std::string& scenario, std::int64_t requested) {
-  return requested > 0 ? requested : Scenario::load(scenario, cli_limits())->spec().learning.episodes;
+static std::int64_t episodes_of(const RunOptions& o) {
+  return o.episodes > 0 ? o.episodes : Scenario::load(o.scenario, cli_limits(), o.overrides)->spec().learning.episodes;
 }
 
 // Runs one training with progress and Ctrl-C handling; returns false if interrupted.
 bool train_with_progress(const RunOptions& options, bool quiet, RunResult& result) {
-  const ScenarioColumns columns = columns_of(options.scenario);
-  Progress progress(options.trials, episodes_of(options.scenario, options.episodes), columns.columns,
+  const ScenarioColumns columns = columns_of(options.scenario, options.overrides);
+  Progress progress(options.trials, episodes_of(options), columns.columns,
                     headline(columns.headline_metrics), quiet);
   RunOptions o = options;
   o.stop = &g_stop;

@@ -29,7 +29,7 @@ const std::atomic<bool>& stop_requested();
 struct ScenarioColumns {
   std::vector<std::string> columns, headline_metrics;
 };
-ScenarioColumns columns_of(const std::string& scenario);
+ScenarioColumns columns_of(const std::string& scenario, const std::vector<std::string>& overrides = {});
 /// What progress and summaries show: the headline metrics, else the return and the decisions.
 std::vector<std::string> headline(const std::vector<std::string>& headline_metrics);
 /// Runs `options` with progress bars; false if interrupted (checkpoints written).

@@ -33,6 +33,10 @@ class Writer {
     (*this)(static_cast<std::uint64_t>(v.size()));
     append(v.data(), v.size() * sizeof(double));
   }
+  void operator()(const std::vector<std::string>& v) {
+    (*this)(static_cast<std::uint64_t>(v.size()));
+    for (const std::string& s : v) (*this)(s);
+  }
   Bytes take() { return std::move(bytes_); }
 
  private:
@@ -73,6 +77,11 @@ class Reader {
     v.resize(n);
     if (n > 0) std::memcpy(v.data(), bytes_.data() + at_, n * sizeof(double));
     at_ += n * sizeof(double);
+  }
+  void operator()(std::vector<std::string>& v) {
+    const std::uint64_t n = length(sizeof(std::uint64_t));  // each string at least its length
+    v.resize(n);
+    for (std::string& s : v) (*this)(s);
   }
   void finish() const {
     if (at_ != bytes_.size()) fail("trailing bytes");
@@ -115,6 +124,7 @@ void fields(IO& io, M& m) requires std::is_same_v<std::remove_const_t<M>, Job> {
   io(o.models_every);
   io(o.models_prefix);
   io(o.progress_csv);
+  io(o.overrides);
   io(o.resume);
   io(o.limits.memory_bytes);
   io(o.limits.instructions);

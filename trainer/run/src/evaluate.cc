@@ -196,7 +196,7 @@ bool outranks(const Rank& a, const Rank& b) {
 }
 
 EvaluationResult evaluate(const EvaluationOptions& o) {
-  auto scenario = Scenario::load(o.scenario, o.limits);
+  auto scenario = Scenario::load(o.scenario, o.limits, o.overrides);
   auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
   scenario->bind(*env);
   const ScenarioSpec& spec = scenario->spec();

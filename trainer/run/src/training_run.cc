@@ -38,6 +38,7 @@ void validate(const RunOptions& o, RunResult& result) {
     e.episodes = o.validation_episodes;
     e.seed = o.validation_seed;
     e.limits = o.limits;
+    e.overrides = o.overrides;
     const EvaluationResult r = evaluate(e);
     const auto i = static_cast<std::size_t>(t);
     ranks[i] = rank_of(c.success_metric, c.score_metrics, [&](const std::string& m) { return r.mean_of(m); });
@@ -59,6 +60,7 @@ void random_policy_level(const RunOptions& o, Curves& c) {
   e.episodes = o.random_policy_episodes;
   e.seed = o.validation_seed;
   e.limits = o.limits;
+  e.overrides = o.overrides;
   const EvaluationResult r = evaluate(e);
   c.random_policy.assign(c.columns.size(), NAN);
   for (std::size_t k = 0; k < c.columns.size(); ++k) {
@@ -175,6 +177,7 @@ RunResult run_training(const RunOptions& o) {
     to.resume = o.resume;
     to.stop = o.stop;
     to.limits = o.limits;
+    to.overrides = o.overrides;
     if (o.on_episode) {
       to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) { o.on_episode(t, ep, row); };
     }

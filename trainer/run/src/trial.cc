@@ -85,7 +85,7 @@ class Trial {
     }
     SandboxLimits limits = o.limits;
     if (!limits.stop) limits.stop = o.stop;
-    scenario_ = Scenario::load(o.scenario, limits);
+    scenario_ = Scenario::load(o.scenario, limits, o.overrides);
     env_ = make_environment(scenario_->spec().environment, scenario_->spec().decision_period);
     scenario_->bind(*env_);
     metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());
@@ -261,6 +261,11 @@ class Trial {
         {"trainer", std::string("fsrl ") + FSRL_VERSION},
         {"date", creation_date()},
     };
+    if (!spec_.overrides.empty()) {
+      std::string set;
+      for (const auto& s : spec_.overrides) set += (set.empty() ? "" : " ") + s;
+      model.provenance["overrides"] = set;
+    }
     model.validate();
     return model;
   }

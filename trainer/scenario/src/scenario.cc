@@ -63,13 +63,28 @@ std::string fnv1a_hex(const std::string& bytes) {
 
 Scenario::~Scenario() = default;
 
-std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxLimits& limits) {
+std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxLimits& limits,
+                                         const std::vector<std::string>& overrides) {
   std::unique_ptr<Scenario> s(new Scenario());
   s->spec_.file = path;
+  s->spec_.overrides = overrides;
   const std::string folder = std::filesystem::path(path).parent_path().string();
   s->sandbox_ = std::make_unique<Sandbox>(folder.empty() ? "." : folder, limits);
   s->decl_ = std::make_unique<Declarations>();
   s->decl_->spec = &s->spec_;
+  for (const std::string& o : overrides) {
+    const std::size_t dot = o.find('.'), eq = o.find('=');
+    const std::string shown = fsrl::escape_text(o, 80);
+    if (dot == std::string::npos || eq == std::string::npos || dot > eq || dot == 0 || eq == dot + 1) {
+      throw ScriptError("--set " + shown + ": expected SECTION.KEY=VALUE (e.g. learning.alpha=0.2)");
+    }
+    const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
+    if (section != "scenario" && section != "basis" && section != "learning") {
+      throw ScriptError("--set " + shown + ": only the keys of scenario, basis and learning can be set");
+    }
+    if (!fsrl::text_problem(o).empty()) throw ScriptError("--set " + shown + ": not clean text");
+    s->decl_->overrides[section].emplace_back(key, o.substr(eq + 1));
+  }
   lua_State* L = s->sandbox_->state();
   std::optional<Sandbox::HostScope> host(std::in_place, *s->sandbox_);
   s->sandbox_->push_env();
@@ -84,6 +99,12 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
   for (const char* section : {"scenario", "state", "agents"}) {
     if (!s->decl_->declared.count(section)) {
       throw ScriptError(path + ": missing declaration '" + section + " { ... }'");
+    }
+  }
+  for (const auto& [section, keys] : s->decl_->overrides) {
+    if (!s->decl_->overridden.count(section)) {
+      throw ScriptError(path + ": --set " + section + "." + keys.front().first + ": the scenario declares no " +
+                        section + " { ... } to set it in");
     }
   }
   s->check_observes();
@@ -149,7 +170,9 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
   }
   lua_setmetatable(L, -2);
   s->rng_ = luaL_ref(L, LUA_REGISTRYINDEX);
-  s->spec_.hash = fnv1a_hex(s->sandbox_->sources());
+  std::string hashed = s->sandbox_->sources();
+  for (const std::string& o : overrides) hashed += "\n--set " + o;  // none: the script's hash as before
+  s->spec_.hash = fnv1a_hex(hashed);
   return s;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include "fsrl/error.h"
@@ -19,6 +20,38 @@ std::string list(const std::vector<std::string>& names) {
   return s;
 }
 
+Scenario::Declarations& decl_of(lua_State* L);
+
+// The command line's overrides of `section` over the declaration's table (stack index 1): a copy
+// of the table with them set, so that the script's own table stays as it wrote it.
+void apply_overrides(lua_State* L, const std::string& section) {
+  auto& d = decl_of(L);
+  const auto it = d.overrides.find(section);
+  if (it == d.overrides.end()) return;
+  lua_newtable(L);
+  lua_pushnil(L);
+  while (lua_next(L, 1) != 0) {
+    lua_pushvalue(L, -2);
+    lua_insert(L, -2);
+    lua_rawset(L, -4);
+  }
+  for (const auto& [key, text] : it->second) {
+    lua_pushlstring(L, key.data(), key.size());
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text == "true" || text == "false") {
+      lua_pushboolean(L, text == "true");
+    } else if (!text.empty() && end == text.c_str() + text.size() && std::isfinite(v)) {
+      lua_pushnumber(L, v);
+    } else {
+      lua_pushlstring(L, text.data(), text.size());
+    }
+    lua_rawset(L, -3);
+  }
+  lua_replace(L, 1);
+  d.overridden.insert(section);
+}
+
 // The table argument of a declaration function, read strictly (raw accesses only).
 class DeclTable {
  public:
@@ -28,6 +61,7 @@ class DeclTable {
     if (!lua_istable(L, 1) || lua_gettop(L) != 1) {
       throw ScriptError(what + " takes one table: " + what + " { ... }");
     }
+    apply_overrides(L, what);
     lua_pushnil(L);
     while (lua_next(L, 1) != 0) {
       lua_pop(L, 1);

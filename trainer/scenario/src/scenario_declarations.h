@@ -28,6 +28,9 @@ struct Scenario::Declarations {
   };
   ScenarioSpec* spec = nullptr;
   std::vector<Item> items;
+  // Command-line overrides per section: (key, value text), applied to the section's table.
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> overrides;
+  std::set<std::string> overridden;  // the sections whose declaration took their overrides
   std::map<std::string, int> declared;  // section -> line
 
   void once(const std::string& section, int line) {

@@ -26,6 +26,7 @@ struct EvaluationOptions {
   /// the scenario's command ranges. @throws Error if the environment has none.
   bool oracle = false;
   SandboxLimits limits;   ///< of the scenario's sandbox
+  std::vector<std::string> overrides;  ///< over the scenario's declarations (Scenario::load)
   std::string svg;        ///< the kick only: draw the first episode with a touch (or, if none
                           ///< touches, the first) here; empty: no picture
   /// A gallery here (SVG): the first `gallery_episodes` episodes side by side at the same scale,

@@ -57,6 +57,8 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;
   /// The sandbox limits of every trial (TrialOptions::limits); `stop` above takes precedence.
   SandboxLimits limits;
+  /// Over every trial's scenario declarations (Scenario::load): `--set section.key=value`.
+  std::vector<std::string> overrides;
   /// Greedy episodes per trial on validation starts (evaluate(), seed `validation_seed`) to pick
   /// model.h5 by; 0: pick by the training curves (best_trial).
   int validation_episodes = 0;

@@ -53,6 +53,7 @@ struct TrialOptions {
   /// none. @throws Error (when the trial starts) if it cannot be written.
   std::string progress_csv;
   SandboxLimits limits;
+  std::vector<std::string> overrides;  ///< over the scenario's declarations (Scenario::load)
   /// Set from another thread (Ctrl-C): the trial checkpoints at the next episode boundary and
   /// returns incomplete; a script call still running kStopSeconds later is interrupted, and the
   /// trial returns incomplete with its last checkpoint as it was.

@@ -52,6 +52,9 @@ struct ScenarioSpec : LearningProblem {
   bool declares_ranking = false;
   std::vector<std::string> score_metrics, headline_metrics;
   std::string success_metric;
+  /// What the command line set over the script's own declarations (Scenario::load's
+  /// overrides, "section.key=value"), in order; part of `hash`.
+  std::vector<std::string> overrides;
 };
 
 /// The Lua implementation of a Task (task.h), with the metrics it declares (EpisodeMetrics:
@@ -60,7 +63,14 @@ class Scenario final : public Task, private EpisodeMetrics {
  public:
   /// Runs `path` in a sandbox and checks its declarations.
   /// @throws ScriptError naming the file, line and key.
-  static std::unique_ptr<Scenario> load(const std::string& path, const SandboxLimits& limits = {});
+  /// `overrides` ("section.key=value", section one of scenario, basis, learning) replace or add
+  /// that key in the script's declaration of the section, before it is checked, as if the
+  /// script had written it (the value is a number if it reads as one, true or false a boolean,
+  /// else a string); the hash covers them, so a resume with other overrides is refused.
+  /// @throws ScriptError for an override that is malformed, names another section, or a
+  /// section the script does not declare (and for what the declaration then refuses).
+  static std::unique_ptr<Scenario> load(const std::string& path, const SandboxLimits& limits = {},
+                                        const std::vector<std::string>& overrides = {});
   ~Scenario();
 
   const ScenarioSpec& spec() const { return spec_; }
