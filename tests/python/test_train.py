@@ -82,3 +82,11 @@ def test_ctrl_c_checkpoints_then_resume_finishes_the_same_run(tmp_path):
     fsrl.train(KICK, str(tmp_path / "straight"), **args)
     for name in ("model.h5", "curves.h5"):
         assert read(tmp_path / "run" / name) == read(tmp_path / "straight" / name), name
+
+
+def test_overrides_set_the_scenarios_declarations(tmp_path):
+    fsrl.train(KICK, str(tmp_path / "run"), episodes=2, validate=0, overrides=["learning.alpha=0.2"])
+    info = fsrl.Policy.load(str(tmp_path / "run" / "model.h5")).inspect()
+    assert info["provenance"]["overrides"] == "learning.alpha=0.2"
+    with pytest.raises(fsrl.ScriptError, match=r"alpha must be in \(0, 1\]"):
+        fsrl.train(KICK, str(tmp_path / "bad"), episodes=2, validate=0, overrides=["learning.alpha=3"])
