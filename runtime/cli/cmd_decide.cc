@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "fsrl/error.h"
@@ -63,14 +62,7 @@ void add_decide(CLI::App& app, int& exit_code) {
     bool too_long = false;
     // A bad line: answered in place (in the line's format) and on stderr.
     auto refuse = [&](bool json, const std::string& why) {
-      if (json) {
-        std::printf("{\"error\":%s,\"line\":%zu}\n",
-                    nlohmann::json(why).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str(),
-                    line_no);
-      } else {
-        std::printf("error: line %zu: %s\n", line_no, why.c_str());
-      }
-      std::fflush(stdout);
+      print_error_line(line_no, why, json);
       std::fprintf(stderr, "line %zu: %s\n", line_no, why.c_str());
       ++bad;
     };

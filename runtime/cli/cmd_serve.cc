@@ -27,11 +27,6 @@ struct ServeArgs {
   std::size_t max_decision_cost = Policy::Options{}.max_decision_cost;
 };
 
-// A JSON string of clean text; the replace handler is the last resort that never throws.
-std::string json_text(const std::string& s) {
-  return nlohmann::json(shown_text(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
 void print_status(const Deployer& deployer) {
   const DeploymentStatus s = deployer.status();
   const nlohmann::json j = {{"model", shown_text(s.model)},   {"plugin", shown_text(s.plugin)},
@@ -54,8 +49,7 @@ void serve_stdin(Deployer& deployer, const ServeArgs& args) {
   while (read_line(std::cin, line, too_long)) {
     ++line_no;
     if (too_long) {
-      std::printf("{\"error\":\"longer than %zu bytes\",\"line\":%zu}\n", kMaxLineBytes, line_no);
-      std::fflush(stdout);
+      print_error_line(line_no, "longer than " + std::to_string(kMaxLineBytes) + " bytes", true);
       continue;
     }
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
@@ -78,8 +72,11 @@ void serve_stdin(Deployer& deployer, const ServeArgs& args) {
       }
       return std::string();
     });
-    if (!err.empty()) std::printf("{\"error\":%s,\"line\":%zu}\n", json_text(err).c_str(), line_no);
-    std::fflush(stdout);
+    if (!err.empty()) {
+      print_error_line(line_no, err, true);  // serve's error answers are JSON whatever the line
+    } else {
+      std::fflush(stdout);
+    }
   }
 }
 

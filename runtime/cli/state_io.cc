@@ -118,6 +118,18 @@ std::string parse_json(const std::string& line, const Model& m, std::vector<doub
   return {};
 }
 
+void print_error_line(std::size_t line, const std::string& why, bool json) {
+  const std::string shown = shown_text(why);
+  if (json) {
+    // The replace handler is the last resort that never throws.
+    std::printf("{\"error\":%s,\"line\":%zu}\n",
+                nlohmann::json(shown).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str(), line);
+  } else {
+    std::printf("error: line %zu: %s\n", line, shown.c_str());
+  }
+  std::fflush(stdout);
+}
+
 void print_csv(const Policy& p, const Workspace& ws, bool with_q) {
   std::string line;
   char buf[64];

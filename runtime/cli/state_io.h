@@ -30,6 +30,10 @@ std::string parse_csv(const std::string& line, std::vector<double>& out);
 // Accepts [v0, v1, ...] or {"name": value, ...} (every state dimension by name, nothing else):
 // valid UTF-8, nested at most kMaxJsonDepth deep, numbers within the range of a double.
 std::string parse_json(const std::string& line, const Model& m, std::vector<double>& out);
+// The answer to a bad input line `line`: {"error": why, "line": N} (JSON) or "error: line N:
+// why" (CSV), `why` shown as clean text (fsrl/text.h); flushed.
+void print_error_line(std::size_t line, const std::string& why, bool json);
+
 // One output line: action values of every agent (then Q-values with `with_q`), as CSV or JSON.
 // `version` > 0 adds the policy version to JSON output.
 void print_csv(const Policy& p, const Workspace& ws, bool with_q);

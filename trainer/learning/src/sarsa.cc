@@ -165,14 +165,14 @@ void Learner::choose_softmax(Step& step, double temperature, Rng& rng) const {
     const Agent& a = agents_[k];
     const float* q = step.views[a.view].q.data() + a.offset;
     const double best = q[greedy_action(q, a.count)];
+    // The cumulative weights, each exponential once (grown to the largest agent once).
+    if (softmax_scratch_.size() < a.count) softmax_scratch_.resize(a.count);
     double sum = 0;
-    for (std::size_t i = 0; i < a.count; ++i) sum += std::exp((q[i] - best) / temperature);
+    for (std::size_t i = 0; i < a.count; ++i) softmax_scratch_[i] = sum += std::exp((q[i] - best) / temperature);
     const double u = rng.uniform() * sum;  // sum >= 1: the best action's term is 1
     std::size_t pick = a.count - 1;
-    double cumulative = 0;
     for (std::size_t i = 0; i < a.count; ++i) {
-      cumulative += std::exp((q[i] - best) / temperature);
-      if (u <= cumulative) {
+      if (u <= softmax_scratch_[i]) {
         pick = i;
         break;
       }

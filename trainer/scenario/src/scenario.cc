@@ -296,6 +296,19 @@ std::vector<std::string> Scenario::metric_names() const {
 
 namespace {
 
+// Whether the table on top of the stack holds exactly `n` entries (counted rawly, to n + 1 at
+// most); if not, `count` says how many for a message ("1", "more than 2"). The stack stays.
+bool holds_entries(lua_State* L, std::size_t n, std::string& count) {
+  const int table = lua_gettop(L);
+  std::size_t entries = 0;
+  lua_pushnil(L);
+  while (lua_next(L, table) != 0 && ++entries <= n) lua_pop(L, 1);
+  lua_settop(L, table);
+  if (entries == n) return true;
+  count = entries > n ? "more than " + std::to_string(n) : std::to_string(entries);
+  return false;
+}
+
 // A number as a message shows it: NaN and infinities by name, whatever their sign bit.
 std::string shown_number(double v) {
   if (std::isnan(v)) return "NaN";
@@ -329,13 +342,8 @@ void Scenario::metrics(std::span<double> out) const {
     lua_settop(L, top);
     throw ScriptError(here + " returned a " + got + ", expected a table of the metrics (" + names() + ")");
   }
-  std::size_t entries = 0;
-  lua_pushnil(L);
-  while (lua_next(L, -2) != 0 && ++entries <= spec_.metrics.size()) lua_pop(L, 1);
-  if (entries != spec_.metrics.size()) {
+  if (std::string count; !holds_entries(L, spec_.metrics.size(), count)) {
     lua_settop(L, top);
-    const std::string count = entries > spec_.metrics.size() ? "more than " + std::to_string(spec_.metrics.size())
-                                                             : std::to_string(entries);
     throw ScriptError(here + " returned a table of " + count + " entries, expected one per metric (" +
                       names() + ")");
   }
@@ -515,13 +523,8 @@ double Scenario::reward(std::span<double> per_agent) {
     throw ScriptError(here + " returned a table, but a centralized scenario has one agent: "
                       "return a number");
   }
-  std::size_t entries = 0;
-  lua_pushnil(L);
-  while (lua_next(L, -2) != 0 && ++entries <= agents) lua_pop(L, 1);
-  if (entries != agents) {
+  if (std::string count; !holds_entries(L, agents, count)) {
     lua_settop(L, top);
-    const std::string count = entries > agents ? "more than " + std::to_string(agents)
-                                               : std::to_string(entries);
     throw ScriptError(here + " returned a table of " + count +
                       " entries, expected one number per agent (" + agent_names() + ")");
   }

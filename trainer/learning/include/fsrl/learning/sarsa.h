@@ -147,6 +147,7 @@ class Learner {
   std::vector<float> weights_;
   LearningParams params_;
   mutable std::vector<std::vector<float>> q_scratch_;  // per view
+  mutable std::vector<double> softmax_scratch_;        // choose_softmax's cumulative weights
 };
 
 }  // namespace fsrl::trainer
