@@ -34,7 +34,8 @@ TEST(WalkToPoseTest, LearnsToReachThePose) {
   const double learned = evaluate(e).mean_of("reached");
   e.random_policy = true;
   const double random = evaluate(e).mean_of("reached");
-  // Measured: 0.66 after 2,000 episodes (seed 1), the random policy 0.02 (docs/results.md).
+  // Measured on these starts: 0.66 after 2,000 episodes (seed 1), the random policy 0.02; on seed
+  // 2027, 0.50 and 0.00.
   EXPECT_GT(learned, 0.4);
   EXPECT_LT(random, 0.1);
 }
