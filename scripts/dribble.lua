@@ -13,6 +13,7 @@ local kick = import "inwalk_kick_common"  -- its geometry(x, y, theta, ball, tar
 local line_x = 0.0          -- the goal line; the robot starts 6 m from it (their maxDistance)
 local start_x = 6.0
 local toe = 0.10            -- m ahead of the robot's centre: where rho is measured from
+local foot_y = -0.05        -- m left of the centre: the dribbling foot (the right one)
 local th_max = { 250, 15, 15 }  -- mm, deg, deg: beyond any, the "fault state"
 local vx_max = 100          -- mm/s: their Vr_max(1); speed % is of this
 local angle_factor = 0.3    -- GetReward.m
@@ -24,9 +25,11 @@ scenario {
   summary = "D-RL over a 13 x 9 x 9 table, softmax 11 (decay 7), alpha 0.2, lambda 0.8",
 }
 basis { kernel = "box" }
+-- Episode.m updates before it tests for the end: the last step bootstraps from the state reached,
+-- a failure included (without it, ending early is what agents earning -1 a step learn).
 learning {
   alpha = 0.2, gamma = 0.99, lambda = 0.8, selection = "softmax", temperature = 11,
-  decay = math.log(20) * 7, episodes = 2000,
+  decay = math.log(20) * 7, episodes = 2000, bootstrap_at_terminal = true, bootstrap_at_cap = true,
 }
 
 state {
@@ -42,10 +45,11 @@ agents {
   agent { name = "vtheta", unit = "deg/s", min = -40, max = 40,  count = 17 },
 }
 
--- rho, gamma, phi from the robot's toes.
+-- rho, gamma, phi from the dribbling foot's toe.
 local function dribble_state(obs)
   local r = obs.robot
-  local x, y = r.x + toe * math.cos(r.theta), r.y + toe * math.sin(r.theta)
+  local c, s = math.cos(r.theta), math.sin(r.theta)
+  local x, y = r.x + toe * c - foot_y * s, r.y + toe * s + foot_y * c
   return kick.geometry(x, y, r.theta, obs.ball, obs.target)
 end
 
@@ -54,10 +58,11 @@ local steps, faults, last_x, speed, half_step = 0, 0, start_x, 0, 0.2625
 
 function reset(rng, world)
   steps, faults, last_x, speed, half_step = 0, 0, start_x, 0, world.half_step
-  -- Their start: the ball 0.99 x 250 mm in front of the robot, the target 2 m past the line.
+  -- Their start: the ball 0.99 x 250 mm in front of the robot (here of the dribbling foot's
+  -- toe, rho 247.5 mm, gamma 0), the target 2 m past the line.
   return {
     robot = { x = start_x, y = 0.0, theta = math.pi },
-    ball = { x = start_x - toe - 0.2475, y = 0.0 },
+    ball = { x = start_x - toe - 0.2475, y = foot_y * math.cos(math.pi) },
     target = { x = line_x - 2.0, y = 0.0 },
   }
 end
@@ -111,6 +116,7 @@ metrics {
   metric { name = "speed", unit = "%" },
   metric { name = "faults", unit = "%" },
   metric { name = "goal", summary = "rate" },
+  metric { name = "failed", summary = "rate" },
   metric { name = "time_to_line", unit = "s" },
 }
 
@@ -127,6 +133,29 @@ function episode_metrics(obs, event)
     speed = speed_pct,
     faults = faults_pct,
     goal = crossed and math.abs(obs.ball.y) < 0.75,
+    failed = failed(obs, gamma, phi),
     time_to_line = crossed and obs.time or 200,
   }
 end
+
+-- A scripted dribbler (evaluate --oracle): keeps the dribbling foot (the right one, 5 cm right
+-- of the robot's centre) on the ball-to-target line behind the ball, faces the target, walks at
+-- full speed while the ball is far ahead and at `touch_speed` through it.
+local scripted = { near = 0.2, touch_speed = 60, lateral_gain = 2.0, turn_gain = 2.0 }
+
+function oracle(obs, event)
+  local r, b, t = obs.robot, obs.ball, obs.target
+  local ux, uy = t.x - b.x, t.y - b.y
+  local n = math.sqrt(ux * ux + uy * uy)
+  ux, uy = ux / n, uy / n
+  local px, py = r.x - b.x, r.y - b.y                     -- the robot from the ball
+  local along = px * ux + py * uy                         -- < 0: behind the ball
+  local across = -px * uy + py * ux + foot_y              -- the foot's distance left of the line
+  local heading_error = kick.wrap((math.atan(uy, ux) - r.theta) * 180 / math.pi)
+  return {
+    vx = along < -scripted.near and vx_max or scripted.touch_speed,
+    vy = -scripted.lateral_gain * across * 1000,
+    vtheta = scripted.turn_gain * heading_error,
+  }
+end
+

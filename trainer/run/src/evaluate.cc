@@ -204,10 +204,12 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   Rng start_rng(derive_seed(o.seed, 100)), action_rng(derive_seed(o.seed, 101));
   PolicyChooser* greedy = nullptr;
   const std::unique_ptr<Chooser> chooser = make_chooser(o, spec, *env, action_rng, greedy);
-  const Oracle* oracle = o.oracle ? env->oracle() : nullptr;
+  // The scenario's own oracle, where it defines one, else the environment's.
+  const Oracle* oracle = !o.oracle ? nullptr : scenario->oracle() ? scenario->oracle() : env->oracle();
   const std::vector<CommandRange> ranges = o.oracle ? command_ranges(*env, spec) : std::vector<CommandRange>{};
   if (o.oracle && (!oracle || !oracle->candidate(0, ranges))) {
-    throw Error("the environment '" + spec.environment + "' has no oracle");
+    throw Error("the environment '" + spec.environment + "' has no oracle, and " + spec.file +
+                " defines none (function oracle(obs, event))");
   }
   const std::string who = o.random_policy ? std::string("random policy") : o.oracle ? std::string("oracle") : o.model;
   Pictures pictures(o, *env, spec.environment);

@@ -48,6 +48,30 @@ int rng_normal(lua_State* L) {
   return 1;
 }
 
+// The script's oracle(obs, event) as evaluate's oracle: one candidate.
+class ScriptedChooser final : public Chooser {
+ public:
+  explicit ScriptedChooser(Scenario& s) : s_(s) {}
+  void begin(std::span<const double>, std::span<double> command) override { s_.oracle_command(command); }
+  void next(std::span<const double>, std::span<const double>, Ending ending, std::span<double> command) override {
+    if (ending == Ending::kNone) s_.oracle_command(command);
+  }
+
+ private:
+  Scenario& s_;
+};
+
+class ScriptedOracle final : public Oracle {
+ public:
+  explicit ScriptedOracle(Scenario& s) : s_(s) {}
+  std::unique_ptr<Chooser> candidate(int index, const std::vector<CommandRange>&) const override {
+    return index == 0 ? std::make_unique<ScriptedChooser>(s_) : nullptr;
+  }
+
+ private:
+  Scenario& s_;
+};
+
 }  // namespace
 
 std::string fnv1a_hex(const std::string& bytes) {
@@ -108,8 +132,15 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
     }
   }
   s->check_observes();
-  // The four functions, each kept with where it is defined.
+  // The four functions, each kept with where it is defined; the optional ones after them.
   s->sandbox_->push_env();
+  auto keep = [&](int& ref, const char* name) {
+    lua_Debug ar;
+    lua_pushvalue(L, -1);
+    lua_getinfo(L, ">S", &ar);
+    ref = luaL_ref(L, LUA_REGISTRYINDEX);
+    s->where_[ref] = std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": " + name;
+  };
   int* refs[] = {&s->reset_, &s->features_, &s->reward_, &s->terminal_};
   const char* names[] = {"reset", "features", "reward", "terminal"};
   for (int i = 0; i < 4; ++i) {
@@ -119,12 +150,7 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
       lua_pop(L, 2);
       throw ScriptError(path + ": missing function '" + names[i] + "' (got " + got + ")");
     }
-    lua_Debug ar;
-    lua_pushvalue(L, -1);
-    lua_getinfo(L, ">S", &ar);
-    s->where_.push_back(std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": " +
-                        names[i]);
-    *refs[i] = luaL_ref(L, LUA_REGISTRYINDEX);
+    keep(*refs[i], names[i]);
   }
   // episode_metrics: with declared metrics, and only then.
   lua_pushliteral(L, "episode_metrics");
@@ -141,11 +167,20 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
                       "name = ... }, ... })");
   }
   if (metrics_type == LUA_TFUNCTION) {
-    lua_Debug ar;
-    lua_pushvalue(L, -1);
-    lua_getinfo(L, ">S", &ar);
-    s->where_.push_back(std::string(ar.short_src) + ":" + std::to_string(ar.linedefined) + ": episode_metrics");
-    s->metrics_ = luaL_ref(L, LUA_REGISTRYINDEX);
+    keep(s->metrics_, "episode_metrics");
+  } else {
+    lua_pop(L, 1);
+  }
+  // oracle: a function, or nothing.
+  lua_pushliteral(L, "oracle");
+  const int oracle_type = lua_rawget(L, -2);
+  if (oracle_type == LUA_TFUNCTION) {
+    keep(s->oracle_, "oracle");
+    s->scripted_ = std::make_unique<ScriptedOracle>(*s);
+  } else if (oracle_type != LUA_TNIL) {
+    const std::string got = luaL_typename(L, -1);
+    lua_pop(L, 2);
+    throw ScriptError(path + ": 'oracle' is a " + got + ", expected a function oracle(obs, event) or nothing");
   } else {
     lua_pop(L, 1);
   }
@@ -281,11 +316,8 @@ void Scenario::bind(const Environment& env) {
 }
 
 std::string Scenario::where(int ref, const char* name) const {
-  const int refs[] = {reset_, features_, reward_, terminal_, metrics_};
-  for (std::size_t i = 0; i < where_.size(); ++i) {
-    if (refs[i] == ref) return where_[i];
-  }
-  return name;
+  const auto at = where_.find(ref);
+  return at == where_.end() ? name : at->second;
 }
 
 std::vector<std::string> Scenario::metric_names() const {
@@ -569,6 +601,46 @@ bool Scenario::terminal() {
     throw ScriptError(where(terminal_, "terminal") + " returned a " + got + ", expected a boolean");
   }
   return v;
+}
+
+void Scenario::oracle_command(std::span<double> command) {
+  const std::size_t agents = spec_.actions.size();
+  if (!oracle_ || command.size() != agents) {
+    throw UsageError("Scenario::oracle_command: " + std::string(oracle_ ? "room for " + std::to_string(command.size()) +
+                     " commands; the scenario has " + std::to_string(agents) + " agents" : "the scenario defines no oracle"));
+  }
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  call_function(oracle_, "oracle", 2);
+  const std::string here = where(oracle_, "oracle");
+  auto fail = [&](const std::string& what) {
+    lua_settop(L, top);
+    throw ScriptError(here + " returned " + what);
+  };
+  if (lua_type(L, -1) != LUA_TTABLE) {
+    fail(std::string("a ") + luaL_typename(L, -1) + ", expected one number per agent (" + agent_names() + ")");
+  }
+  if (std::string count; !holds_entries(L, agents, count)) {
+    fail("a table of " + count + " entries, expected one number per agent (" + agent_names() + ")");
+  }
+  for (std::size_t k = 0; k < agents; ++k) {
+    const ActionDim& a = spec_.actions[k];
+    lua_pushlstring(L, a.name.data(), a.name.size());
+    const int type = lua_rawget(L, -2);
+    const double v = lua_tonumber(L, -1);
+    lua_pop(L, 1);
+    if (type != LUA_TNUMBER) {
+      fail(std::string(type == LUA_TNIL ? "no number" : std::string("a ") + lua_typename(L, type)) + " for agent '" +
+           a.name + "', expected a number in " + a.unit);
+    }
+    if (!std::isfinite(v)) fail(shown_number(v) + " for agent '" + a.name + "', expected a finite number");
+    const auto [lo, hi] = std::minmax_element(a.values.begin(), a.values.end());
+    command[k] = std::clamp(v, *lo, *hi) * a.to_si;
+  }
+  lua_settop(L, top);
 }
 
 }  // namespace fsrl::trainer

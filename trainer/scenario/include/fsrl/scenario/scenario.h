@@ -8,6 +8,7 @@
 /// Thread safety: one Scenario per thread (each has its own Lua state). Not real-time.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -16,6 +17,7 @@
 #include "fsrl/model.h"
 #include "fsrl/learning/environment.h"
 #include "fsrl/learning/metrics.h"
+#include "fsrl/learning/oracle.h"
 #include "fsrl/scenario/lua_sandbox.h"
 #include "fsrl/learning/problem.h"
 #include "fsrl/learning/rng.h"
@@ -101,6 +103,16 @@ class Scenario final : public Task, private EpisodeMetrics {
     return spec_.metrics.empty() && !spec_.declares_ranking ? nullptr : this;
   }
 
+  /// The script's own controller, where it defines `oracle(obs, event)` (docs/scenario-api.md):
+  /// one candidate whose chooser calls oracle_command; nullptr if the script defines none.
+  /// It refers to this scenario, which must outlive it, and is meant for evaluate --oracle,
+  /// where it replaces the environment's oracle.
+  const Oracle* oracle() const { return oracle_ ? scripted_.get() : nullptr; }
+  /// oracle(obs, event) now: a table of one number per agent, keyed by the agents' names, in
+  /// the agents' units; written into `command` in SI, in the environment's output order (bind()
+  /// must have run), each clamped to its agent's range of action values.
+  /// @throws ScriptError naming the agent and what the function returned.
+  void oracle_command(std::span<double> command);
   Sandbox& sandbox() { return *sandbox_; }
 
   struct Declarations;  ///< what the declaration functions collect (public for their callbacks)
@@ -122,9 +134,11 @@ class Scenario final : public Task, private EpisodeMetrics {
   ScenarioSpec spec_;
   std::unique_ptr<Sandbox> sandbox_;
   std::unique_ptr<Declarations> decl_;
-  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0, metrics_ = 0;  // registry references
+  // Registry references of the script's functions (0: not defined) and of the reused tables.
+  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0, metrics_ = 0, oracle_ = 0;
   int obs_ = 0, event_ = 0, world_ = 0, rng_ = 0;
-  std::vector<std::string> where_;  // "file:line: name" of each function, by ref order
+  std::map<int, std::string> where_;  // "file:line: name" of each function, by its reference
+  std::unique_ptr<Oracle> scripted_;  // oracle()'s object
 };
 
 /// FNV-1a 64 of `bytes` as 16 hex digits.
