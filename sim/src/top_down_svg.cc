@@ -112,6 +112,16 @@ std::string top_down_svg(const EpisodeTrace& t) {
     ball_path.emplace_back(o.ball.x, o.ball.y);
   }
   if (t.outcome) ball_path.emplace_back(t.outcome->rest_position.x, t.outcome->rest_position.y);
+  // The highlighted stretches under the robot's path: its samples within each, as a wide band.
+  for (const auto& [from, to] : t.highlighted) {
+    std::vector<std::pair<double, double>> stretch;
+    for (const Observation& o : t.samples) {
+      if (o.time >= from - 1e-9 && o.time <= to + 1e-9) stretch.emplace_back(o.robot.x, o.robot.y);
+    }
+    if (stretch.size() < 2) continue;
+    out << "<polyline fill='none' stroke='#e53935' stroke-opacity='0.55' stroke-width='"
+        << num(std::max(9.0, 0.08 * v.scale)) << "' stroke-linecap='round' points='" << points(stretch) << "'/>\n";
+  }
   out << "<polyline fill='none' stroke='#1565c0' stroke-width='3' points='" << points(robot_path) << "'/>\n";
   if (!t.samples.empty()) {  // the start pose: an arrow along the robot's heading
     const Pose2& r = t.samples.front().robot;
@@ -128,12 +138,15 @@ std::string top_down_svg(const EpisodeTrace& t) {
         << num(0.05 * v.scale) << "' " << style << "/>\n";
   };
   if (!t.samples.empty()) ball(t.samples.front().ball, "fill='none' stroke='white' stroke-dasharray='3,3'");
-  if (t.outcome) {
-    const Vec3d& p = t.outcome->touch_position;  // the touch: a red cross
+  auto cross = [&](const Vec3d& p) {  // a touch
     const double d = 0.03 * v.scale;
     out << "<path d='M" << num(v.px(p.x) - d) << "," << num(v.py(p.y) - d) << " l" << num(2 * d) << ","
         << num(2 * d) << " m0," << num(-2 * d) << " l" << num(-2 * d) << "," << num(2 * d)
         << "' stroke='#e53935' stroke-width='3'/>\n";
+  };
+  for (const Vec3d& p : t.touches) cross(p);
+  if (t.outcome) {
+    cross(t.outcome->touch_position);
     ball(t.outcome->rest_position, "fill='white' stroke='black'");
   } else if (!t.samples.empty()) {
     ball(t.samples.back().ball, "fill='white' stroke='black'");
@@ -153,6 +166,7 @@ std::string top_down_svg(const EpisodeTrace& t) {
       << (t.legend ? "Arrow: start pose; blue: robot path; yellow/orange: left/right footprints; "
                      "dashed: ball path; red cross: touch"
                    : "")
+      << (t.legend && !t.highlighted.empty() ? "; red band: " + xml_text(t.highlight_name) : std::string())
       << "</text>\n</svg>\n";
   return out.str();
 }

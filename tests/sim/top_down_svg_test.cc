@@ -36,6 +36,26 @@ TEST(TopDownSvgTest, DrawsTheEpisode) {
   EXPECT_GT(trace.samples.size(), 6u * 50);      // a sample every 5 ms
 }
 
+// Touches are crosses; a highlighted stretch is a band over the samples within its times, named
+// in the legend; none, no band and no name.
+TEST(TopDownSvgTest, TouchesAndHighlightedStretches) {
+  World world;
+  EpisodeTrace trace;
+  world.set_trace([&](const Observation& o) { trace.samples.push_back(o); });
+  trace.samples.push_back(world.reset({{2.5, 0.0, M_PI}, 1.5, 0.0, 0.0, 0.0}));
+  for (int i = 0; i < 6; ++i) world.step({0.12, 0, 0});
+  const std::string plain = top_down_svg(trace);
+  EXPECT_EQ(count(plain, "stroke-opacity='0.55'"), 0u);
+  EXPECT_EQ(count(plain, "red band"), 0u);
+  trace.touches = {{1.5, 0.0, 0.05}, {1.2, 0.1, 0.05}};
+  trace.highlighted = {{0.0, 0.5}, {1.0, 1.2}, {5.0, 6.0}};  // the last one after the episode
+  trace.highlight_name = "fault <state>";
+  const std::string svg = top_down_svg(trace);
+  EXPECT_EQ(count(svg, "<path d='M"), 2u);                 // a cross per touch
+  EXPECT_EQ(count(svg, "stroke-opacity='0.55'"), 2u);      // the stretches with samples
+  EXPECT_THAT(svg, testing::HasSubstr("red band: fault &lt;state&gt;"));
+}
+
 TEST(TopDownSvgTest, TheBallRollsToWhereItStopped) {
   World world;
   EpisodeTrace trace;

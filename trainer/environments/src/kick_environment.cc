@@ -188,6 +188,9 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   next_decision_ = period_;
   if (recording_) {
     recorded_.samples.clear();
+    recorded_.touches.clear();
+    recorded_.highlighted.clear();
+    recorded_.highlight_name.clear();
     recorded_.field = world_.params().field;
   }
   obs_ = first;
@@ -202,13 +205,27 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   over_ = false;
 }
 
+void KickEnvironment::highlight(const std::string& label) {
+  if (!recording_ || label.empty()) return;
+  auto& stretches = recorded_.highlighted;
+  if (!stretches.empty() && stretches.back().second >= step_start_ - 1e-9) {
+    stretches.back().second = obs_.time;  // the stretch goes on
+  } else {
+    stretches.emplace_back(step_start_, obs_.time);
+  }
+  if (recorded_.highlight_name.empty()) recorded_.highlight_name = label;
+}
+
 void KickEnvironment::step(std::span<const double> command) {
   const sim::WalkCommand c{command[0], command[1], command[2]};
+  step_start_ = obs_.time;
   if (play_on()) {  // one phase per decision (the constructor refuses a period)
+    const sim::Vec3d ball = obs_.ball;
     const sim::StepResult r = world_.step(c);
     events_ = r.events;
     obs_ = r.observation;
     touches_ += events_.contact ? 1 : 0;
+    if (recording_ && events_.contact) recorded_.touches.push_back(ball);
     events_.timeout = events_.timeout || obs_.time >= time_limit_ - 1e-9;
     over_ = events_.timeout;
     return;

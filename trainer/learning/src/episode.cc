@@ -50,6 +50,7 @@ EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& s
       if (ending == Ending::kNone || chooser.wants_state(ending)) task.state(state);
     });
     result.ret += r;
+    if (hooks.after_step) hooks.after_step();
     timed(t ? &t->chooser : nullptr, [&] { chooser.next(rewards, state, ending, command); });
     if (ending != Ending::kNone) return result;
     if (hooks.on_state) hooks.on_state(state);

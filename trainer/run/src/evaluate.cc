@@ -1,6 +1,7 @@
 #include "fsrl/run/evaluate.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -121,17 +122,23 @@ class Pictures {
   // Whether episode `ep` is to be recorded.
   bool records(int ep) const { return (want_picture_ && !drawn_notable_) || (want_gallery_ && ep < o_.gallery_episodes); }
   void set_recording(bool on) {
+    recording_ = on;
     if (drawing_) drawing_->set_recording(on);
   }
-  // After episode `ep` (recorded if records(ep)).
-  void take(int ep, const std::string& who) {
+  // After each step: shades what the scenario highlights, while recording.
+  void after_step(Scenario& scenario) {
+    if (recording_ && drawing_ && scenario.has_highlight()) drawing_->highlight(scenario.highlight());
+  }
+  // After episode `ep` (recorded if records(ep)); `outcome` ends the picture's title.
+  void take(int ep, const std::string& who, const std::string& outcome) {
     if (want_gallery_ && ep < o_.gallery_episodes) thumbnails_.push_back(drawing_->thumbnail("episode " + std::to_string(ep + 1)));
     if (want_gallery_) marks_.push_back(drawing_->start_mark());
     if (want_picture_ && !drawn_notable_) {
       drawn_notable_ = drawing_->notable();
       if (ep == 0 || drawn_notable_) {
         picture_ = drawing_->picture(who + ", episode " + std::to_string(ep + 1) +
-                                     (drawn_notable_ ? std::string(" (the first ") + drawing_->notable_name() + ")" : ""));
+                                     (drawn_notable_ ? std::string(" (the first ") + drawing_->notable_name() + ")" : "") +
+                                     outcome);
       }
     }
   }
@@ -155,7 +162,7 @@ class Pictures {
   const EvaluationOptions& o_;
   EpisodeDrawing* drawing_;
   bool want_picture_, want_gallery_;
-  bool drawn_notable_ = false;
+  bool drawn_notable_ = false, recording_ = false;
   std::string picture_;
   std::vector<std::string> thumbnails_;
   std::vector<EpisodeDrawing::StartMark> marks_;
@@ -220,8 +227,25 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   for (const auto& m : metrics.metric_names()) r.metrics.push_back(m);
   std::vector<double> values(r.metrics.size() - 2);
   // One episode from `rng` with `c`: its row (return, decisions, metrics).
+  // ": fitness 9.62, speed 80.8 %, ..." of a row: its headline metrics, in their units.
+  auto headline_of = [&](const std::vector<double>& row) {
+    std::string s;
+    for (const std::string& name : r.headline_metrics) {
+      const auto at = std::find(r.metrics.begin(), r.metrics.end(), name);
+      if (at == r.metrics.end()) continue;
+      const auto declared = std::find_if(spec.metrics.begin(), spec.metrics.end(),
+                                         [&](const MetricSpec& m) { return m.name == name; });
+      char value[64];
+      std::snprintf(value, sizeof value, "%.3g", row[static_cast<std::size_t>(at - r.metrics.begin())]);
+      s += (s.empty() ? ": " : ", ") + name + " " + value +
+           (declared != spec.metrics.end() && !declared->unit.empty() ? " " + declared->unit : "");
+    }
+    return s;
+  };
+  EpisodeHooks hooks;
+  hooks.after_step = [&] { pictures.after_step(*scenario); };
   auto run = [&](Chooser& c, Rng& rng) {
-    const EpisodeResult e = run_episode(*scenario, *env, c, rng, spec.state.size());
+    const EpisodeResult e = run_episode(*scenario, *env, c, rng, spec.state.size(), hooks);
     metrics.metrics(values);
     std::vector<double> row = {e.ret, static_cast<double>(e.decisions)};
     row.insert(row.end(), values.begin(), values.end());
@@ -266,7 +290,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
       pictures.set_recording(record);
       r.rows.push_back(run(*chooser, start_rng));
     }
-    pictures.take(ep, who);
+    pictures.take(ep, who, headline_of(r.rows.back()));
   }
   summarise(r);
   if (greedy) {

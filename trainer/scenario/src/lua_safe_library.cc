@@ -350,7 +350,7 @@ int env_newindex(lua_State* L) {
   describe_value(L, 2, key, sizeof key);
   return luaL_error(L,
                     "assignment to unknown global %s (a scenario defines only reset, features, "
-                    "reward, terminal, episode_metrics and oracle; use local for anything else)",
+                    "reward, terminal, episode_metrics, oracle and highlight; use local for anything else)",
                     key);
 }
 
@@ -467,7 +467,7 @@ void push_safe_environment(lua_State* L) {
   lua_pushcfunction(L, env_index);
   lua_setfield(L, -2, "__index");
   lua_newtable(L);  // names a script may define
-  for (const char* name : {"reset", "features", "reward", "terminal", "episode_metrics", "oracle"}) {
+  for (const char* name : {"reset", "features", "reward", "terminal", "episode_metrics", "oracle", "highlight"}) {
     lua_pushboolean(L, 1);
     lua_setfield(L, -2, name);
   }

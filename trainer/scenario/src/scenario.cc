@@ -171,19 +171,22 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
   } else {
     lua_pop(L, 1);
   }
-  // oracle: a function, or nothing.
-  lua_pushliteral(L, "oracle");
-  const int oracle_type = lua_rawget(L, -2);
-  if (oracle_type == LUA_TFUNCTION) {
-    keep(s->oracle_, "oracle");
-    s->scripted_ = std::make_unique<ScriptedOracle>(*s);
-  } else if (oracle_type != LUA_TNIL) {
-    const std::string got = luaL_typename(L, -1);
-    lua_pop(L, 2);
-    throw ScriptError(path + ": 'oracle' is a " + got + ", expected a function oracle(obs, event) or nothing");
-  } else {
-    lua_pop(L, 1);
+  // oracle and highlight: functions, or nothing.
+  for (auto [ref, name] : {std::pair{&s->oracle_, "oracle"}, std::pair{&s->highlight_, "highlight"}}) {
+    lua_pushstring(L, name);
+    const int type = lua_rawget(L, -2);
+    if (type == LUA_TFUNCTION) {
+      keep(*ref, name);
+    } else if (type != LUA_TNIL) {
+      const std::string got = luaL_typename(L, -1);
+      lua_pop(L, 2);
+      throw ScriptError(path + ": '" + name + "' is a " + got + ", expected a function " + name +
+                        "(obs, event) or nothing");
+    } else {
+      lua_pop(L, 1);
+    }
   }
+  if (s->oracle_) s->scripted_ = std::make_unique<ScriptedOracle>(*s);
   lua_pop(L, 1);
   // Reused tables: observation, event, world; the rng handle.
   for (int* ref : {&s->obs_, &s->event_, &s->world_}) {
@@ -641,6 +644,36 @@ void Scenario::oracle_command(std::span<double> command) {
     command[k] = std::clamp(v, *lo, *hi) * a.to_si;
   }
   lua_settop(L, top);
+}
+
+std::string Scenario::highlight() {
+  if (!highlight_) return {};
+  lua_State* L = sandbox_->state();
+  Sandbox::HostScope host(*sandbox_);
+  const int top = lua_gettop(L);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  call_function(highlight_, "highlight", 2);
+  const int type = lua_type(L, -1);
+  std::string label;
+  if (type == LUA_TSTRING) {
+    std::size_t n = 0;
+    const char* text = lua_tolstring(L, -1, &n);
+    label.assign(text, n);
+  }
+  const bool returned_true = type == LUA_TBOOLEAN && lua_toboolean(L, -1);
+  lua_settop(L, top);
+  const std::string here = where(highlight_, "highlight");
+  if (type == LUA_TNIL || (type == LUA_TBOOLEAN && !returned_true)) return {};
+  if (type != LUA_TSTRING) {
+    throw ScriptError(here + " returned " + (type == LUA_TBOOLEAN ? std::string("true") : std::string("a ") + lua_typename(L, type)) +
+                      ", expected a name (a string), false or nil");
+  }
+  if (label.empty() || label.size() > 40 || !fsrl::text_problem(label).empty()) {
+    throw ScriptError(here + " returned '" + fsrl::escape_text(label, 40) +
+                      "', expected a name of 1 to 40 bytes of clean text");
+  }
+  return label;
 }
 
 }  // namespace fsrl::trainer

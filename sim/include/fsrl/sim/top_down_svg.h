@@ -7,6 +7,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fsrl/sim/world.h"
@@ -23,6 +24,13 @@ struct EpisodeTrace {
   /// along a line without samples.
   std::optional<Outcome> outcome;
   std::string caption;  ///< a second line under the title (e.g. "goal, DistanceError 0.08")
+  /// Where the ball lay when a foot pushed it, each push of an episode that plays on (drawn as
+  /// red crosses; the first touch's cross of `outcome` is drawn either way).
+  std::vector<Vec3d> touches;
+  /// Stretches of the episode to shade [s, from its start], e.g. a scenario's fault state: the
+  /// robot's path between their times is drawn under a wide red band named `highlight_name`.
+  std::vector<std::pair<double, double>> highlighted;
+  std::string highlight_name;
   /// The frame drawn [m]: x0, y0, x1, y1; unset: the action and the goal, with a margin. A fixed
   /// frame and scale draw episodes side by side at the same size (galleries).
   std::optional<std::array<double, 4>> frame;

@@ -73,6 +73,8 @@ class KickEnvironment final : public Environment,
   std::string picture(const std::string& title) const override;
   bool notable() const override { return play_on() ? touches_ > 0 : metrics_.touched; }
   const char* notable_name() const override { return "with a touch"; }
+  /// Shades the last step's stretch (its phase) of the recorded episode.
+  void highlight(const std::string& label) override;
   /// Thumbnails: the field from behind the goal to past the starts (x -0.5 to 2.7 m, y -1.2 to
   /// 1.2 m) at 100 pixels per metre; the start map: the robot's start, white for a goal, orange
   /// for a touch without one, red for no touch.
@@ -101,6 +103,7 @@ class KickEnvironment final : public Environment,
   double period_;
   KickRules rules_;
   int touches_ = 0;  // playing on: the touches so far
+  double step_start_ = 0;  // the time at the start of the last step
   double time_limit_ = 0;  // playing on: the episode's end (the start's time_limit, or the world's)
   std::vector<OutputSpec> outputs_;
   sim::EpisodeStart start_;

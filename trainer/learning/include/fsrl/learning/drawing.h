@@ -22,6 +22,9 @@ class EpisodeDrawing {
   /// what makes it so, for the picture's title ("with a touch").
   virtual bool notable() const { return false; }
   virtual const char* notable_name() const { return "notable"; }
+  /// After a step while recording: `label` non-empty shades the step's stretch of the picture
+  /// under that name (a scenario's fault state: Scenario::highlight); empty shades nothing.
+  virtual void highlight(const std::string& label) { (void)label; }
   /// Galleries: the last recorded episode as a thumbnail, every episode in the same frame and
   /// scale so that episodes and models compare at a glance; "" if none.
   virtual std::string thumbnail(const std::string& title) const = 0;

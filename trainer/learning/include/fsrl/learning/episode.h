@@ -56,6 +56,8 @@ struct EpisodeHooks {
   EpisodeTimes* times = nullptr;  ///< if set, the parts are timed (two clock reads each)
   /// Called with every state a decision is made for.
   std::function<void(std::span<const double> state)> on_state;
+  /// Called after every step, once the task has observed it and said whether it ended.
+  std::function<void()> after_step;
 };
 
 struct EpisodeResult {

@@ -113,6 +113,13 @@ class Scenario final : public Task, private EpisodeMetrics {
   /// must have run), each clamped to its agent's range of action values.
   /// @throws ScriptError naming the agent and what the function returned.
   void oracle_command(std::span<double> command);
+  /// Whether the script defines `highlight(obs, event)`: what the pictures shade (e.g. the
+  /// dribbling's fault state).
+  bool has_highlight() const { return highlight_ != 0; }
+  /// highlight(obs, event) now: the name of what holds (clean text of at most 40 bytes), or ""
+  /// where it returns false or nil (or the script defines no highlight).
+  /// @throws ScriptError naming what it returned otherwise.
+  std::string highlight();
   Sandbox& sandbox() { return *sandbox_; }
 
   struct Declarations;  ///< what the declaration functions collect (public for their callbacks)
@@ -135,7 +142,7 @@ class Scenario final : public Task, private EpisodeMetrics {
   std::unique_ptr<Sandbox> sandbox_;
   std::unique_ptr<Declarations> decl_;
   // Registry references of the script's functions (0: not defined) and of the reused tables.
-  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0, metrics_ = 0, oracle_ = 0;
+  int reset_ = 0, features_ = 0, reward_ = 0, terminal_ = 0, metrics_ = 0, oracle_ = 0, highlight_ = 0;
   int obs_ = 0, event_ = 0, world_ = 0, rng_ = 0;
   std::map<int, std::string> where_;  // "file:line: name" of each function, by its reference
   std::unique_ptr<Oracle> scripted_;  // oracle()'s object

@@ -1,9 +1,12 @@
-// A scenario's own controller (function oracle(obs, event)): its commands converted to SI,
-// clamped to the agents' ranges and checked on every call; evaluate --oracle runs it in place
-// of the environment's; the shipped dribbler scores from the authors' start.
+// A scenario's optional functions. Its own controller, oracle(obs, event): its commands converted
+// to SI, clamped to the agents' ranges and checked on every call; evaluate --oracle runs it in
+// place of the environment's; the shipped dribbler scores from the authors' start. What its
+// pictures shade, highlight(obs, event): checked names, drawn as bands with the touches.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "fsrl/run/evaluate.h"
@@ -104,6 +107,62 @@ TEST(ShippedDribblerTest, ScriptedDribblerScores) {
   EXPECT_EQ(r.mean_of("failed"), 0.0);
   EXPECT_LT(r.mean_of("fitness"), 15.0);
   EXPECT_GT(r.mean_of("touches"), 5.0);
+}
+
+TEST_F(ScenarioTest, WhatHighlightReturnsIsChecked) {
+  const auto highlight = [&](const std::string& returned) {
+    auto s = Scenario::load(write(std::string(kValid) + "function highlight(obs, event) return " + returned + " end\n"));
+    EXPECT_TRUE(s->has_highlight());
+    KickEnvironment env(0);
+    s->bind(env);
+    Rng rng(1);
+    s->reset(rng, env);
+    s->observe(env);
+    try {
+      return "ok " + s->highlight();
+    } catch (const ScriptError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(highlight("'fault state'"), "ok fault state");
+  EXPECT_EQ(highlight("false"), "ok ");
+  EXPECT_EQ(highlight("nil"), "ok ");
+  EXPECT_THAT(highlight("true"), HasSubstr(": highlight returned true, expected a name (a string), false or nil"));
+  EXPECT_THAT(highlight("3"), HasSubstr("returned a number, expected a name"));
+  EXPECT_THAT(highlight("''"), HasSubstr("expected a name of 1 to 40 bytes of clean text"));
+  EXPECT_THAT(highlight("string.rep('a', 41)"), HasSubstr("expected a name of 1 to 40 bytes"));
+  EXPECT_THAT(highlight("'a\\nb'"), HasSubstr("returned 'a\\nb', expected a name"));
+  EXPECT_FALSE(Scenario::load(write(kValid))->has_highlight());
+  EXPECT_EQ(Scenario::load(write(kValid))->highlight(), "");
+  EXPECT_THAT(load_error(std::string(kValid) + "highlight = {}\n"),
+              HasSubstr("'highlight' is a table, expected a function highlight(obs, event) or nothing"));
+}
+
+// The picture of a dribble: a cross at each touch, the highlighted steps as bands named in the
+// legend, the headline metrics in the title.
+TEST(ShippedDribblerTest, PictureShowsEachTouchAndTheFaultState) {
+  EvaluationOptions e;
+  e.scenario = std::string(kScripts) + "/dribble_random_starts.lua";
+  e.oracle = true;
+  e.episodes = 1;
+  e.seed = 5;
+  fsrl::test::TempDir dir;
+  e.svg = dir.file("d.svg");
+  const EvaluationResult r = evaluate(e);
+  std::ifstream in(e.svg);
+  std::stringstream svg;
+  svg << in.rdbuf();
+  const std::string text = svg.str();
+  auto count = [&](const std::string& what) {
+    int n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("stroke='#e53935' stroke-width='3'"), static_cast<int>(r.mean_of("touches")));
+  EXPECT_GT(r.mean_of("faults"), 0.0);  // this start begins off the line: some fault state to shade
+  EXPECT_GE(count("stroke='#e53935' stroke-opacity='0.55'"), 1);
+  EXPECT_THAT(text, HasSubstr("red band: fault state"));
+  EXPECT_THAT(text, HasSubstr("oracle, episode 1 (the first with a touch): fitness "));
 }
 
 }  // namespace

@@ -1,0 +1,207 @@
+-- Ball-dribbling, the authors' D-RL setting (repository dleottau/Thesis-DRL, Dribbling/ at
+-- revision e52059d: RUN_SCRIPT.m, Episode.m, GetReward.m, mov.c) on the soccer_field world: push
+-- the ball 6 m to the line and between the posts, fast and without losing it. The module the
+-- dribbling scenarios import (dribble.lua, dribble_fsbf.lua, dribble_random_starts.lua): what it
+-- takes from their code and where it differs is in docs/scenario-api.md ("Ball-dribbling").
+--
+-- Their state: rho (distance to the ball, mm), gamma (the ball's bearing, deg) and phi (the
+-- robot-ball-target alignment, deg) on a 13 x 9 x 9 grid (their feature_step 50, 10, 10); 17
+-- actions per agent; one reward per agent (GetReward.m); softmax with a decaying temperature
+-- (their DRL run "MA1": alpha 0.2, lambda 0.8, softmax 11, decay 7).
+local kick = import "inwalk_kick_common"  -- its geometry(x, y, theta, ball, target) and wrap
+
+local M = {}
+
+M.line_x = 0.0          -- the goal line; the robot starts 6 m from it (their maxDistance)
+M.start_x = 6.0
+M.toe = 0.10            -- m ahead of the robot's centre: where rho is measured from
+M.foot_y = -0.05        -- m left of the centre: the dribbling foot (the right one)
+M.th_max = { 250, 15, 15 }  -- mm, deg, deg: beyond any, the "fault state"
+M.vx_max = 100          -- mm/s: their Vr_max(1); speed % is of this
+M.angle_factor = 0.3    -- GetReward.m
+
+-- rho, gamma, phi from the dribbling foot's toe.
+function M.state(obs)
+  local r = obs.robot
+  local c, s = math.cos(r.theta), math.sin(r.theta)
+  local x, y = r.x + M.toe * c - M.foot_y * s, r.y + M.toe * s + M.foot_y * c
+  return kick.geometry(x, y, r.theta, obs.ball, obs.target)
+end
+
+-- Their start: the robot 6 m from the line facing it, the ball 0.99 x 250 mm in front of it
+-- (here of the dribbling foot's toe: rho 247.5 mm, gamma 0), the target 2 m past the line.
+function M.authors_start(rng, world)
+  local theta = math.pi
+  local fx = M.start_x + M.toe * math.cos(theta) - M.foot_y * math.sin(theta)
+  local fy = M.toe * math.sin(theta) + M.foot_y * math.cos(theta)
+  return {
+    robot = { x = M.start_x, y = 0.0, theta = theta },
+    ball = { x = fx - 0.2475, y = fy },
+    target = { x = M.line_x - 2.0, y = 0.0 },
+  }
+end
+
+-- Starts nobody trained on (their start is fixed): the robot 5.5 to 6.5 m from the line and up
+-- to 1 m to either side, heading up to 20 degrees off the line to the target; the ball 100 to
+-- 350 mm from the dribbling foot's toe, up to 20 degrees off its heading.
+function M.random_start(rng, world)
+  local target = { x = M.line_x - 2.0, y = 0.0 }
+  local x, y = M.start_x + rng:uniform(-0.5, 0.5), rng:uniform(-1.0, 1.0)
+  local theta = math.atan(target.y - y, target.x - x) + math.rad(rng:uniform(-20, 20))
+  local c, s = math.cos(theta), math.sin(theta)
+  local fx, fy = x + M.toe * c - M.foot_y * s, y + M.toe * s + M.foot_y * c
+  local d, bearing = rng:uniform(0.10, 0.35), theta + math.rad(rng:uniform(-20, 20))
+  return {
+    robot = { x = x, y = y, theta = theta },
+    ball = { x = fx + d * math.cos(bearing), y = fy + d * math.sin(bearing) },
+    target = target,
+  }
+end
+
+-- Declares a dribbling scenario and defines its functions. options: name, summary, basis (the
+-- basis declaration), start (M.authors_start or M.random_start).
+function M.declare(options)
+  scenario {
+    name = options.name,
+    environment = "soccer_field",
+    decision = "half_step",
+    summary = options.summary,
+  }
+  basis(options.basis)
+  -- Episode.m updates before it tests for the end: the last step bootstraps from the state
+  -- reached, a failure's included (without it, ending early is what agents earning -1 a step
+  -- learn).
+  learning {
+    alpha = 0.2, gamma = 0.99, lambda = 0.8, selection = "softmax", temperature = 11,
+    decay = math.log(20) * 7, episodes = 2000, bootstrap_at_terminal = true, bootstrap_at_cap = true,
+  }
+
+  state {
+    continuous { name = "rho",   unit = "mm",  min = 0,   max = 600, cores = 13 },
+    continuous { name = "gamma", unit = "deg", min = -40, max = 40,  cores = 9 },
+    continuous { name = "phi",   unit = "deg", min = -40, max = 40,  cores = 9 },
+  }
+
+  agents {
+    decomposition = "decentralized",
+    agent { name = "vx",     unit = "mm/s",  min = 0,   max = 100, count = 17 },
+    agent { name = "vy",     unit = "mm/s",  min = -40, max = 40,  count = 17 },
+    agent { name = "vtheta", unit = "deg/s", min = -40, max = 40,  count = 17 },
+  }
+
+  -- Per episode: where the robot started, the steps, those in the fault state, the robot's
+  -- progress over the last step.
+  local x0, steps, faults, last_x, speed, half_step = M.start_x, 0, 0, M.start_x, 0, 0.2625
+
+  function reset(rng, world)
+    local start = options.start(rng, world)
+    x0, steps, faults, last_x, speed, half_step = start.robot.x, 0, 0, start.robot.x, 0, world.half_step
+    return start
+  end
+
+  function features(obs)
+    local rho, gamma, phi = M.state(obs)
+    return { rho, gamma, phi }
+  end
+
+  -- GetReward.m: vx's reward is its speed where nothing is off and it walks near full speed,
+  -- else the shortfall and how far off it is; vy's the alignment phi; vtheta's gamma and phi.
+  function reward(obs, event)
+    local rho, gamma, phi = M.state(obs)
+    local th = M.th_max
+    steps = steps + 1
+    speed = (last_x - obs.robot.x) * 1000 / half_step  -- forward, towards the line [mm/s]
+    last_x = obs.robot.x
+    local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
+    if over[1] or over[2] or over[3] then faults = faults + 1 end
+    local vmax = M.vx_max * 0.9
+    local r = {}
+    if over[1] or over[2] or over[3] or speed < vmax then
+      local off = 0
+      for k, v in ipairs({ rho, math.abs(gamma), math.abs(phi) }) do
+        if over[k] then off = off + v / th[k] end
+      end
+      r.vx = -((1 - speed / vmax) + off)
+    else
+      r.vx = speed / vmax
+    end
+    local phi_band, gamma_band = M.angle_factor * th[3], M.angle_factor * th[2]
+    r.vy = math.abs(phi) > phi_band and -1 or 1 + (1 - math.abs(phi) / phi_band)
+    r.vtheta = (math.abs(gamma) > gamma_band or math.abs(phi) > phi_band) and -1
+               or 1 + (1 - math.abs(gamma) / gamma_band) + (1 - math.abs(phi) / phi_band)
+    return r
+  end
+
+  -- Their failures: either 3 m to the side, the robot past the line first, the ball behind the
+  -- start, the ball beside or behind the robot (|gamma| > 90) or far off the target's line.
+  local function failed(obs, gamma, phi)
+    return math.abs(obs.robot.y) > 3 or math.abs(obs.ball.y) > 3 or obs.robot.x < M.line_x
+        or obs.ball.x > x0 or math.abs(gamma) > 90 or math.abs(phi) > 150
+  end
+
+  function terminal(obs, event)
+    local _, gamma, phi = M.state(obs)
+    return obs.ball.x < M.line_x or failed(obs, gamma, phi) or event.timeout or event.robot_off_field
+  end
+
+  metrics {
+    score = { "fitness" },
+    headline = { "fitness", "speed", "faults", "goal" },
+    metric { name = "fitness" },
+    metric { name = "speed", unit = "%" },
+    metric { name = "faults", unit = "%" },
+    metric { name = "goal", summary = "rate" },
+    metric { name = "failed", summary = "rate" },
+    metric { name = "time_to_line", unit = "s" },
+  }
+
+  -- Episode.m: speed is the robot's progress over the time (0 for a failed episode), faults the
+  -- share of steps in the fault state, fitness (100 - speed + faults) / 2, lower is better.
+  -- time_to_line: 200 s (the world's limit) where the ball did not reach it.
+  function episode_metrics(obs, event)
+    local _, gamma, phi = M.state(obs)
+    local failure = failed(obs, gamma, phi)
+    local crossed = obs.ball.x < M.line_x and not failure
+    local speed_pct = 0
+    if crossed and obs.time > 0 then speed_pct = (x0 - obs.robot.x) * 1000 / obs.time / M.vx_max * 100 end
+    local faults_pct = steps > 0 and 100 * faults / steps or 0
+    return {
+      fitness = (100 - speed_pct + faults_pct) / 2,
+      speed = speed_pct,
+      faults = faults_pct,
+      goal = crossed and math.abs(obs.ball.y) < 0.75,
+      failed = failure,
+      time_to_line = crossed and obs.time or 200,
+    }
+  end
+
+  -- The pictures shade the fault state (evaluate --svg).
+  function highlight(obs, event)
+    local rho, gamma, phi = M.state(obs)
+    return (rho > M.th_max[1] or math.abs(gamma) > M.th_max[2] or math.abs(phi) > M.th_max[3]) and "fault state"
+  end
+
+  -- A scripted dribbler (evaluate --oracle): keeps the dribbling foot on the ball-to-target line
+  -- behind the ball, faces the target, walks at full speed while the ball is more than `near`
+  -- ahead and at `touch_speed` through it (the best of a sweep from the authors' start:
+  -- docs/results.md).
+  local scripted = { near = 0.2, touch_speed = 60, lateral_gain = 2.0, turn_gain = 2.0 }
+
+  function oracle(obs, event)
+    local r, b, t = obs.robot, obs.ball, obs.target
+    local ux, uy = t.x - b.x, t.y - b.y
+    local n = math.sqrt(ux * ux + uy * uy)
+    ux, uy = ux / n, uy / n
+    local px, py = r.x - b.x, r.y - b.y                     -- the robot from the ball
+    local along = px * ux + py * uy                         -- < 0: behind the ball
+    local across = -px * uy + py * ux + M.foot_y            -- the foot's distance left of the line
+    local heading_error = kick.wrap(math.deg(math.atan(uy, ux) - r.theta))
+    return {
+      vx = along < -scripted.near and M.vx_max or scripted.touch_speed,
+      vy = -scripted.lateral_gain * across * 1000,
+      vtheta = scripted.turn_gain * heading_error,
+    }
+  end
+end
+
+return M

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""A table of training runs from their curves files, the way the dribbling prototype reports
+its runs (dleottau/Thesis-DRL, Dribbling/RUN_SCRIPT.m at e52059d): per metric, the mean over
+trials of each trial's mean over the last fraction of its episodes (their 30 %), with the
+spread over trials; optionally the episodes until the trials' mean curve, smoothed, falls below
+a threshold and stays there (their Tth: fitness below 20).
+
+usage: curve_summary.py [--last 0.3] [--window 50] [--below fitness=20] [--metrics a,b]
+                        LABEL=curves.h5 [LABEL=curves.h5 ...]
+"""
+import argparse
+
+import h5py
+import numpy as np
+
+
+def text(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def stays_below(curve, threshold, window):
+    """The first episode (1-based) from which the moving average over `window` episodes (the
+    window ending there) stays below `threshold` to the end; None if it never does."""
+    if curve.size < window:
+        return None
+    smoothed = np.convolve(curve, np.ones(window) / window, mode="valid")
+    above = np.nonzero(smoothed >= threshold)[0]
+    first = 0 if above.size == 0 else above[-1] + 1
+    return None if first >= smoothed.size else int(first + window)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--last", type=float, default=0.3, help="fraction of the episodes at the end (default 0.3)")
+    p.add_argument("--window", type=int, default=50, help="moving average for --below (default 50)")
+    p.add_argument("--below", default="", help="METRIC=VALUE: episodes until the mean curve stays below VALUE")
+    p.add_argument("--metrics", default="", help="comma-separated (default: the run's headline)")
+    p.add_argument("runs", nargs="+")
+    a = p.parse_args()
+    if not 0 < a.last <= 1:
+        p.error("--last must be in (0, 1]")
+    for spec in a.runs:
+        label, _, path = spec.rpartition("=")
+        with h5py.File(path, "r") as f:
+            names = a.metrics.split(",") if a.metrics else [text(h) for h in f["headline"][()]]
+            missing = [n for n in names if n not in f]
+            if missing:
+                p.error(f"{path} has no metric {', '.join(missing)}")
+            data = {n: np.asarray(f[n][()], dtype=float) for n in names}
+            if a.below:
+                metric, _, value = a.below.partition("=")
+                if metric not in f:
+                    p.error(f"{path} has no metric {metric}")
+                below_curve = np.asarray(f[metric][()], dtype=float).mean(axis=0)
+            trials, episodes = next(iter(data.values())).shape
+        start = episodes - max(1, int(round(a.last * episodes)))
+        print(f"{label or path}: {trials} trials of {episodes} episodes, means over episodes {start + 1}..{episodes}")
+        for n, values in data.items():
+            per_trial = values[:, start:].mean(axis=1)
+            se = per_trial.std(ddof=1) / np.sqrt(trials) if trials > 1 else 0.0
+            print(f"  {n:<14} {per_trial.mean():9.3f} +- {se:.3f}   (trials: min {per_trial.min():.3f}, "
+                  f"median {np.median(per_trial):.3f}, max {per_trial.max():.3f})")
+        if a.below:
+            at = stays_below(below_curve, float(value), a.window)
+            shown = "never" if at is None else f"episode {at}"
+            print(f"  {metric} of the trials' mean ({a.window}-episode average) stays below {value} from: {shown}")
+
+
+if __name__ == "__main__":
+    main()
