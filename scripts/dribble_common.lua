@@ -31,12 +31,9 @@ end
 -- Their start: the robot 6 m from the line facing it, the ball 0.99 x 250 mm in front of it
 -- (here of the dribbling foot's toe: rho 247.5 mm, gamma 0), the target 2 m past the line.
 function M.authors_start(rng, world)
-  local theta = math.pi
-  local fx = M.start_x + M.toe * math.cos(theta) - M.foot_y * math.sin(theta)
-  local fy = M.toe * math.sin(theta) + M.foot_y * math.cos(theta)
   return {
-    robot = { x = M.start_x, y = 0.0, theta = theta },
-    ball = { x = fx - 0.2475, y = fy },
+    robot = { x = M.start_x, y = 0.0, theta = math.pi },  -- facing the line: its right is +y
+    ball = { x = M.start_x - M.toe - 0.2475, y = -M.foot_y },
     target = { x = M.line_x - 2.0, y = 0.0 },
   }
 end
