@@ -214,6 +214,11 @@ target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJEC
                            FSRL_TRAIN_CLI="$<TARGET_FILE:fsrl_train_cli>")
 add_dependencies(fsrl_trainer_tests fsrl_train_cli)
 gtest_discover_tests(fsrl_trainer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# The fast path over whole dribbles against full integration (seconds each): slow.
+add_executable(fsrl_dribble_fast_path_test trainer/dribble_fast_path_test.cc)
+target_link_libraries(fsrl_dribble_fast_path_test PRIVATE fsrl_run GTest::gtest_main)
+target_compile_definitions(fsrl_dribble_fast_path_test PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
+gtest_discover_tests(fsrl_dribble_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
 
 # fsrl-train under mpirun (FSRL_MPI): the ranks' messages, and whole runs on localhost against
 # one process's outputs. Not in sanitizer builds (Open MPI's own allocations).
