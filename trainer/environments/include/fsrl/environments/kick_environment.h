@@ -91,6 +91,7 @@ class KickEnvironment final : public Environment,
   const KickMetrics& kick() const { return metrics_; }
   const sim::World& world() const { return world_; }
   bool play_on() const { return rules_ == KickRules::kPlayOn; }
+  int touches() const { return touches_; }  ///< playing on: the touches so far in the episode
 
  private:
   static bool terminal_event(const sim::Events& e);
