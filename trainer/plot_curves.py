@@ -4,10 +4,12 @@ episode (smoothed by a moving average), one panel per metric (the kick's and the
 by their paper names; a run whose headline metrics are others, declared by its scenario, gets
 one panel for each of those), one line per run; on the kick's
 error panels, each run's bar (half of its first 100 episodes' mean) dotted; a uniformly random
-policy's level dashed where the curves file holds it; the title names each run's scenario file
-and its summary line (e.g. the reward's K).
+policy's level dashed where the curves file holds it; reference levels given with --level
+(e.g. a published figure) dash-dotted; the title names each run's scenario file and its summary
+line (e.g. the reward's K).
 
-usage: plot_curves.py -o OUT.png [--title T] [--window N] LABEL=curves.h5 [LABEL=curves.h5 ...]
+usage: plot_curves.py -o OUT.png [--title T] [--window N] [--level METRIC=VALUE:TEXT ...]
+                      LABEL=curves.h5 [LABEL=curves.h5 ...]
 """
 import argparse
 
@@ -40,8 +42,18 @@ def main():
     p.add_argument("-o", "--out", required=True)
     p.add_argument("--title", default="")
     p.add_argument("--window", type=int, default=50)
+    p.add_argument("--level", action="append", default=[],
+                   help="METRIC=VALUE:TEXT, a reference level drawn on METRIC's panel (repeatable)")
     p.add_argument("runs", nargs="+")
     a = p.parse_args()
+    levels = []
+    for spec in a.level:
+        metric, _, rest = spec.partition("=")
+        value, _, text = rest.partition(":")
+        try:
+            levels.append((metric, float(value), text))
+        except ValueError:
+            p.error(f"--level {spec}: expected METRIC=VALUE:TEXT with a number VALUE")
     runs, scenarios, random_levels, headlines = [], [], [], []
     for spec in a.runs:
         label, _, path = spec.rpartition("=")
@@ -81,6 +93,11 @@ def main():
                 ax.axhline(value, color="0.4", linestyle="--", linewidth=1)
                 ax.text(0.01, value, f"random policy ({level['episodes']} episodes)", color="0.3",
                         fontsize=7, va="bottom", ha="left", transform=ax.get_yaxis_transform())
+        for metric, value, text in levels:
+            if metric == col:
+                ax.axhline(value, color="0.15", linestyle="-.", linewidth=1)
+                ax.text(0.99, value, text, color="0.1", fontsize=7, va="bottom", ha="right",
+                        transform=ax.get_yaxis_transform())
         for label, data in runs:
             y = smooth(np.asarray(data[col], dtype=float), a.window)
             mean = y.mean(axis=0)
