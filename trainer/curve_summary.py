@@ -2,8 +2,8 @@
 """A table of training runs from their curves files, the way the dribbling prototype reports
 its runs (dleottau/Thesis-DRL, Dribbling/RUN_SCRIPT.m at e52059d): per metric, the mean over
 trials of each trial's mean over the last fraction of its episodes (their 30 %), with the
-spread over trials; optionally the episodes until the trials' mean curve, smoothed, falls below
-a threshold and stays there (their Tth: fitness below 20).
+spread over trials; optionally the episodes until the trials' mean curve, smoothed, first falls below a threshold
+(their Tth: fitness below 20) and from which it stays there.
 
 usage: curve_summary.py [--last 0.3] [--window 50] [--below fitness=20] [--metrics a,b]
                         LABEL=curves.h5 [LABEL=curves.h5 ...]
@@ -16,6 +16,16 @@ import numpy as np
 
 def text(v):
     return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def first_below(curve, threshold, window):
+    """The first episode (1-based) at which the moving average over `window` episodes (the
+    window ending there) is below `threshold`; None if it never is."""
+    if curve.size < window:
+        return None
+    smoothed = np.convolve(curve, np.ones(window) / window, mode="valid")
+    below = np.nonzero(smoothed < threshold)[0]
+    return None if below.size == 0 else int(below[0] + window)
 
 
 def stays_below(curve, threshold, window):
@@ -61,9 +71,11 @@ def main():
             print(f"  {n:<14} {per_trial.mean():9.3f} +- {se:.3f}   (trials: min {per_trial.min():.3f}, "
                   f"median {np.median(per_trial):.3f}, max {per_trial.max():.3f})")
         if a.below:
+            first = first_below(below_curve, float(value), a.window)
             at = stays_below(below_curve, float(value), a.window)
-            shown = "never" if at is None else f"episode {at}"
-            print(f"  {metric} of the trials' mean ({a.window}-episode average) stays below {value} from: {shown}")
+            shown = lambda e: "never" if e is None else f"episode {e}"
+            print(f"  {metric} of the trials' mean ({a.window}-episode average) first below {value}: {shown(first)}, "
+                  f"below from then on: {shown(at)}")
 
 
 if __name__ == "__main__":

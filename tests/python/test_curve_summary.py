@@ -57,6 +57,9 @@ def test_stays_below_is_the_episode_from_which_the_average_never_rises_again():
     assert m.stays_below(curve, 5, 1) is None      # never
     assert m.stays_below(np.full(10, 1.0), 20, 3) == 3  # from the first full window
     assert m.stays_below(curve[:2], 20, 3) is None  # shorter than the window
+    assert m.first_below(curve, 20, 1) == 3
+    assert m.first_below(curve, 20, 2) == 4        # (10 + 10) / 2 at episodes 3-4
+    assert m.first_below(curve, 5, 1) is None
 
 
 def test_bad_arguments_are_refused(curves, tmp_path):
