@@ -20,6 +20,16 @@ using ::testing::HasSubstr;
 using testing_scenario::kValid;
 using testing_scenario::ScenarioTest;
 
+// The scenario at `path`, bound to `env` and observing the start of an episode.
+std::unique_ptr<Scenario> started(const std::string& path, KickEnvironment& env) {
+  auto s = Scenario::load(path);
+  s->bind(env);
+  Rng rng(1);
+  s->reset(rng, env);
+  s->observe(env);
+  return s;
+}
+
 // kValid (agents vx 0..120 mm/s, vy -50..50 mm/s, vtheta -30..30 deg/s) with an oracle that
 // returns `returned`.
 std::string with_oracle(const std::string& returned) {
@@ -27,14 +37,10 @@ std::string with_oracle(const std::string& returned) {
 }
 
 TEST_F(ScenarioTest, OracleCommandsAreSiAndClampedToTheAgentsRanges) {
-  auto s = Scenario::load(write(with_oracle("{ vtheta = 10, vx = 60, vy = -500 }")));
+  KickEnvironment env(0);
+  auto s = started(write(with_oracle("{ vtheta = 10, vx = 60, vy = -500 }")), env);
   ASSERT_NE(s->oracle(), nullptr);
   EXPECT_EQ(Scenario::load(write(kValid))->oracle(), nullptr);
-  KickEnvironment env(0);
-  s->bind(env);
-  Rng rng(1);
-  s->reset(rng, env);
-  s->observe(env);
   std::vector<double> command(3);
   s->oracle_command(command);
   EXPECT_DOUBLE_EQ(command[0], 0.060);                  // mm/s to m/s
@@ -51,12 +57,8 @@ TEST_F(ScenarioTest, OracleCommandsAreSiAndClampedToTheAgentsRanges) {
 
 TEST_F(ScenarioTest, WhatOracleReturnsIsChecked) {
   const auto error = [&](const std::string& returned) {
-    auto s = Scenario::load(write(with_oracle(returned)));
     KickEnvironment env(0);
-    s->bind(env);
-    Rng rng(1);
-    s->reset(rng, env);
-    s->observe(env);
+    auto s = started(write(with_oracle(returned)), env);
     std::vector<double> command(3);
     try {
       s->oracle_command(command);
@@ -111,13 +113,9 @@ TEST(ShippedDribblerTest, ScriptedDribblerScores) {
 
 TEST_F(ScenarioTest, WhatHighlightReturnsIsChecked) {
   const auto highlight = [&](const std::string& returned) {
-    auto s = Scenario::load(write(std::string(kValid) + "function highlight(obs, event) return " + returned + " end\n"));
-    EXPECT_TRUE(s->has_highlight());
     KickEnvironment env(0);
-    s->bind(env);
-    Rng rng(1);
-    s->reset(rng, env);
-    s->observe(env);
+    auto s = started(write(std::string(kValid) + "function highlight(obs, event) return " + returned + " end\n"), env);
+    EXPECT_TRUE(s->has_highlight());
     try {
       return "ok " + s->highlight();
     } catch (const ScriptError& e) {

@@ -363,9 +363,7 @@ void Scenario::metrics(std::span<double> out) const {
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
-  self.call_function(metrics_, "episode_metrics", 2);
+  self.call_on_step(metrics_, "episode_metrics");
   const std::string here = where(metrics_, "episode_metrics");
   auto names = [&] {
     std::string s;
@@ -410,6 +408,13 @@ void Scenario::metrics(std::span<double> out) const {
     out[i] = v;
   }
   lua_settop(L, top);
+}
+
+void Scenario::call_on_step(int ref, const char* name) {
+  lua_State* L = sandbox_->state();
+  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
+  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
+  call_function(ref, name, 2);
 }
 
 void Scenario::call_function(int ref, const char* name, int nargs) {
@@ -528,9 +533,7 @@ double Scenario::reward(std::span<double> per_agent) {
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
-  call_function(reward_, "reward", 2);
+  call_on_step(reward_, "reward");
   const std::string here = where(reward_, "reward");
   auto checked = [&](const std::string& what) {
     const double r = lua_tonumber(L, -1);
@@ -593,9 +596,7 @@ bool Scenario::terminal() {
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
-  call_function(terminal_, "terminal", 2);
+  call_on_step(terminal_, "terminal");
   const bool boolean = lua_isboolean(L, -1);
   const bool v = lua_toboolean(L, -1);
   const std::string got = luaL_typename(L, -1);
@@ -615,9 +616,7 @@ void Scenario::oracle_command(std::span<double> command) {
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
-  call_function(oracle_, "oracle", 2);
+  call_on_step(oracle_, "oracle");
   const std::string here = where(oracle_, "oracle");
   auto fail = [&](const std::string& what) {
     lua_settop(L, top);
@@ -651,9 +650,7 @@ std::string Scenario::highlight() {
   lua_State* L = sandbox_->state();
   Sandbox::HostScope host(*sandbox_);
   const int top = lua_gettop(L);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, obs_);
-  lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
-  call_function(highlight_, "highlight", 2);
+  call_on_step(highlight_, "highlight");
   const int type = lua_type(L, -1);
   std::string label;
   if (type == LUA_TSTRING) {

@@ -127,6 +127,8 @@ class Scenario final : public Task, private EpisodeMetrics {
  private:
   Scenario() = default;
   void call_function(int ref, const char* name, int nargs);
+  // The script's function `ref` called with (obs, event): its one result left on the stack.
+  void call_on_step(int ref, const char* name);
   // EpisodeMetrics (the script's episode_metrics; const as the interface, the Lua state is the
   // scenario's own mutable part).
   std::vector<std::string> metric_names() const override;
