@@ -86,13 +86,12 @@ function M.declare(options)
     agent { name = "vtheta", unit = "deg/s", min = -40, max = 40,  count = 17 },
   }
 
-  -- Per episode: where the robot started, the steps, those in the fault state, the robot's
-  -- progress over the last step.
-  local x0, steps, faults, last_x, speed, half_step = M.start_x, 0, 0, M.start_x, 0, 0.2625
+  -- Per episode: where the robot started, the steps, those in the fault state.
+  local x0, steps, faults = M.start_x, 0, 0
 
   function reset(rng, world)
     local start = options.start(rng, world)
-    x0, steps, faults, last_x, speed, half_step = start.robot.x, 0, 0, start.robot.x, 0, world.half_step
+    x0, steps, faults = start.robot.x, 0, 0
     return start
   end
 
@@ -103,12 +102,13 @@ function M.declare(options)
 
   -- GetReward.m: vx's reward is its speed where nothing is off and it walks near full speed,
   -- else the shortfall and how far off it is; vy's the alignment phi; vtheta's gamma and phi.
+  -- The speed is the one the vx agent asked for (their Episode.m gives GetReward the requested
+  -- Vr_req(1) as the robot's speed), not the one the walk achieved.
   function reward(obs, event)
     local rho, gamma, phi = M.state(obs)
     local th = M.th_max
     steps = steps + 1
-    speed = (last_x - obs.robot.x) * 1000 / half_step  -- forward, towards the line [mm/s]
-    last_x = obs.robot.x
+    local speed = obs.command.vx * 1000  -- [mm/s]
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
     if over[1] or over[2] or over[3] then faults = faults + 1 end
     local vmax = M.vx_max * 0.9

@@ -31,6 +31,9 @@ function reset(rng, world)
 end
 function features(obs) return { obs.ball.x, obs.phase_type } end
 function reward(obs, event)
+  -- the step's command as decided, in SI (vx 0 or 100 mm/s here)
+  assert(obs.command.vx == 0 or math.abs(obs.command.vx - 0.1) < 1e-12, "command.vx " .. obs.command.vx)
+  assert(obs.command.vy == 0 and obs.command.vtheta == 0)
   if event.touched then
     touches_seen = touches_seen + 1
     assert(event.foot == "left" or event.foot == "right")

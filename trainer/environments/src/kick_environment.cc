@@ -201,6 +201,7 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   metrics_ = no_touch_metrics(ball_start_, s.target_x, s.target_y);
   outcome_ = {};
   touches_ = 0;
+  command_ = {};
   time_limit_ = world_.params().timeout;
   over_ = false;
 }
@@ -218,6 +219,7 @@ void KickEnvironment::highlight(const std::string& label) {
 
 void KickEnvironment::step(std::span<const double> command) {
   const sim::WalkCommand c{command[0], command[1], command[2]};
+  command_ = c;
   step_start_ = obs_.time;
   if (play_on()) {  // one phase per decision (the constructor refuses a period)
     const sim::Vec3d ball = obs_.ball;
@@ -272,6 +274,11 @@ void KickEnvironment::observe(RecordWriter& obs) const {
   obs.number("phase_type", obs_.phase_type);
   obs.number("phase_time", obs_.phase_time);
   obs.number("time", obs_.time);
+  RecordWriter& c = obs.child("command");
+  c.number("vx", command_.vx);
+  c.number("vy", command_.vy);
+  c.number("vtheta", command_.vtheta);
+  c.done();
   if (play_on()) obs.number("touches", touches_);
 }
 

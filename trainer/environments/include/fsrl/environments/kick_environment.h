@@ -111,6 +111,7 @@ class KickEnvironment final : public Environment,
   sim::Vec3d ball_start_;
   sim::Observation obs_;
   sim::Events events_;
+  sim::WalkCommand command_;  // the last step's command, as the decision asked for it
   sim::Outcome outcome_;
   KickMetrics metrics_;
   bool over_ = false;
