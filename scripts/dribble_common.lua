@@ -56,7 +56,8 @@ function M.random_start(rng, world)
 end
 
 -- Declares a dribbling scenario and defines its functions. options: name, summary, basis (the
--- basis declaration), start (M.authors_start or M.random_start).
+-- basis declaration), start (M.authors_start or M.random_start), requested_speed (vx's reward
+-- from the speed asked for instead of the one walked: their code's; dribble_requested_speed.lua).
 function M.declare(options)
   scenario {
     name = options.name,
@@ -86,12 +87,13 @@ function M.declare(options)
     agent { name = "vtheta", unit = "deg/s", min = -40, max = 40,  count = 17 },
   }
 
-  -- Per episode: where the robot started, the steps, those in the fault state.
-  local x0, steps, faults = M.start_x, 0, 0
+  -- Per episode: where the robot started, the steps, those in the fault state, where the last
+  -- step started.
+  local x0, steps, faults, last_x, half_step = M.start_x, 0, 0, M.start_x, 0.2625
 
   function reset(rng, world)
     local start = options.start(rng, world)
-    x0, steps, faults = start.robot.x, 0, 0
+    x0, steps, faults, last_x, half_step = start.robot.x, 0, 0, start.robot.x, world.half_step
     return start
   end
 
@@ -102,13 +104,15 @@ function M.declare(options)
 
   -- GetReward.m: vx's reward is its speed where nothing is off and it walks near full speed,
   -- else the shortfall and how far off it is; vy's the alignment phi; vtheta's gamma and phi.
-  -- The speed is the one the vx agent asked for (their Episode.m gives GetReward the requested
-  -- Vr_req(1) as the robot's speed), not the one the walk achieved.
+  -- The speed: the robot's progress towards the line over the step, or (options.requested_speed)
+  -- the one the vx agent asked for, as their Episode.m hands GetReward the requested Vr_req(1).
   function reward(obs, event)
     local rho, gamma, phi = M.state(obs)
     local th = M.th_max
     steps = steps + 1
-    local speed = obs.command.vx * 1000  -- [mm/s]
+    local speed = (last_x - obs.robot.x) * 1000 / half_step  -- [mm/s]
+    last_x = obs.robot.x
+    if options.requested_speed then speed = obs.command.vx * 1000 end
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
     if over[1] or over[2] or over[3] then faults = faults + 1 end
     local vmax = M.vx_max * 0.9

@@ -77,12 +77,10 @@ bool World::Impl::try_start_glide(const BallParams& b) {
   glide.p0 = Vec3(c[0], c[1], rest_height);
   glide.dir = dir;
   glide.spin_z = om[2];
-  // Clear of the feet for the rest of this phase (the feet hold still after the last one), or
-  // for long enough to be worth a restart of the integrator where a foot may reach it?
-  const double from = std::min(phase_length, now.getTime() - phase_start);
-  const double reach = first_reach(from, phase_length);
-  glide.until = reach < 0 ? std::numeric_limits<double>::infinity() : phase_start + reach;
-  if (reach >= 0 && reach - from < kMinGlide) glide.on = false;
+  // Clear of the feet for the rest of this phase (the feet hold still after the last one)?
+  if (first_reach(std::min(phase_length, now.getTime() - phase_start), phase_length) >= 0) {
+    glide.on = false;
+  }
   return glide.on;
 }
 

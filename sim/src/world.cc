@@ -135,7 +135,6 @@ StepResult World::step(const WalkCommand& command) {
     integrate_from = w.first_reach(0, T);
   }
   const bool skip = integrate_from < 0;
-  w.glide.until = std::numeric_limits<double>::infinity();
   if (!skip && w.glide.on) {
     w.end_glide(w.phase_start + integrate_from);  // a foot may meet it
   } else if (!skip) {
@@ -161,7 +160,6 @@ StepResult World::step(const WalkCommand& command) {
   }
   for (double t = w.phase_start; t < end - 1e-12;) {
     t = std::min(end, t + params_.report_interval);
-    if (w.glide.on && t > w.glide.until) w.end_glide(w.glide.until);  // a foot may meet it now
     if (skip || w.glide.on || t <= w.phase_start + integrate_from) {
       // Nothing is integrated: the ball rests or glides analytically. Events at the phase end.
       if (w.trace) w.trace(w.observe_at(t));

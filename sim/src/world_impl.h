@@ -40,8 +40,6 @@ enum RobotBody {
 // A foot can reach the ball once the gap between them is below this: more than the ball's sag
 // and its ringing on the carpet.
 inline constexpr double kReachGap = 0.002;
-// [s] No glide shorter than this is started (each one's end restarts the integrator).
-inline constexpr double kMinGlide = 0.02;
 
 // Distance from a point (the ball's centre) to a foot's collision box, from the walk engine's
 // pose of that foot (sole centre, height and yaw).
@@ -125,9 +123,6 @@ struct World::Impl {
     Vec3 p0, dir;       // the start, at the resting height, and the line of travel
     double spin_z = 0;  // spin about the vertical: kept, nothing acts on it
     std::optional<CarpetMotion> motion;
-    // A glide started during a phase in which a foot may reach the ball again ends there (the
-    // integration takes over from that time); infinite: not in this phase.
-    double until = std::numeric_limits<double>::infinity();
   };
   Glide glide;
   // Ball centre and velocity at `time`: analytic while gliding, else the integrator's state.
@@ -137,9 +132,8 @@ struct World::Impl {
   double first_reach(double from, double until) const;
   // No point of the swing foot moves faster than this during the current phase.
   double foot_speed_bound() const;
-  // If the integrated ball now moves on the carpet along a line, clear of the feet for at least
-  // kMinGlide, switches to the analytic glide (until a foot may reach it, Glide::until) and
-  // returns true.
+  // If the integrated ball now moves on the carpet along a line, clear of the feet, and no foot
+  // can reach it for the rest of the phase, switches to the analytic glide and returns true.
   bool try_start_glide(const BallParams& b);
   // Puts the analytic ball into Simbody at `time` and restarts there.
   void end_glide(double time);
