@@ -96,7 +96,7 @@ def main():
         for metric, value, text in levels:
             if metric == col:
                 ax.axhline(value, color="0.15", linestyle="-.", linewidth=1)
-                ax.text(0.99, value, text, color="0.1", fontsize=7, va="bottom", ha="right",
+                ax.text(0.01, value, text, color="0.1", fontsize=7, va="bottom", ha="left",
                         transform=ax.get_yaxis_transform())
         for label, data in runs:
             y = smooth(np.asarray(data[col], dtype=float), a.window)

@@ -41,5 +41,7 @@ export -f one_run
 export out src here episodes
 for approach in ca ind; do for run in $(seq 1 "$runs"); do echo "$approach $run"; done; done |
   xargs -P "$jobs" -L 1 bash -c 'one_run "$0" "$1"'
-python3 "$here/to_curves.py" "$out/ca.h5" "DRL-CA (their MA1)" "$out"/ca-run-*.csv
-python3 "$here/to_curves.py" "$out/ind.h5" "DRL-Ind (their MA0)" "$out"/ind-run-*.csv
+# Debian's Python, which has h5py (a python3 earlier on PATH may not).
+py=$( [ -x /usr/bin/python3 ] && echo /usr/bin/python3 || echo python3 )
+"$py" "$here/to_curves.py" "$out/ca.h5" "DRL-CA (their MA1)" "$out"/ca-run-*.csv
+"$py" "$here/to_curves.py" "$out/ind.h5" "DRL-Ind (their MA0)" "$out"/ind-run-*.csv
