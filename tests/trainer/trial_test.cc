@@ -20,6 +20,7 @@
 #include "fsrl/learning/environment.h"
 #include "fsrl/run/evaluate.h"
 #include "fsrl/run/training_run.h"
+#include "fsrl/scenario/scenario.h"
 #include "scripts.h"
 #include "test_util.h"
 
@@ -100,6 +101,28 @@ TEST(TrialTest, SameSeedSameModelBitForBit) {
   write_model_file(dir.file("b.h5"), b.model);
   unsetenv("SOURCE_DATE_EPOCH");
   EXPECT_EQ(test::read_file(dir.file("a.h5")), test::read_file(dir.file("b.h5")));  // the file too
+}
+
+// A trial of a run checks that it reads the sources the run started from: a script edited during
+// the run is refused before training, naming both hashes.
+TEST(TrialTest, AScenarioEditedDuringTheRunIsRefused) {
+  test::TempDir dir;
+  const std::string copy = dir.file("kick.lua");
+  fs::copy_file(kKick, copy);
+  fs::copy_file(fs::path(kKick).parent_path() / "inwalk_kick_common.lua", dir.file("inwalk_kick_common.lua"));
+  TrialOptions o = short_trial();
+  o.scenario = copy;
+  o.episodes = 2;
+  o.scenario_hash = Scenario::load(copy)->spec().hash;
+  EXPECT_TRUE(run_trial(o).complete);  // the same sources
+  std::ofstream(copy, std::ios::app) << "\n-- edited\n";
+  EXPECT_THAT([&] { run_trial(o); }, ::testing::ThrowsMessage<fsrl::Error>(HasSubstr(
+                                         "kick.lua: the scenario changed since the run started (hash " +
+                                         o.scenario_hash + ", now ")));
+  // An imported module counts as well.
+  o.scenario_hash = Scenario::load(copy)->spec().hash;
+  std::ofstream(dir.file("inwalk_kick_common.lua"), std::ios::app) << "\n-- edited\n";
+  EXPECT_THROW(run_trial(o), fsrl::Error);
 }
 
 // The authors' dribbling settings in a trial: softmax over a box (tabular) basis. Reproducible,

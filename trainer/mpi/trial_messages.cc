@@ -125,6 +125,7 @@ void fields(IO& io, M& m) requires std::is_same_v<std::remove_const_t<M>, Job> {
   io(o.models_prefix);
   io(o.progress_csv);
   io(o.overrides);
+  io(o.scenario_hash);
   io(o.resume);
   io(o.limits.memory_bytes);
   io(o.limits.instructions);

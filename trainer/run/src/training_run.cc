@@ -9,6 +9,7 @@
 #include "fsrl/error.h"
 #include "fsrl/model_file.h"
 #include "fsrl/run/evaluate.h"
+#include "fsrl/scenario/scenario.h"
 #include "fsrl/learning/parallel.h"
 #include "fsrl/h5/h5.h"
 
@@ -162,6 +163,8 @@ RunResult run_training(const RunOptions& o) {
     h5::remove_stale_temporaries(folder.string());  // a folder that is not there has none
   }
   RunResult result;
+  // The sources as they are now: every trial must read the same (an edit during the run is refused).
+  const std::string scenario_hash = Scenario::load(o.scenario, o.limits, o.overrides)->spec().hash;
   std::vector<TrialOptions> trials(static_cast<std::size_t>(o.trials));
   for (int t = 0; t < o.trials; ++t) {
     TrialOptions& to = trials[static_cast<std::size_t>(t)];
@@ -178,6 +181,7 @@ RunResult run_training(const RunOptions& o) {
     to.stop = o.stop;
     to.limits = o.limits;
     to.overrides = o.overrides;
+    to.scenario_hash = scenario_hash;
     if (o.on_episode) {
       to.on_episode = [&, t](std::int64_t ep, const std::vector<double>& row) { o.on_episode(t, ep, row); };
     }

@@ -86,6 +86,10 @@ class Trial {
     SandboxLimits limits = o.limits;
     if (!limits.stop) limits.stop = o.stop;
     scenario_ = Scenario::load(o.scenario, limits, o.overrides);
+    if (!o.scenario_hash.empty() && scenario_->spec().hash != o.scenario_hash) {
+      throw Error(o.scenario + ": the scenario changed since the run started (hash " + o.scenario_hash +
+                  ", now " + scenario_->spec().hash + "): every trial of a run trains on the same sources");
+    }
     env_ = make_environment(scenario_->spec().environment, scenario_->spec().decision_period);
     scenario_->bind(*env_);
     metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());

@@ -54,6 +54,10 @@ struct TrialOptions {
   std::string progress_csv;
   SandboxLimits limits;
   std::vector<std::string> overrides;  ///< over the scenario's declarations (Scenario::load)
+  /// The scenario's hash as the run read it when it started (ScenarioSpec::hash); a trial that
+  /// reads another (the script or a module it imports was edited during the run) throws Error
+  /// before training. Empty: not checked.
+  std::string scenario_hash;
   /// Set from another thread (Ctrl-C): the trial checkpoints at the next episode boundary and
   /// returns incomplete; a script call still running kStopSeconds later is interrupted, and the
   /// trial returns incomplete with its last checkpoint as it was.
