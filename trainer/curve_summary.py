@@ -18,25 +18,31 @@ def text(v):
     return v.decode() if isinstance(v, bytes) else str(v)
 
 
+def smoothed(curve, window):
+    """The moving average over `window` episodes; element i is the window ending at episode
+    i + window (1-based). None if the curve is shorter than the window."""
+    if curve.size < window:
+        return None
+    return np.convolve(curve, np.ones(window) / window, mode="valid")
+
+
 def first_below(curve, threshold, window):
     """The first episode (1-based) at which the moving average over `window` episodes (the
     window ending there) is below `threshold`; None if it never is."""
-    if curve.size < window:
-        return None
-    smoothed = np.convolve(curve, np.ones(window) / window, mode="valid")
-    below = np.nonzero(smoothed < threshold)[0]
+    s = smoothed(curve, window)
+    below = np.nonzero(s < threshold)[0] if s is not None else np.array([])
     return None if below.size == 0 else int(below[0] + window)
 
 
 def stays_below(curve, threshold, window):
     """The first episode (1-based) from which the moving average over `window` episodes (the
     window ending there) stays below `threshold` to the end; None if it never does."""
-    if curve.size < window:
+    s = smoothed(curve, window)
+    if s is None:
         return None
-    smoothed = np.convolve(curve, np.ones(window) / window, mode="valid")
-    above = np.nonzero(smoothed >= threshold)[0]
+    above = np.nonzero(s >= threshold)[0]
     first = 0 if above.size == 0 else above[-1] + 1
-    return None if first >= smoothed.size else int(first + window)
+    return None if first >= s.size else int(first + window)
 
 
 def main():

@@ -1,9 +1,9 @@
 #include "fsrl/run/evaluate.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -226,7 +226,6 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   r.metrics = {"return", "decisions"};
   for (const auto& m : metrics.metric_names()) r.metrics.push_back(m);
   std::vector<double> values(r.metrics.size() - 2);
-  // One episode from `rng` with `c`: its row (return, decisions, metrics).
   // ": fitness 9.62, speed 80.8 %, ..." of a row: its headline metrics, in their units.
   auto headline_of = [&](const std::vector<double>& row) {
     std::string s;
@@ -244,6 +243,7 @@ EvaluationResult evaluate(const EvaluationOptions& o) {
   };
   EpisodeHooks hooks;
   hooks.after_step = [&] { pictures.after_step(*scenario); };
+  // One episode from `rng` with `c`: its row (return, decisions, metrics).
   auto run = [&](Chooser& c, Rng& rng) {
     const EpisodeResult e = run_episode(*scenario, *env, c, rng, spec.state.size(), hooks);
     metrics.metrics(values);
