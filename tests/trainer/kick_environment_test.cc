@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <string>
@@ -136,8 +137,57 @@ TEST(KickEnvironmentTest, OnTheSoccerFieldTheWorldPlaysOnAfterATouch) {
   EXPECT_GT(m[1], 0.5);  // pushed along
   EXPECT_LT(env.observation().ball.x, 2.2 - 0.5);  // towards the goal line at x = 0
   EXPECT_NEAR(m[2], 120 * env.world().params().walk.half_step, 1e-9);
-  EXPECT_THAT([] { KickEnvironment(0.2, sim::WorldParams{}, KickRules::kPlayOn); },
-              testing::ThrowsMessage<Error>(HasSubstr("'soccer_field' decides once per gait half-step")));
+}
+
+// soccer_field with a decision period: the same walk (the walk engine reads the command once per
+// phase, so a constant command walks the same whatever the period) seen every 0.1 s. Each touch
+// reaches the first decision at or after its contact time, once: at every decision the count of
+// touches is the world's count of contacts up to that time, and the observation is the world's at
+// that time.
+TEST(KickEnvironmentTest, OnTheSoccerFieldADecisionPeriodSeesEveryTouchOnce) {
+  // The world itself, phase by phase: its contacts' times and every observation it reports.
+  sim::World world;
+  std::vector<sim::Observation> reports;
+  world.set_trace([&](const sim::Observation& o) { reports.push_back(o); });
+  world.reset({{2.5, 0.05, M_PI}, 2.2, 0, 0, 0});
+  std::vector<double> contact_times;
+  for (int step = 0; step < 120; ++step) {
+    const sim::StepResult r = world.step({0.12, 0, 0});
+    if (r.events.contact) contact_times.push_back(r.events.contact_time);
+  }
+  ASSERT_GE(contact_times.size(), 3u);
+  const std::vector<double> forward = {0.12, 0, 0};
+  Record start("start");
+  write_start(start, 0.05, 2.2);
+  const double period = 0.1;
+  KickEnvironment env(period, sim::WorldParams{}, KickRules::kPlayOn);
+  env.reset(start);
+  const double half_step = env.world().params().walk.half_step;
+  int seen = 0;
+  for (int i = 1; env.observation().time < 120 * half_step - 1e-9; ++i) {
+    env.step(forward);
+    ASSERT_FALSE(env.ended());
+    const double t = env.observation().time;
+    EXPECT_NEAR(t, i * period, 0.011) << "decision " << i;
+    Record event("event"), obs("obs");
+    env.events(event);
+    env.observe(obs);
+    seen += event.get("touched") == 1 ? 1 : 0;
+    const auto up_to_now = std::count_if(contact_times.begin(), contact_times.end(),
+                                         [&](double c) { return c <= t + 1e-9; });
+    EXPECT_EQ(seen, up_to_now) << "at " << t << " s";
+    EXPECT_EQ(obs.get("touches"), seen);
+    const auto report = std::find_if(reports.begin(), reports.end(),
+                                     [&](const sim::Observation& o) { return std::abs(o.time - t) < 1e-9; });
+    ASSERT_NE(report, reports.end()) << "no report at " << t << " s";
+    EXPECT_EQ(env.observation().ball.x, report->ball.x) << "at " << t << " s";
+    EXPECT_EQ(env.observation().ball.y, report->ball.y) << "at " << t << " s";
+    EXPECT_EQ(env.observation().robot.x, report->robot.x) << "at " << t << " s";
+  }
+  EXPECT_EQ(seen, static_cast<int>(contact_times.size()));
+  std::vector<double> m(3);
+  env.metrics(m);
+  EXPECT_EQ(m[0], seen);
 }
 
 TEST(KickEnvironmentTest, AFixedPeriodDecidesInsideAPhase) {

@@ -40,10 +40,6 @@ const bool registered_field = register_environment("soccer_field", [](double dec
 
 KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params, KickRules rules)
     : world_(params), period_(decision_period), rules_(rules) {
-  if (play_on() && period_ > 0) {
-    throw Error("environment 'soccer_field' decides once per gait half-step (decision = \"half_step\"): "
-                "with a period, the touches inside a phase would be lost");
-  }
   outputs_ = {{"vx", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vy", {{"mm/s", 1e-3}, {"m/s", 1.0}}},
               {"vtheta", {{"deg/s", M_PI / 180}, {"rad/s", 1.0}}}};
@@ -185,6 +181,7 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
   // trace runs only while stepping, never inside reset.
   const sim::Observation first = world_.reset(s);  // throws fsrl::Error for a start it refuses
   captured_.clear();
+  pending_.clear();
   next_decision_ = period_;
   if (recording_) {
     recorded_.samples.clear();
@@ -221,15 +218,8 @@ void KickEnvironment::step(std::span<const double> command) {
   const sim::WalkCommand c{command[0], command[1], command[2]};
   command_ = c;
   step_start_ = obs_.time;
-  if (play_on()) {  // one phase per decision (the constructor refuses a period)
-    const sim::Vec3d ball = obs_.ball;
-    const sim::StepResult r = world_.step(c);
-    events_ = r.events;
-    obs_ = r.observation;
-    touches_ += events_.contact ? 1 : 0;
-    if (recording_ && events_.contact) recorded_.touches.push_back(ball);
-    events_.timeout = events_.timeout || obs_.time >= time_limit_ - 1e-9;
-    over_ = events_.timeout;
+  if (play_on()) {
+    play_on_step(c);
     return;
   }
   if (period_ > 0 && !captured_.empty()) {  // a decision inside the phase already simulated
@@ -255,6 +245,71 @@ void KickEnvironment::step(std::span<const double> command) {
     over_ = true;
   }
   if (events_.timeout) over_ = true;
+}
+
+void KickEnvironment::play_on_step(const sim::WalkCommand& c) {
+  const sim::Vec3d ball = obs_.ball;
+  int touches = 0;
+  if (period_ <= 0) {  // one phase per decision
+    const sim::StepResult r = world_.step(c);
+    events_ = r.events;
+    obs_ = r.observation;
+    touches = events_.contact ? 1 : 0;
+  } else {
+    // Simulate phases until one holds the next decision's time (or the world's time is up),
+    // then hand that decision what happened since the last one.
+    bool world_end = false;  // the world's time is up before the next decision's
+    while (captured_.empty() && !world_end) {
+      const sim::StepResult r = world_.step(c);
+      note_phase(r);
+      world_end = r.events.timeout && captured_.empty();
+      if (world_end) captured_.push_back(r.observation);
+    }
+    obs_ = captured_.front();
+    captured_.pop_front();
+    touches = take_events(obs_.time);
+    events_.timeout = world_end;
+  }
+  touches_ += touches;
+  if (recording_) recorded_.touches.insert(recorded_.touches.end(), touches, ball);
+  events_.timeout = events_.timeout || obs_.time >= time_limit_ - 1e-9;
+  over_ = events_.timeout;
+}
+
+void KickEnvironment::note_phase(const sim::StepResult& r) {
+  if (r.events.contact) {
+    sim::Events touch;
+    touch.contact = true;
+    touch.contact_foot = r.events.contact_foot;
+    touch.contact_time = r.events.contact_time;
+    pending_.push_back({r.events.contact_time, 1, touch});
+  }
+  sim::Events rest = r.events;
+  rest.contact = false;
+  rest.touched = false;
+  pending_.push_back({r.observation.time, 0, rest});
+}
+
+int KickEnvironment::take_events(double until) {
+  events_ = {};
+  int touches = 0;
+  while (!pending_.empty() && pending_.front().time <= until + 1e-9) {
+    const sim::Events& e = pending_.front().events;
+    if (e.contact && !events_.contact) {  // the first touch since the last decision names the foot
+      events_.contact = true;
+      events_.contact_foot = e.contact_foot;
+      events_.contact_time = e.contact_time;
+    }
+    touches += pending_.front().contacts;
+    if (pending_.front().contacts == 0) {  // a phase's end: its state-like events are the latest
+      events_.ball_at_rest = e.ball_at_rest;
+      events_.stepped_on_ball = events_.stepped_on_ball || e.stepped_on_ball;
+      events_.robot_off_field = events_.robot_off_field || e.robot_off_field;
+      events_.ball_off_field = events_.ball_off_field || e.ball_off_field;
+    }
+    pending_.pop_front();
+  }
+  return touches;
 }
 
 bool KickEnvironment::terminal_event(const sim::Events& e) {

@@ -10,13 +10,17 @@
 /// event.foot, obs.touches counting them), the ball at rest, the robot or the ball off the
 /// field, a foot on the ball and the time are events, and the episode ends when the scenario's
 /// terminal says so or at its time limit (event.timeout: the environment's own end), the
-/// world's 200 s or less where the start (what reset returns) gives `time_limit` in seconds. Metrics: touches, ball_travel (from the start, m), sim_time. No oracle. Decisions once
-/// per half-step (a period is refused: its events inside a phase would be lost).
+/// world's 200 s or less where the start (what reset returns) gives `time_limit` in seconds.
+/// Metrics: touches, ball_travel (from the start, m), sim_time. No oracle.
 ///
 /// Decision timing: once per gait half-step (period 0), or every `period` seconds. With a fixed
 /// period the walk engine still reads the command once per phase: a phase starting at time T
 /// holds the last decision made at or before T (the Markov violation the paper points out);
 /// the observations of decisions inside a phase are taken while the phase is simulated.
+/// Playing on with a period, a decision's events are those since the decision before: a touch
+/// reaches the first decision at or after its contact time, a phase's other events (a foot on
+/// the ball, the ball at rest, off the field) the first decision at or after the phase's end;
+/// none is lost or repeated (obs.touches counts the phases with a touch).
 
 #include <deque>
 #include <functional>
@@ -39,7 +43,6 @@ class KickEnvironment final : public Environment,
                               public EpisodeDrawing,
                               public Oracle {
  public:
-  /// @throws Error for kPlayOn with a decision period (half-step decisions only).
   explicit KickEnvironment(double decision_period, const sim::WorldParams& params = {},
                            KickRules rules = KickRules::kEndAtFirstTouch);
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
@@ -95,6 +98,15 @@ class KickEnvironment final : public Environment,
 
  private:
   static bool terminal_event(const sim::Events& e);
+  void play_on_step(const sim::WalkCommand& c);
+  // Playing on with a period: a phase's events, as they wait for the decision they reach.
+  struct PendingEvents {
+    double time;  // the contact's time, or the phase's end for its other events
+    int contacts;
+    sim::Events events;
+  };
+  void note_phase(const sim::StepResult& r);
+  int take_events(double until);  // merges the pending events up to `until` into events_; returns the touches
   double ball_travel() const;  // from the start to now [m]
   sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
   void install_trace();
@@ -117,6 +129,7 @@ class KickEnvironment final : public Environment,
   bool over_ = false;
   double next_decision_ = 0;
   std::deque<sim::Observation> captured_;
+  std::deque<PendingEvents> pending_;
 };
 
 }  // namespace fsrl::trainer
