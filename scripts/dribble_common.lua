@@ -20,6 +20,12 @@ M.th_max = { 250, 15, 15 }  -- mm, deg, deg: beyond any, the "fault state"
 M.vx_max = 100          -- mm/s: their Vr_max(1); speed % is of this
 M.angle_factor = 0.3    -- GetReward.m
 
+-- Their noise at their NOISE = 0.1 (RUN_SCRIPT.m; Episode.m): the walked speed times
+-- clip(1 + 0.3 randn, 1 -+ NOISE x (0.15, 0.05, 0.03)), one randn per step for the three, and
+-- the perceived state times 1 + U(-1, 1) x NOISE x 0.0025. (Their ball noise, mov.c's, is the
+-- physical world's own here.) A scenario's `noise` declaration (docs/scenario-api.md).
+M.authors_noise = { walk = { vx = 0.015, vy = 0.005, vtheta = 0.003 }, walk_sd = 0.3, perception = 0.00025 }
+
 -- rho, gamma, phi from the dribbling foot's toe.
 function M.state(obs)
   local r = obs.robot
@@ -57,15 +63,18 @@ end
 
 -- Declares a dribbling scenario and defines its functions. options: name, summary, basis (the
 -- basis declaration), start (M.authors_start or M.random_start), requested_speed (vx's reward
--- from the speed asked for instead of the one walked: their code's; dribble_requested_speed.lua).
+-- from the speed asked for instead of the one walked: their code's; dribble_requested_speed.lua),
+-- noise (a noise declaration, e.g. M.authors_noise; none if nil), decision ("half_step", the
+-- default, or a period in seconds: theirs is 0.2).
 function M.declare(options)
   scenario {
     name = options.name,
     environment = "soccer_field",
-    decision = "half_step",
+    decision = options.decision or "half_step",
     summary = options.summary,
   }
   basis(options.basis)
+  if options.noise then noise(options.noise) end
   -- Episode.m updates before it tests for the end: the last step bootstraps from the state
   -- reached, a failure's included (without it, ending early is what agents earning -1 a step
   -- learn).
@@ -88,12 +97,13 @@ function M.declare(options)
   }
 
   -- Per episode: where the robot started, the steps, those in the fault state, where the last
-  -- step started.
-  local x0, steps, faults, last_x, half_step = M.start_x, 0, 0, M.start_x, 0.2625
+  -- step started; a step's duration (a half-step, or the decision period).
+  local x0, steps, faults, last_x, step_time = M.start_x, 0, 0, M.start_x, 0.2625
 
   function reset(rng, world)
     local start = options.start(rng, world)
-    x0, steps, faults, last_x, half_step = start.robot.x, 0, 0, start.robot.x, world.half_step
+    x0, steps, faults, last_x = start.robot.x, 0, 0, start.robot.x
+    step_time = type(options.decision) == "number" and options.decision or world.half_step
     return start
   end
 
@@ -110,7 +120,7 @@ function M.declare(options)
     local rho, gamma, phi = M.state(obs)
     local th = M.th_max
     steps = steps + 1
-    local speed = (last_x - obs.robot.x) * 1000 / half_step  -- [mm/s]
+    local speed = (last_x - obs.robot.x) * 1000 / step_time  -- [mm/s]
     last_x = obs.robot.x
     if options.requested_speed then speed = obs.command.vx * 1000 end
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }

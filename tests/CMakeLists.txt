@@ -207,7 +207,7 @@ set_tests_properties(learning_core_needs_no_lua PROPERTIES LABELS unit)
 add_executable(fsrl_trainer_tests trainer/checkpoint_test.cc trainer/curves_test.cc
                trainer/evaluate_test.cc trainer/lua_patterns_test.cc trainer/lua_sandbox_attack_test.cc
                trainer/lua_sandbox_test.cc trainer/lua_table_test.cc trainer/scenario_declarations_test.cc
-               trainer/scenario_metrics_test.cc trainer/scenario_optional_functions_test.cc trainer/scenario_stepper_test.cc trainer/shipped_scenarios_test.cc trainer/soccer_field_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc trainer/training_run_test.cc
+               trainer/scenario_metrics_test.cc trainer/scenario_noise_test.cc trainer/scenario_optional_functions_test.cc trainer/scenario_stepper_test.cc trainer/shipped_scenarios_test.cc trainer/soccer_field_test.cc trainer/scenario_test.cc trainer/train_cli_test.cc trainer/training_run_test.cc
                trainer/trial_test.cc trainer/walk_to_pose_test.cc)
 target_link_libraries(fsrl_trainer_tests PRIVATE fsrl_run fsrl_test_util GTest::gtest_main)
 target_compile_definitions(fsrl_trainer_tests PRIVATE FSRL_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"

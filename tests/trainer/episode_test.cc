@@ -45,6 +45,12 @@ class CountdownTask final : public Task {
     log_.push_back("terminal");
     return obs_.get("left") <= 0;
   }
+  // Logs the chooser's command and hands the world `gain` times it.
+  void actuate(std::span<double> command) override {
+    log_.push_back("actuate " + std::to_string(static_cast<int>(command[0])));
+    command[0] *= gain;
+  }
+  double gain = 1;
 
  private:
   std::vector<std::string>& log_;
@@ -69,6 +75,7 @@ class OneChooser final : public Chooser {
                                       : std::string("next ") + ending);
     EXPECT_EQ(r.size(), rewards_);
     for (double v : r) EXPECT_EQ(v, 10);
+    EXPECT_EQ(c[0], 1);  // its last command as it chose it, whatever the task actuated
     c[0] = 1;
   }
 
@@ -92,12 +99,27 @@ TEST(EpisodeTest, CallsTaskEnvironmentAndChooserInTheDocumentedOrder) {
   const EpisodeResult r = run_episode(task, env, chooser, rng, 1, hooks);
   EXPECT_EQ(r.decisions, 2);
   EXPECT_EQ(r.ret, 20);
-  EXPECT_THAT(log, ElementsAre("reset", "observe", "features", "begin 2", "step 1", "observe", "reward 1",
-                               "terminal", "features", "next 1", "step 1", "observe", "reward 1", "terminal",
-                               "next terminal"));
+  EXPECT_THAT(log, ElementsAre("reset", "observe", "features", "begin 2", "actuate 1", "step 1", "observe",
+                               "reward 1", "terminal", "features", "next 1", "actuate 1", "step 1", "observe",
+                               "reward 1", "terminal", "next terminal"));
   EXPECT_THAT(seen, ElementsAre(2, 1));  // every state decided on, not the terminal one
   EXPECT_GE(times.task, 0);
   EXPECT_GT(times.task + times.environment + times.chooser, 0);
+}
+
+// The world gets the task's actuated command (actuator noise, Task::actuate); the chooser keeps
+// its own.
+TEST(EpisodeTest, TheWorldGetsTheActuatedCommand) {
+  std::vector<std::string> log;
+  Countdown env(log);
+  CountdownTask task(log);
+  task.gain = 2;
+  OneChooser chooser(log);
+  Rng rng(1);
+  const EpisodeResult r = run_episode(task, env, chooser, rng, 1, {});
+  EXPECT_EQ(r.decisions, 1);  // 2 left, one push of 2
+  EXPECT_THAT(log, ElementsAre("reset", "observe", "features", "begin 2", "actuate 1", "step 2", "observe",
+                               "reward 1", "terminal", "next terminal"));
 }
 
 TEST(EpisodeTest, TheEnvironmentCanEndAnEpisode) {

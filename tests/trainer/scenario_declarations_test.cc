@@ -203,7 +203,7 @@ TEST_F(ScenarioTest, OverridesSetDeclarationKeysAsTheScriptWould) {
   EXPECT_THAT(error({"learning.alpha=2"}, path), HasSubstr("alpha must be in (0, 1]"));
   EXPECT_THAT(error({"learning.alphax=0.2"}, path), HasSubstr("learning: unknown key 'alphax'"));
   EXPECT_THAT(error({"learning.alpha=fast"}, path), HasSubstr("alpha"));
-  EXPECT_THAT(error({"state.rho=1"}, path), HasSubstr("only the keys of scenario, basis and learning can be set"));
+  EXPECT_THAT(error({"state.rho=1"}, path), HasSubstr("only the keys of scenario, basis, learning and noise can be set"));
   EXPECT_THAT(error({"alpha=0.2"}, path), HasSubstr("expected SECTION.KEY=VALUE"));
   EXPECT_THAT(error({"learning.=1"}, path), HasSubstr("expected SECTION.KEY=VALUE"));
   EXPECT_THAT(error({"basis.kernel=cosine"}, write(kValid, "nobasis.lua")),

@@ -35,14 +35,17 @@ Ending end_of_step(Task& task, const Environment& env, std::span<double> rewards
 EpisodeResult run_episode(Task& task, Environment& env, Chooser& chooser, Rng& start_rng,
                           std::size_t num_dims, const EpisodeHooks& hooks) {
   EpisodeTimes* t = hooks.times;
-  std::vector<double> state(num_dims), command(env.outputs().size()), rewards(chooser.num_rewards());
+  std::vector<double> state(num_dims), command(env.outputs().size()), actuated(command.size()),
+      rewards(chooser.num_rewards());
   timed(t ? &t->task : nullptr, [&] { start_episode(task, env, start_rng, state); });
   timed(t ? &t->chooser : nullptr, [&] { chooser.begin(state, command); });
   if (hooks.on_state) hooks.on_state(state);
   EpisodeResult result;
   for (;;) {
     ++result.decisions;
-    timed(t ? &t->environment : nullptr, [&] { env.step(command); });
+    actuated = command;  // the chooser's own stays as it chose it
+    timed(t ? &t->task : nullptr, [&] { task.actuate(actuated); });
+    timed(t ? &t->environment : nullptr, [&] { env.step(actuated); });
     double r = 0;
     Ending ending = Ending::kNone;
     timed(t ? &t->task : nullptr, [&] {

@@ -49,6 +49,7 @@ ScenarioStepper::StepResult ScenarioStepper::step(std::span<const std::int64_t> 
   }
   for (std::size_t k = 0; k < agents_.size(); ++k) agents_[k].command(static_cast<std::size_t>(actions[k]), command_);
   running_ = false;  // until the step has gone through: an error leaves the episode ended
+  scenario_->actuate(command_);
   env_->step(command_);
   StepResult r;
   const Ending ending = end_of_step(*scenario_, *env_, rewards_, r.reward);

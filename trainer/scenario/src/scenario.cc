@@ -103,8 +103,8 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
       throw ScriptError("--set " + shown + ": expected SECTION.KEY=VALUE (e.g. learning.alpha=0.2)");
     }
     const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
-    if (section != "scenario" && section != "basis" && section != "learning") {
-      throw ScriptError("--set " + shown + ": only the keys of scenario, basis and learning can be set");
+    if (section != "scenario" && section != "basis" && section != "learning" && section != "noise") {
+      throw ScriptError("--set " + shown + ": only the keys of scenario, basis, learning and noise can be set");
     }
     if (!fsrl::text_problem(o).empty()) throw ScriptError("--set " + shown + ": not clean text");
     s->decl_->overrides[section].emplace_back(key, o.substr(eq + 1));
@@ -132,6 +132,14 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
     }
   }
   s->check_observes();
+  for (const auto& [agent, bound] : s->spec_.noise.walk) {
+    bool found = false;
+    for (const auto& a : s->spec_.actions) found = found || a.name == agent;
+    if (!found) {
+      throw ScriptError(path + ":" + std::to_string(s->decl_->declared["noise"]) + ": noise: walk." + agent +
+                        " names no agent (" + s->agent_names() + ")");
+    }
+  }
   // The four functions, each kept with where it is defined; the optional ones after them.
   s->sandbox_->push_env();
   auto keep = [&](int& ref, const char* name) {
@@ -294,6 +302,12 @@ void Scenario::bind(const Environment& env) {
     spec_.joint_actions = std::move(rows);
   }
   spec_.actions = std::move(ordered);
+  walk_bounds_.assign(spec_.actions.size(), 0);
+  for (const auto& [agent, bound] : spec_.noise.walk) {
+    for (std::size_t k = 0; k < spec_.actions.size(); ++k) {
+      if (spec_.actions[k].name == agent) walk_bounds_[k] = bound;
+    }
+  }
   // The metrics: none of the environment's names again; score, headline and success name one
   // of the environment's or the scenario's own.
   const auto env_names = metrics_of(env).metric_names();
@@ -463,6 +477,17 @@ void Scenario::reset(Rng& rng, Environment& env) {
     throw;
   }
   lua_settop(L, top);
+  // The episode's noise, from the start's generator (drawn from only where noise is declared,
+  // so the starts of a scenario without noise are as they were).
+  if (!spec_.noise.walk.empty() || spec_.noise.perception > 0) noise_rng_ = Rng(rng.bits());
+}
+
+void Scenario::actuate(std::span<double> command) {
+  if (spec_.noise.walk.empty()) return;
+  const double factor = 1 + spec_.noise.walk_sd * noise_rng_.normal();  // one draw for every agent
+  for (std::size_t k = 0; k < command.size() && k < walk_bounds_.size(); ++k) {
+    if (walk_bounds_[k] > 0) command[k] *= std::clamp(factor, 1 - walk_bounds_[k], 1 + walk_bounds_[k]);
+  }
 }
 
 void Scenario::observe(const Environment& env) {
@@ -522,6 +547,12 @@ void Scenario::state(std::span<double> state) {
     state[i] = v;
   }
   lua_settop(L, top);
+  if (spec_.noise.perception > 0) {  // one draw for every continuous feature
+    const double factor = 1 + noise_rng_.uniform(-spec_.noise.perception, spec_.noise.perception);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (spec_.state[i].kind == StateDim::Kind::kContinuous) state[i] *= factor;
+    }
+  }
 }
 
 double Scenario::reward(std::span<double> per_agent) {

@@ -2,6 +2,7 @@
 
 #include <lua.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -157,6 +158,36 @@ class DeclTable {
     lua_pop(L_, 1);
     return out;
   }
+  /// A table of 1 to `limit` entries name = finite number under `key` (names of the model
+  /// format), sorted by name.
+  std::vector<std::pair<std::string, double>> named_numbers(const char* key, std::size_t limit) const {
+    push_field(key, LUA_TTABLE, "a table of name = number");
+    std::vector<std::pair<std::string, double>> out;
+    std::string problem;
+    lua_pushnil(L_);
+    while (problem.empty() && lua_next(L_, -2) != 0) {
+      std::size_t len = 0;
+      const char* text = lua_type(L_, -2) == LUA_TSTRING ? lua_tolstring(L_, -2, &len) : nullptr;
+      const std::string name = text ? std::string(text, len) : std::string();
+      const double v = lua_tonumber(L_, -1);
+      if (!text || !is_model_name(name)) {
+        problem = "keys must be names (1 to 256 of [A-Za-z0-9_.-])";
+      } else if (lua_type(L_, -1) != LUA_TNUMBER || !std::isfinite(v)) {
+        problem = fsrl::escape_text(name, 48) + " must be a finite number";
+      } else if (out.size() >= limit) {
+        problem = "more than " + std::to_string(limit) + " entries";
+      } else {
+        out.emplace_back(name, v);
+      }
+      lua_pop(L_, 1);
+    }
+    if (!problem.empty()) lua_pop(L_, 1);  // the key lua_next left
+    lua_pop(L_, 1);
+    if (problem.empty() && out.empty()) problem = "no entries";
+    if (!problem.empty()) throw ScriptError(what_ + ": " + key + ": " + problem);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
   /// A list of 1 to `limit` names of the model format under `key`.
   std::vector<std::string> names(const char* key, std::size_t limit) const {
     push_field(key, LUA_TTABLE, "a list of names");
@@ -288,6 +319,30 @@ int decl_basis(lua_State* L) {
     b.width = t.number("width", b.width);
     b.normalised = t.boolean("normalised", b.normalised);
     if (!(b.sigma > 0) || !(b.width > 0)) throw ScriptError("basis: sigma and width must be > 0");
+    return 0;
+  });
+}
+
+int decl_noise(lua_State* L) {
+  return declaration(L, [L](int line) {
+    auto& d = decl_of(L);
+    DeclTable t(L, "noise", {"walk", "walk_sd", "perception"});
+    d.once("noise", line);
+    ScenarioSpec::Noise& n = d.spec->noise;
+    n.perception = t.number("perception", 0);
+    if (!(n.perception >= 0 && n.perception < 0.5)) throw ScriptError("noise: perception must be in [0, 0.5)");
+    if (!t.has("walk")) {
+      if (t.has("walk_sd")) throw ScriptError("noise: walk_sd without walk (the bound per agent)");
+      return 0;
+    }
+    n.walk = t.named_numbers("walk", kMaxDeclarations);
+    for (const auto& [agent, bound] : n.walk) {
+      if (!(bound > 0 && bound < 1)) {
+        throw ScriptError("noise: walk." + agent + " must be in (0, 1) (a relative bound)");
+      }
+    }
+    n.walk_sd = t.number("walk_sd");
+    if (!(n.walk_sd > 0 && n.walk_sd <= 10)) throw ScriptError("noise: walk_sd must be in (0, 10]");
     return 0;
   });
 }
@@ -553,7 +608,7 @@ void install_declarations(lua_State* L, int env, Scenario::Declarations* decl) {
       {"scenario", decl_scenario}, {"basis", decl_basis},       {"learning", decl_learning},
       {"state", decl_state},       {"agents", decl_agents},     {"continuous", decl_continuous},
       {"discrete", decl_discrete}, {"agent", decl_agent},       {"metrics", decl_metrics},
-      {"metric", decl_metric}};
+      {"metric", decl_metric},     {"noise", decl_noise}};
   for (const auto& [name, fn] : functions) {
     lua_pushlightuserdata(L, decl);
     lua_pushcclosure(L, fn, 1);

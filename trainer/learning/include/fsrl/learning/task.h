@@ -4,8 +4,9 @@
 /// reads the environment's observations and says what the agents see (the state),
 /// what they get (the reward) and when an episode ends. The Lua scenario is one (scenario.h);
 /// a C++ class is another. Call order per episode (run_episode, episode.h): reset, observe,
-/// state; then per step observe, reward, terminal, and state unless it ended (or it
-/// ended and the chooser bootstraps from the last state, Chooser::wants_state).
+/// state; then per step actuate (the chooser's command), observe, reward, terminal, and state
+/// unless it ended (or it ended and the chooser bootstraps from the last state,
+/// Chooser::wants_state).
 /// Thread safety: one Task per thread. Not real-time.
 
 #include <span>
@@ -30,6 +31,9 @@ class Task {
   /// the episode's return (that value; the agents' mean when they differ).
   virtual double reward(std::span<double> per_agent) = 0;
   virtual bool terminal() = 0;
+  /// The command as the world gets it: after the chooser, before Environment::step, a task may
+  /// perturb it in place (actuator noise the world does not model). Default: unchanged.
+  virtual void actuate(std::span<double> command) { (void)command; }
   /// The metrics the task itself reports per episode, after the environment's (JoinedMetrics,
   /// metrics.h); nullptr: none. Its score, headline and success metrics, where it names any,
   /// replace the environment's.

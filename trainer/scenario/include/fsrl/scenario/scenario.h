@@ -54,6 +54,17 @@ struct ScenarioSpec : LearningProblem {
   bool declares_ranking = false;
   std::vector<std::string> score_metrics, headline_metrics;
   std::string success_metric;
+  /// Noise the world does not give (noise { ... }, optional): the walk's speed and the
+  /// perception, drawn from a generator seeded per episode from the start's (an episode's noise
+  /// follows from the run's seed).
+  struct Noise {
+    /// agent -> b in (0, 1): its command times 1 + walk_sd * z clamped to [1 - b, 1 + b], one
+    /// z ~ N(0, 1) per step shared by the agents (Environment::step gets the noisy command).
+    std::vector<std::pair<std::string, double>> walk;
+    double walk_sd = 0;
+    /// p in [0, 0.5): every continuous feature times 1 + u, one u ~ U(-p, p) per state.
+    double perception = 0;
+  } noise;
   /// What the command line set over the script's own declarations (Scenario::load's
   /// overrides, "section.key=value"), in order; part of `hash`.
   std::vector<std::string> overrides;
@@ -83,6 +94,8 @@ class Scenario final : public Task, private EpisodeMetrics {
 
   /// Calls the script's reset(rng, world) and starts the episode in `env` with what it returns.
   void reset(Rng& rng, Environment& env) override;
+  /// The declared walk noise on the step's command (spec().noise; nothing without one).
+  void actuate(std::span<double> command) override;
   /// Refreshes the observation and event tables from `env`.
   void observe(const Environment& env) override;
   /// The Lua function features(obs): one value per state dimension, finite, discrete ones integers in range.
@@ -148,6 +161,9 @@ class Scenario final : public Task, private EpisodeMetrics {
   int obs_ = 0, event_ = 0, world_ = 0, rng_ = 0;
   std::map<int, std::string> where_;  // "file:line: name" of each function, by its reference
   std::unique_ptr<Oracle> scripted_;  // oracle()'s object
+  // The declared noise: its generator (seeded at each reset) and the walk's bound per output.
+  Rng noise_rng_{0};
+  std::vector<double> walk_bounds_;
 };
 
 /// FNV-1a 64 of `bytes` as 16 hex digits.
