@@ -1,7 +1,7 @@
 # The simulated world: the walk engine (pure kinematics) and the Simbody world built on it.
 # No Lua, no trainer code; of the runtime only its error types (fsrl_error, header-only).
 add_library(fsrl_sim STATIC src/carpet_motion.cc src/kick_sweep.cc src/leg_kinematics.cc src/top_down_svg.cc src/walk_engine.cc
-            src/ball_contact.cc src/ball_glide.cc src/walk_motion.cc src/world.cc src/world_assembly.cc)
+            src/ball_contact.cc src/ball_glide.cc src/ball_ode.cc src/walk_motion.cc src/world.cc src/world_assembly.cc)
 target_include_directories(fsrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fsrl_sim PUBLIC fsrl_error)
 target_include_directories(fsrl_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})

@@ -1,5 +1,6 @@
-// Simulator speed: wall time per episode with the fast path, and simulated seconds per wall
-// second with full integration, side by side: a kick, 200 s without a touch, a dribble.
+// Simulator speed: wall time per episode with the fast path (its ball integrated by Simbody, the
+// kick world's, or by its own equations, the soccer field's) and with full integration, side by
+// side: a kick, 200 s without a touch, a dribble.
 //
 // Run: build/bin/fsrl_bench_sim   (medians of 5 repetitions)
 #include <benchmark/benchmark.h>
@@ -12,12 +13,19 @@ namespace {
 
 using namespace fsrl::sim;
 
+enum Mode { kFull, kFastSimbody, kFastOwn };
+
+WorldParams params(Mode mode) {
+  WorldParams p;
+  p.fast_path = mode != kFull;
+  if (mode == kFastOwn) p.ball_integrator = WorldParams::BallIntegrator::kOwnEquations;
+  return p;
+}
+
 // The paper's start, walking straight at full speed until the touch, then the roll-out:
 // about 7.5 s simulated until the touch and 7 s of roll.
-void kick_episode(benchmark::State& st, bool fast) {
-  WorldParams p;
-  p.fast_path = fast;
-  World world(p);
+void kick_episode(benchmark::State& st, Mode mode) {
+  World world(params(mode));
   double simulated = 0;
   for (auto _ : st) {
     world.reset({{2.5, 0.02, M_PI}, 1.5, 0.0, 0.0, 0.0});
@@ -32,10 +40,8 @@ void kick_episode(benchmark::State& st, bool fast) {
 }
 
 // 200 s that never touch the ball: the robot walks small circles far from it.
-void no_touch_episode(benchmark::State& st, bool fast) {
-  WorldParams p;
-  p.fast_path = fast;
-  World world(p);
+void no_touch_episode(benchmark::State& st, Mode mode) {
+  World world(params(mode));
   double simulated = 0;
   for (auto _ : st) {
     world.reset({{6.0, 2.0, 0.0}, 1.5, 0.0, 0.0, 0.0});
@@ -52,10 +58,8 @@ void no_touch_episode(benchmark::State& st, bool fast) {
 // straight at 0.1 m/s (the authors' top dribbling speed) and so pushing the ball again and again
 // until it is within 0.2 m of the line or 400 half-steps (105 s) have passed. Counters: the
 // touches and the simulated seconds per episode.
-void dribble_episode(benchmark::State& st, bool fast) {
-  WorldParams p;
-  p.fast_path = fast;
-  World world(p);
+void dribble_episode(benchmark::State& st, Mode mode) {
+  World world(params(mode));
   double simulated = 0, touches = 0, episodes = 0;
   for (auto _ : st) {
     StepResult r;
@@ -74,16 +78,22 @@ void dribble_episode(benchmark::State& st, bool fast) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(dribble_episode, fast_path, true)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(dribble_episode, fast_path, kFastSimbody)->Unit(benchmark::kMillisecond)
     ->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(dribble_episode, full_integration, false)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(dribble_episode, fast_path_own_equations, kFastOwn)->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(dribble_episode, full_integration, kFull)->Unit(benchmark::kMillisecond)
     ->Repetitions(3)->ReportAggregatesOnly(true)->Iterations(1);
-BENCHMARK_CAPTURE(kick_episode, fast_path, true)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(kick_episode, fast_path, kFastSimbody)->Unit(benchmark::kMillisecond)
     ->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(kick_episode, full_integration, false)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(kick_episode, fast_path_own_equations, kFastOwn)->Unit(benchmark::kMillisecond)
     ->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(no_touch_episode, fast_path, true)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(kick_episode, full_integration, kFull)->Unit(benchmark::kMillisecond)
     ->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(no_touch_episode, full_integration, false)->Unit(benchmark::kMillisecond)
+BENCHMARK_CAPTURE(no_touch_episode, fast_path, kFastSimbody)->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(no_touch_episode, fast_path_own_equations, kFastOwn)->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(no_touch_episode, full_integration, kFull)->Unit(benchmark::kMillisecond)
     ->Repetitions(3)->ReportAggregatesOnly(true)->Iterations(1);
 BENCHMARK_MAIN();

@@ -20,8 +20,8 @@ double gap_to_foot(const Vec3& c, const FootState& f) {
 
 void World::Impl::ball_at(double time, Vec3& position, Vec3& velocity) const {
   if (!glide.on) {
-    position = ball.getBodyOriginLocation(integrator.getState());
-    velocity = ball.getBodyOriginVelocity(integrator.getState());
+    Vec3 spin;
+    integrated_ball(position, velocity, spin);
     return;
   }
   const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
@@ -57,10 +57,9 @@ double World::Impl::foot_speed_bound() const {
 }
 
 bool World::Impl::try_start_glide(const BallParams& b) {
-  const SimTK::State& now = integrator.getState();
-  const Vec3 c = ball.getBodyOriginLocation(now);
-  const Vec3 v = ball.getBodyOriginVelocity(now);
-  const Vec3 om = ball.getBodyAngularVelocity(now);
+  Vec3 c, v, om;
+  integrated_ball(c, v, om);
+  const double now = ball_time();
   const double speed = std::hypot(v[0], v[1]);
   // On the carpet (ringing on it, or in a hop of well under a millimetre) and moving.
   if (!(c[2] < b.radius + 1e-3 && std::abs(v[2]) < 0.1 && speed > 0)) return false;
@@ -73,12 +72,12 @@ bool World::Impl::try_start_glide(const BallParams& b) {
   glide.motion = CarpetMotion::plan(carpet, speed, ~om * axis);
   if (!glide.motion) return false;
   glide.on = true;
-  glide.t0 = now.getTime();
+  glide.t0 = now;
   glide.p0 = Vec3(c[0], c[1], rest_height);
   glide.dir = dir;
   glide.spin_z = om[2];
   // Clear of the feet for the rest of this phase (the feet hold still after the last one)?
-  if (first_reach(std::min(phase_length, now.getTime() - phase_start), phase_length) >= 0) {
+  if (first_reach(std::min(phase_length, now - phase_start), phase_length) >= 0) {
     glide.on = false;
   }
   return glide.on;
@@ -87,13 +86,8 @@ bool World::Impl::try_start_glide(const BallParams& b) {
 void World::Impl::end_glide(double time) {
   const CarpetMotion::Point p = glide.motion->at(std::max(0.0, time - glide.t0));
   glide.on = false;
-  SimTK::State& s = integrator.updAdvancedState();
-  s.setTime(time);
-  ball.setQToFitTranslation(s, glide.p0 + glide.dir * p.distance);
   const Vec3 axis(-glide.dir[1], glide.dir[0], 0);
-  ball.setUToFitVelocity(
-      s, SimTK::SpatialVec(axis * p.spin + Vec3(0, 0, glide.spin_z), glide.dir * p.speed));
-  restart_here();
+  start_ball(time, glide.p0 + glide.dir * p.distance, glide.dir * p.speed, axis * p.spin + Vec3(0, 0, glide.spin_z));
 }
 
 }  // namespace fsrl::sim

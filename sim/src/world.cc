@@ -14,7 +14,7 @@ void require(bool ok, const std::string& what) {
 
 }  // namespace
 
-Observation World::Impl::observe() const { return observe_at(integrator.getState().getTime()); }
+Observation World::Impl::observe() const { return observe_at(ball_time()); }
 
 Observation World::Impl::observe_at(double time) const {
   Observation o;
@@ -34,21 +34,52 @@ Observation World::Impl::observe_at(double time) const {
   return o;
 }
 
-// Puts the live state at `time` with the prescribed motion of the current phase and restarts the
-// integrator there. A ball that was left asleep is put at rest exactly.
 void World::Impl::restart_at(double time) {
-  SimTK::State& s = integrator.updAdvancedState();
-  if (s.getTime() != time) {
-    s.setTime(time);
-    ball.setUToFitVelocity(s, SimTK::SpatialVec(Vec3(0), Vec3(0)));
-  }
-  restart_here();
+  Vec3 c, v, w;
+  integrated_ball(c, v, w);
+  if (ball_time() != time) v = w = Vec3(0);
+  start_ball(time, c, v, w);
 }
 
-// Restarts the integrator from its own advanced state as changed in place: the state the
+double World::Impl::ball_time() const { return ode ? ode->time() : integrator.getState().getTime(); }
+
+void World::Impl::integrated_ball(Vec3& c, Vec3& v, Vec3& w) const {
+  if (ode) {
+    c = ode->centre();
+    v = ode->velocity();
+    w = ode->spin();
+    return;
+  }
+  const SimTK::State& s = integrator.getState();
+  c = ball.getBodyOriginLocation(s);
+  v = ball.getBodyOriginVelocity(s);
+  w = ball.getBodyAngularVelocity(s);
+}
+
+void World::Impl::start_ball(double time, const Vec3& c, const Vec3& v, const Vec3& w) {
+  if (ode) {
+    ode->restart(time, c, v, w);
+    return;
+  }
+  SimTK::State& s = integrator.updAdvancedState();
+  s.setTime(time);
+  ball.setQToFitTranslation(s, c);
+  ball.setUToFitVelocity(s, SimTK::SpatialVec(w, v));
+  restart_simbody();
+}
+
+void World::Impl::advance_ball(double time) {
+  if (ode) {
+    ode->advance_to(time);
+  } else {
+    integrator.stepTo(time);
+  }
+}
+
+// Restarts Simbody's integrator from its own advanced state as changed in place: the state the
 // integrator would have copied, without copying it twice (a Simbody State's copy is about half
 // a million instructions, several per episode).
-void World::Impl::restart_here() {
+void World::Impl::restart_simbody() {
   SimTK::State& s = integrator.updAdvancedState();
   system.realize(s, SimTK::Stage::Time);
   system.prescribe(s);
@@ -102,17 +133,16 @@ Observation World::reset(const EpisodeStart& s) {
   w.clock = 0;
   w.glide.on = false;
   w.phase_length = params_.walk.half_step;
-  // The fresh state's time and the ball's variables on the integrator's own state, which the
-  // first reset makes (nothing else in a State changes while the world runs; the robot's q and
-  // u are prescribed at every restart).
-  if (w.integrator.getAdvancedState().getNumSubsystems() == 0) w.integrator.initialize(w.fresh_state);
-  SimTK::State& state = w.integrator.updAdvancedState();
-  state.setTime(w.fresh_state.getTime());
-  w.ball.setQFromVector(state, w.ball.getQAsVector(w.fresh_state));
-  w.ball.setUFromVector(state, w.ball.getUAsVector(w.fresh_state));
-  w.ball.setQToFitTranslation(state, Vec3(s.ball_x, s.ball_y, w.rest_height));
-  w.ball.setUToFitVelocity(state, SimTK::SpatialVec(Vec3(0), Vec3(0)));
-  w.restart_here();
+  if (!w.ode) {
+    // The fresh state's time and the ball's variables on the integrator's own state, which the
+    // first reset makes (nothing else in a State changes while the world runs; the robot's q
+    // and u are prescribed at every restart).
+    if (w.integrator.getAdvancedState().getNumSubsystems() == 0) w.integrator.initialize(w.fresh_state);
+    SimTK::State& state = w.integrator.updAdvancedState();
+    w.ball.setQFromVector(state, w.ball.getQAsVector(w.fresh_state));
+    w.ball.setUFromVector(state, w.ball.getUAsVector(w.fresh_state));
+  }
+  w.start_ball(w.fresh_state.getTime(), Vec3(s.ball_x, s.ball_y, w.rest_height), Vec3(0), Vec3(0));
   w.started = true;
   return w.observe();
 }
@@ -165,7 +195,7 @@ StepResult World::step(const WalkCommand& command) {
       if (w.trace) w.trace(w.observe_at(t));
       continue;
     }
-    w.integrator.stepTo(t);
+    w.advance_ball(t);
     const Observation o = w.observe();
     if (w.trace) w.trace(o);
     check_field(o);
@@ -270,17 +300,19 @@ Outcome World::outcome(double max_time) {
   } else {
     w.restart_at(w.clock);  // the robot stopped: prescribe it so
   }
-  const double until = w.integrator.getState().getTime() + max_time;
-  for (double t = w.integrator.getState().getTime(); t < until;) {
+  const double until = w.ball_time() + max_time;
+  Vec3 c, v, spin;
+  for (double t = w.ball_time(); t < until;) {
     t = std::min(until, t + 0.02);
-    w.integrator.stepTo(t);
+    w.advance_ball(t);
     if (w.trace) w.trace(w.observe());
-    const Vec3 v = w.ball.getBodyOriginVelocity(w.integrator.getState());
+    w.integrated_ball(c, v, spin);
     if (std::hypot(v[0], v[1]) < params_.rest_speed) break;
     if (params_.fast_path && w.try_start_glide(b) && path_clear()) return analytic_rest(t);
     w.glide.on = false;
   }
-  return rest_at(w.ball.getBodyOriginLocation(w.integrator.getState()));
+  w.integrated_ball(c, v, spin);
+  return rest_at(c);
 }
 
 }  // namespace fsrl::sim

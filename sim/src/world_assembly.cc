@@ -1,5 +1,6 @@
 // The multibody systems: the free ball, gravity and the ball's contact force, with the robot's
-// bodies on prescribed Bushings (the biped) or without them (the fast path's ball alone).
+// bodies on prescribed Bushings (the biped) or without them (the fast path's ball alone); or the
+// fast path's ball by its own equations (ball_ode.h).
 #include <cmath>
 
 #include "world_impl.h"
@@ -41,7 +42,7 @@ Multibody::Multibody(const World::Impl& world, const BallParams& b, bool whole_r
   ball = SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), ball_body,
                                     SimTK::Transform());
   if (whole_robot) add_robot(world);
-  SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, 9.81);
+  SimTK::Force::Gravity(forces, matter, -SimTK::ZAxis, kGravity);
   SimTK::Force::Custom(forces, new_ball_contact(&world, this, b));
   system.realizeTopology();
 }
@@ -56,13 +57,17 @@ World::Impl::Impl(const WorldParams& p)
   integrator.setAccuracy(p.accuracy);
   // Never step past a report time and interpolate back: trial states beyond a phase's end would
   // see the feet where the next phase has not put them, and register touches that never happen.
+  // (BallOde::advance_to never does either.)
   integrator.setAllowInterpolation(false);
   fresh_state.setTime(0);
   system.realizeModel(fresh_state);
+  if (p.fast_path && p.ball_integrator == WorldParams::BallIntegrator::kOwnEquations) {
+    ode.emplace(*this, p.ball, p.accuracy);
+  }
   const BallParams& b = p.ball;
   ball_radius = b.radius;
   // Hertz: m g = k d^1.5.
-  rest_height = b.radius - std::pow(b.mass * 9.81 / b.stiffness, 2.0 / 3.0);
+  rest_height = b.radius - std::pow(b.mass * kGravity / b.stiffness, 2.0 / 3.0);
 }
 
 }  // namespace fsrl::sim

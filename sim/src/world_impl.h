@@ -1,8 +1,9 @@
 #pragma once
 // Internal to fsrl_sim: the world's state (World::Impl) and what its parts share. The parts, by
-// concept: world_assembly.cc (the multibody systems), walk_motion.cc (the robot's prescribed
-// motion), ball_contact.cc (the ball's contact force), ball_glide.cc (the fast path: the ball's
-// analytic glide and when a foot can reach it), world.cc (episodes: reset, step, outcome).
+// concept: world_assembly.cc (the multibody system), walk_motion.cc (the robot's prescribed
+// motion), ball_contact.cc (the ball's contact wrench), ball_ode.cc (the fast path's integrated
+// ball), ball_glide.cc (the fast path: the ball's analytic glide and when a foot can reach it),
+// world.cc (episodes: reset, step, outcome).
 
 #include <Simbody.h>
 
@@ -15,6 +16,7 @@
 #include "fsrl/sim/carpet_motion.h"
 #include "fsrl/sim/leg_kinematics.h"
 #include "fsrl/sim/world.h"
+#include "ball_ode.h"
 
 namespace fsrl::sim {
 
@@ -24,6 +26,7 @@ using SimTK::Vec3;
 // The torso origin above the ground (the hips 215 mm): the legs' 203 mm reach the ankles with the
 // knees bent about 60 degrees, as in a NAO's walk. The torso and the legs have no contact.
 inline constexpr double kTorsoHeight = 0.30;
+inline constexpr double kGravity = 9.81;  // [m/s^2]
 inline const Vec3 kFootHalf(0.075, 0.0375, 0.015);  // NAO foot collision box 150 x 75 x 30 mm
 
 enum RobotBody {
@@ -64,6 +67,12 @@ struct Multibody {
   void add_robot(const World::Impl& world);
 };
 
+// The ball's contact wrench at time `t` (the carpet and the feet where the walk prescribes them;
+// not gravity) from its centre `c`, velocity `v` and spin `w` in the ground frame, added to
+// `force` and `torque` (about the centre); notes the touches in `world` (ball_contact.cc).
+void ball_contact_wrench(const World::Impl& world, const BallParams& p, double t, const Vec3& c, const Vec3& v,
+                         const Vec3& w, Vec3& force, Vec3& torque);
+
 struct World::Impl {
   // What the prescribed motions and the contact force read; owned here, read by Simbody.
   std::optional<WalkEngine> engine;
@@ -82,13 +91,16 @@ struct World::Impl {
 
   // The biped with all its bodies: integrated without the fast path, and the robot's frames.
   Multibody biped;
-  // The ball alone: what the fast path integrates (a kick episode in 60 % of the time).
+  // The ball alone: what the fast path integrates with Simbody (a kick episode in 60 % of the time).
   Multibody ball_alone;
-  // The system the integrator runs and its ball: `ball_alone`'s on the fast path, else `biped`'s.
+  // The Simbody system the integrator runs and its ball: `ball_alone`'s on the fast path, else
+  // `biped`'s (unused where `ode` integrates the ball).
   SimTK::MultibodySystem& system;
   const SimTK::MobilizedBody::Free& ball;
   SimTK::RungeKuttaMersonIntegrator integrator;  // restarted by each reset
   SimTK::State fresh_state;  // the system's default state, its model realized, at time 0
+  // The fast path's ball by its own equations (BallIntegrator::kOwnEquations; ball_ode.h).
+  std::optional<BallOde> ode;
   bool started = false;
   bool ball_asleep = true;  // resting since the reset, never touched
   // Simulated time. While phases are skipped the integrator's state stays behind; it is moved
@@ -135,10 +147,18 @@ struct World::Impl {
   // If the integrated ball now moves on the carpet along a line, clear of the feet, and no foot
   // can reach it for the rest of the phase, switches to the analytic glide and returns true.
   bool try_start_glide(const BallParams& b);
-  // Puts the analytic ball into Simbody at `time` and restarts there.
+  // Puts the analytic ball into the integrator at `time` and restarts there.
   void end_glide(double time);
+  // Restarts the integrator at `time` (the robot prescribed from there); a ball whose
+  // integrated state is at another time (it rested, not integrated) is put at rest there.
   void restart_at(double time);
-  void restart_here();
+  // The integrated ball (`ode`, else Simbody's `system`): its time, centre,
+  // velocity and spin; putting it somewhere restarts the integrator there.
+  double ball_time() const;
+  void integrated_ball(Vec3& c, Vec3& v, Vec3& w) const;
+  void start_ball(double time, const Vec3& c, const Vec3& v, const Vec3& w);
+  void advance_ball(double time);
+  void restart_simbody();
 };
 
 // The Simbody parts that read the world's state; Simbody takes ownership of what these return.
@@ -146,8 +166,7 @@ struct World::Impl {
 SimTK::Motion::Custom::Implementation* new_walk_motion(const World::Impl* world, int which);
 // All contacts of `system`'s ball: the carpet and the feet where the walk prescribes them
 // (ball_contact.cc).
-SimTK::Force::Custom::Implementation* new_ball_contact(const World::Impl* world,
-                                                       const Multibody* system,
+SimTK::Force::Custom::Implementation* new_ball_contact(const World::Impl* world, const Multibody* system,
                                                        const BallParams& params);
 
 }  // namespace fsrl::sim

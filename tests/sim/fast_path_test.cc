@@ -7,7 +7,8 @@
 // integration of an unreachable resting ball, the closed-form glide on the carpet) and full
 // integration touch in the same phase with the same foot, and the ball's rest position differs
 // by at most 2 % of the roll distance (2 mm for grazes) and its direction by at most 1 degree
-// (for rolls longer than 2 cm).
+// (for rolls longer than 2 cm); both with the fast path's ball integrated by Simbody (the kick
+// world's) and by its own equations (the soccer field's).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -29,9 +30,12 @@ struct Kick {
   Outcome outcome;
 };
 
-Kick kick(const EpisodeStart& start, const std::vector<WalkCommand>& commands, bool fast) {
+enum Mode { kFull, kFastSimbody, kFastOwn };
+
+Kick kick(const EpisodeStart& start, const std::vector<WalkCommand>& commands, Mode mode) {
   WorldParams p;
-  p.fast_path = fast;
+  p.fast_path = mode != kFull;
+  if (mode == kFastOwn) p.ball_integrator = WorldParams::BallIntegrator::kOwnEquations;
   World world(p);
   world.reset(start);
   Kick k;
@@ -58,38 +62,46 @@ void compare_thirty(
     return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
   };
   int compared = 0;
-  double worst_share = 0, worst_angle = 0;  // of the kicks that roll over 10 cm
-  double worst_gap = 0;
+  struct Worst {
+    double share = 0, angle = 0;  // of the kicks that roll over 10 cm
+    double gap = 0;
+  } worst[2];
   for (int i = 0; i < 400 && compared < 30; ++i) {
     const Drawn d = draw(uniform);
-    const Kick full = kick(d.start, d.commands, false), fast = kick(d.start, d.commands, true);
-    SCOPED_TRACE("kick " + std::to_string(i));
-    ASSERT_EQ(full.touched, fast.touched);
-    if (!full.touched) continue;
-    ++compared;
-    EXPECT_EQ(full.phase, fast.phase);
-    EXPECT_EQ(full.foot, fast.foot);
-    const double dx = full.outcome.rest_position.x - fast.outcome.rest_position.x;
-    const double dy = full.outcome.rest_position.y - fast.outcome.rest_position.y;
-    const double angle =
-        std::abs(std::remainder(full.outcome.direction - fast.outcome.direction, 2 * M_PI));
-    // 2 % of the roll, and 2 mm for a graze that barely moves the ball (a 4 cm nudge differs
-    // by 1.05 mm: the friction's 1 cm/s regularisation acts over most of such a roll).
-    EXPECT_LE(std::hypot(dx, dy), std::max(0.02 * full.outcome.distance, 2e-3))
-        << "roll " << full.outcome.distance;
-    if (full.outcome.distance > 0.02) {
-      EXPECT_LE(angle, M_PI / 180);
+    const Kick full = kick(d.start, d.commands, kFull);
+    for (const Mode mode : {kFastSimbody, kFastOwn}) {
+      const Kick fast = kick(d.start, d.commands, mode);
+      SCOPED_TRACE("kick " + std::to_string(i) + (mode == kFastOwn ? ", own equations" : ", Simbody"));
+      ASSERT_EQ(full.touched, fast.touched);
+      if (!full.touched) continue;
+      EXPECT_EQ(full.phase, fast.phase);
+      EXPECT_EQ(full.foot, fast.foot);
+      const double dx = full.outcome.rest_position.x - fast.outcome.rest_position.x;
+      const double dy = full.outcome.rest_position.y - fast.outcome.rest_position.y;
+      const double angle =
+          std::abs(std::remainder(full.outcome.direction - fast.outcome.direction, 2 * M_PI));
+      // 2 % of the roll, and 2 mm for a graze that barely moves the ball (a 4 cm nudge differs
+      // by 1.05 mm: the friction's 1 cm/s regularisation acts over most of such a roll).
+      EXPECT_LE(std::hypot(dx, dy), std::max(0.02 * full.outcome.distance, 2e-3))
+          << "roll " << full.outcome.distance;
+      if (full.outcome.distance > 0.02) {
+        EXPECT_LE(angle, M_PI / 180);
+      }
+      Worst& w = worst[mode == kFastOwn ? 1 : 0];
+      w.gap = std::max(w.gap, std::hypot(dx, dy));
+      if (full.outcome.distance > 0.1) {
+        w.share = std::max(w.share, std::hypot(dx, dy) / full.outcome.distance);
+        w.angle = std::max(w.angle, angle);
+      }
     }
-    worst_gap = std::max(worst_gap, std::hypot(dx, dy));
-    if (full.outcome.distance > 0.1) {
-      worst_share = std::max(worst_share, std::hypot(dx, dy) / full.outcome.distance);
-      worst_angle = std::max(worst_angle, angle);
-    }
+    compared += full.touched ? 1 : 0;
   }
   EXPECT_EQ(compared, 30);
-  std::printf(
-      "rest positions within %.1f mm; rolls over 10 cm within %.2f %% of the roll and %.3f deg\n",
-      1e3 * worst_gap, 100 * worst_share, worst_angle * 180 / M_PI);
+  for (int m = 0; m < 2; ++m) {
+    std::printf("%s: rest positions within %.1f mm; rolls over 10 cm within %.2f %% of the roll and %.3f deg\n",
+                m ? "own equations" : "Simbody", 1e3 * worst[m].gap, 100 * worst[m].share,
+                worst[m].angle * 180 / M_PI);
+  }
 }
 
 TEST(FastPathTest, AgreesWithFullIntegrationOverThirtyStraightKicks) {

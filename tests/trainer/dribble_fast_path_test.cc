@@ -31,7 +31,7 @@ struct Dribble {
 
 Dribble dribble(const std::string& script, std::uint64_t seed, bool fast) {
   auto s = Scenario::load(std::string(kScripts) + "/" + script);
-  sim::WorldParams p;
+  sim::WorldParams p = soccer_field_params();
   p.fast_path = fast;
   KickEnvironment env(0, p, KickRules::kPlayOn);
   s->bind(env);

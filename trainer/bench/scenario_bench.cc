@@ -41,7 +41,7 @@ void lua_decision(benchmark::State& st, const char* script) {
 // episode, simulated seconds per wall second.
 void dribble_episode(benchmark::State& st) {
   auto scenario = Scenario::load(std::string(FSRL_SCRIPTS_DIR) + "/dribble.lua");
-  KickEnvironment env(0, {}, KickRules::kPlayOn);
+  KickEnvironment env(0, soccer_field_params(), KickRules::kPlayOn);
   scenario->bind(env);
   const auto chooser = scenario->oracle()->candidate(0, {});
   double decisions = 0, touches = 0, simulated = 0, episodes = 0;

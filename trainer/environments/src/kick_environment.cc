@@ -33,10 +33,16 @@ const bool registered = register_environment("inwalk_kick", [](double decision_p
   return std::make_unique<KickEnvironment>(decision_period);
 });
 const bool registered_field = register_environment("soccer_field", [](double decision_period) {
-  return std::make_unique<KickEnvironment>(decision_period, sim::WorldParams{}, KickRules::kPlayOn);
+  return std::make_unique<KickEnvironment>(decision_period, soccer_field_params(), KickRules::kPlayOn);
 });
 
 }  // namespace
+
+sim::WorldParams soccer_field_params() {
+  sim::WorldParams p;
+  p.ball_integrator = sim::WorldParams::BallIntegrator::kOwnEquations;
+  return p;
+}
 
 KickEnvironment::KickEnvironment(double decision_period, const sim::WorldParams& params, KickRules rules)
     : world_(params), period_(decision_period), rules_(rules) {

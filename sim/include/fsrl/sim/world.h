@@ -67,6 +67,12 @@ struct WorldParams {
   /// integrated (the phase is advanced analytically), and a ball on the carpet clear of the feet
   /// glides in closed form (carpet_motion.h). false: integrate everything (the reference).
   bool fast_path = true;
+  /// On the fast path, what integrates the ball while it is integrated: Simbody (a system of the
+  /// ball alone; the kick world's, whose published figures were measured with it) or the ball's
+  /// own equations (the same forces, about 40 times cheaper; the soccer field's). Both are held
+  /// to full integration (docs/simulator.md, "Fast path").
+  enum class BallIntegrator { kSimbody, kOwnEquations };
+  BallIntegrator ball_integrator = BallIntegrator::kSimbody;
 };
 
 struct EpisodeStart {

@@ -38,6 +38,11 @@ namespace fsrl::trainer {
 /// What ends an episode in the kick world: the first touch (the kick), or nothing (play on).
 enum class KickRules { kEndAtFirstTouch, kPlayOn };
 
+/// The soccer field's world: the kick's, its ball integrated by its own equations on the fast
+/// path (sim::WorldParams::BallIntegrator::kOwnEquations: a dribble's many touches at about a
+/// fortieth of Simbody's cost).
+sim::WorldParams soccer_field_params();
+
 class KickEnvironment final : public Environment,
                               public EpisodeMetrics,
                               public EpisodeDrawing,
