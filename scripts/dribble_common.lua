@@ -61,11 +61,21 @@ function M.random_start(rng, world)
   }
 end
 
+-- The ball's bearing and alignment from the robot's centre (their robot is a point): what their
+-- failures test, the ball beside or behind the robot.
+function M.centre_angles(obs)
+  local r = obs.robot
+  local _, gamma, phi = kick.geometry(r.x, r.y, r.theta, obs.ball, obs.target)
+  return gamma, phi
+end
+
 -- Declares a dribbling scenario and defines its functions. options: name, summary, basis (the
--- basis declaration), start (M.authors_start or M.random_start), requested_speed (vx's reward
--- from the speed asked for instead of the one walked: their code's; dribble_requested_speed.lua),
--- noise (a noise declaration, e.g. M.authors_noise; none if nil), decision ("half_step", the
--- default, or a period in seconds: theirs is 0.2).
+-- basis declaration), start (M.authors_start or M.random_start); optional: requested_speed (vx's
+-- reward from the speed asked for instead of the one walked: their code's input;
+-- dribble_requested_speed.lua), vx_penalty ("as_run", the default: their GetReward.m as MATLAB
+-- evaluates it; "per_threshold": as its formula reads, each excess over its own threshold),
+-- noise (a noise declaration; default M.authors_noise, false for none), decision ("half_step",
+-- the default, or a period in seconds: theirs is 0.2).
 function M.declare(options)
   scenario {
     name = options.name,
@@ -74,7 +84,11 @@ function M.declare(options)
     summary = options.summary,
   }
   basis(options.basis)
-  if options.noise then noise(options.noise) end
+  local noisy = options.noise == nil and M.authors_noise or options.noise
+  if noisy then noise(noisy) end
+  local per_threshold = options.vx_penalty == "per_threshold"
+  assert(options.vx_penalty == nil or per_threshold or options.vx_penalty == "as_run",
+         "vx_penalty must be \"as_run\" or \"per_threshold\"")
   -- Episode.m updates before it tests for the end: the last step bootstraps from the state
   -- reached, a failure's included (without it, ending early is what agents earning -1 a step
   -- learn).
@@ -128,11 +142,16 @@ function M.declare(options)
     local vmax = M.vx_max * 0.9
     local r = {}
     if over[1] or over[2] or over[3] or speed < vmax then
-      local off = 0
+      -- GetReward.m writes sum(thres .* [ro abs(gama) abs(fi)] .*1/th_max), which MATLAB and
+      -- Octave read as ((thres .* x) .* 1) / th_max, a least-squares division by the vector:
+      -- sum(over x th) / sum(th^2) ("as_run"): rho's 250 mm outweighs the angles' 15 degrees (a
+      -- gamma 20 degrees off costs vx 0.005, rho 300 mm 1.19). "per_threshold": sum(over x / th).
+      local off, norm = 0, 0
       for k, v in ipairs({ rho, math.abs(gamma), math.abs(phi) }) do
-        if over[k] then off = off + v / th[k] end
+        if over[k] then off = off + (per_threshold and v / th[k] or v * th[k]) end
+        norm = norm + th[k] * th[k]
       end
-      r.vx = -((1 - speed / vmax) + off)
+      r.vx = -((1 - speed / vmax) + (per_threshold and off or off / norm))
     else
       r.vx = speed / vmax
     end
@@ -144,15 +163,16 @@ function M.declare(options)
   end
 
   -- Their failures: either 3 m to the side, the robot past the line first, the ball behind the
-  -- start, the ball beside or behind the robot (|gamma| > 90) or far off the target's line.
-  local function failed(obs, gamma, phi)
+  -- start, the ball beside or behind the robot (|gamma| > 90 from its centre) or far off the
+  -- target's line (|phi| > 150).
+  local function failed(obs)
+    local gamma, phi = M.centre_angles(obs)
     return math.abs(obs.robot.y) > 3 or math.abs(obs.ball.y) > 3 or obs.robot.x < M.line_x
         or obs.ball.x > x0 or math.abs(gamma) > 90 or math.abs(phi) > 150
   end
 
   function terminal(obs, event)
-    local _, gamma, phi = M.state(obs)
-    return obs.ball.x < M.line_x or failed(obs, gamma, phi) or event.timeout or event.robot_off_field
+    return obs.ball.x < M.line_x or failed(obs) or event.timeout or event.robot_off_field
   end
 
   metrics {
@@ -170,8 +190,7 @@ function M.declare(options)
   -- share of steps in the fault state, fitness (100 - speed + faults) / 2, lower is better.
   -- time_to_line: 200 s (the world's limit) where the ball did not reach it.
   function episode_metrics(obs, event)
-    local _, gamma, phi = M.state(obs)
-    local failure = failed(obs, gamma, phi)
+    local failure = failed(obs)
     local crossed = obs.ball.x < M.line_x and not failure
     local speed_pct = 0
     if crossed and obs.time > 0 then speed_pct = (x0 - obs.robot.x) * 1000 / obs.time / M.vx_max * 100 end
