@@ -5,10 +5,11 @@
 // behaviour, not the same trajectory (a push a few millimetres longer moves the next touch by a
 // step), and what must agree is what the scenario reports.
 //
-// Tolerances (docs/simulator.md has the figures): per dribble, the same outcome (goal,
-// failure) and the fitness within 3 points (worst measured 2.5); over the 8 held-out starts,
-// the mean fitness within 1 point (measured 0.1), the mean speed within 1.5 points of % (0.35),
-// the mean touches within 15 % (4 %).
+// The fast world is the soccer field's (its ball integrated by its own equations). Tolerances
+// (docs/simulator.md has the figures): per dribble, the same outcome (goal, failure) and the
+// fitness within 3 points (worst measured 1.8); over the 8 held-out starts, the mean fitness
+// within 1 point (measured 0.13), the mean speed within 1.5 points of % (0.6), the mean touches
+// within 15 % (2 %).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
   train->add_option("--episodes", run.episodes, "episodes per trial (default: the scenario's)")->check(CLI::Range(1, 100000000));
   train->add_option("--kernel", run.kernel, "basis kernel plugin (default: the scenario's)");
   train->add_option("--set", run.overrides,
-                    "SECTION.KEY=VALUE over the scenario's declarations (scenario, basis, learning), e.g. "
+                    "SECTION.KEY=VALUE over the scenario's declarations (scenario, basis, learning, noise), e.g. "
                     "--set learning.alpha=0.2 --set basis.kernel=cosine: checked as the script's own; "
                     "recorded in the models' provenance; a resume needs the same")
       ->take_all();

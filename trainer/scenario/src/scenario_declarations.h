@@ -1,5 +1,5 @@
 #pragma once
-// The declaration functions of a scenario script (scenario, basis, learning, state, agents,
+// The declaration functions of a scenario script (scenario, basis, learning, noise, state, agents,
 // continuous, discrete, agent, metrics, metric; docs/scenario-api.md): each reads its table argument strictly
 // and records what it declares, checking budgets before anything is allocated from them.
 // Internal to fsrl_scenario. Thread safety: as the Sandbox they run in.

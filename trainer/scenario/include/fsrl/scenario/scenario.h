@@ -76,7 +76,7 @@ class Scenario final : public Task, private EpisodeMetrics {
  public:
   /// Runs `path` in a sandbox and checks its declarations.
   /// @throws ScriptError naming the file, line and key.
-  /// `overrides` ("section.key=value", section one of scenario, basis, learning) replace or add
+  /// `overrides` ("section.key=value", section one of scenario, basis, learning, noise) replace or add
   /// that key in the script's declaration of the section, before it is checked, as if the
   /// script had written it (the value is a number if it reads as one, true or false a boolean,
   /// else a string); the hash covers them, so a resume with other overrides is refused.
