@@ -82,6 +82,31 @@ if(NOT FSRL_RUNTIME_ONLY)
   add_subdirectory(python)
 endif()
 
+# Man pages of the three commands from their --help and --version (Debian's help2man), where it
+# is found and the commands run here (not in a cross build).
+find_program(FSRL_HELP2MAN help2man)
+if(FSRL_HELP2MAN AND NOT CMAKE_CROSSCOMPILING AND NOT FSRL_RUNTIME_ONLY)
+  set(FSRL_MAN_PAGES ON)
+  set(man_pages)
+  function(fsrl_man_page target command what)
+    set(page ${CMAKE_BINARY_DIR}/man/${command}.1)
+    add_custom_command(OUTPUT ${page}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/man
+      COMMAND ${FSRL_HELP2MAN} --no-info --help-option=--help-all --name=${what} --output=${page}
+              $<TARGET_FILE:${target}>
+      DEPENDS ${target} VERBATIM)
+    set(man_pages ${man_pages} ${page} PARENT_SCOPE)
+  endfunction()
+  fsrl_man_page(fsrl_runtime_cli fsrl-runtime "run fsrl policy models on a robot")
+  fsrl_man_page(fsrl_train_cli fsrl-train "train fsrl behaviours from Lua scenarios")
+  fsrl_man_page(fsrl_sim_cli fsrl-sim "the fsrl simulated world")
+  add_custom_target(fsrl_man_pages ALL DEPENDS ${man_pages})
+  install(FILES ${man_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+else()
+  message(STATUS "fsrl: no man pages (help2man not found, or a cross or runtime-only build)")
+  set(FSRL_MAN_PAGES OFF)
+endif()
+
 if(FSRL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()

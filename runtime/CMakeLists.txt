@@ -64,11 +64,14 @@ if(FSRL_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-# Install: library, headers, plugins (plugins/CMakeLists.txt), CMake package config.
+# Install: library, headers, the examples (a project of their own), plugins
+# (plugins/CMakeLists.txt), CMake package config.
 install(TARGETS fsrl_runtime EXPORT fsrlTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/fsrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/examples)
+install(FILES ${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5 DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/models)
 install(EXPORT fsrlTargets NAMESPACE fsrl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fsrl)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/fsrlConfig.cmake.in

@@ -20,6 +20,7 @@ add_executable(fsrl_sim_cli cli/main.cc)
 set_target_properties(fsrl_sim_cli PROPERTIES OUTPUT_NAME fsrl-sim CXX_STANDARD 17)
 target_link_libraries(fsrl_sim_cli PRIVATE fsrl_sim CLI11::CLI11 fsrl_warnings)
 target_compile_definitions(fsrl_sim_cli PRIVATE FSRL_VERSION="${PROJECT_VERSION}")
+install(TARGETS fsrl_sim_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(FSRL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -124,16 +124,16 @@ target_compile_definitions(fsrl_cve_corpus_tests PRIVATE
 add_dependencies(fsrl_cve_corpus_tests fsrl_runtime_cli)
 gtest_discover_tests(fsrl_cve_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;hostile")
 
-# cmake --install, then a tiny robot project does find_package(fsrl) and decides; Python imports
-# the installed module and decides.
+# cmake --install into a fresh prefix, then everything from the prefix alone: the examples as a
+# project of their own (find_package(fsrl)), the robot loop's swap, the commands, the man pages,
+# a tiny run from an installed scenario, Python (tests/install/run_install_test.cmake).
 add_test(NAME install_and_find_package
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
-          -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
-          -DCLI=$<TARGET_FILE:fsrl_runtime_cli> -DTOOLCHAIN=${CMAKE_TOOLCHAIN_FILE}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_work
+          -DTOOLCHAIN=${CMAKE_TOOLCHAIN_FILE} -DMAN_PAGES=${FSRL_MAN_PAGES} -DRUNTIME_ONLY=${FSRL_RUNTIME_ONLY}
           "-DPYTHON=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_EXECUTABLE}>"
           "-DPYTHON_SITE=$<$<BOOL:${FSRL_PYTHON}>:${FSRL_PYTHON_INSTALL_DIR}>"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES LABELS install)
 
 if(FSRL_RUNTIME_ONLY)

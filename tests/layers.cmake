@@ -17,7 +17,7 @@ set(FSRL_LAYER_RULES
   "runtime/model_tools|model_tools|*"
   "runtime/cli|model_tools|*"
   "runtime/bench|model_tools|*"
-  "runtime/examples||fsrl.h policy.h error.h"
+  "runtime/examples||fsrl.h policy.h deployer.h error.h"
   "plugins||basis_abi.h basis_plugin_define.h"
   "sim|sim|error.h text.h"
   "trainer/learning|learning|*"

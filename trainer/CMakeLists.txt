@@ -35,7 +35,7 @@ if(FSRL_MPI)
   target_compile_definitions(fsrl_train_cli PRIVATE FSRL_WITH_MPI=1)
 endif()
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scripts)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scenarios)
 install(PROGRAMS plot_curves.py plot_reliability.py greedy_progress.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
 
 if(FSRL_BUILD_BENCHMARKS)

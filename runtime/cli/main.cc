@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
       "fsrl-runtime: inspect, validate and run fsrl policy models (HDF5) with basis plugins.\n"
       "Plugins are found on $FSRL_PLUGIN_PATH, then beside the runtime library."};
   app.set_version_flag("--version", std::string("fsrl-runtime ") + fsrl::version());
+  app.set_help_all_flag("--help-all", "Print the help of every subcommand and exit (the man page's text)");
   app.require_subcommand(1);
   int exit_code = fsrl::cli::kExitOk;
   fsrl::cli::add_inspect(app, exit_code);

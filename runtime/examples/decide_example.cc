@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "decide: %s\n", fsrl::to_string(st));
       return 1;
     }
+    std::printf("kernel %s\n", policy->plugin().name().c_str());  // the plugin found for the model
     for (std::size_t k = 0; k < policy->num_agents(); ++k) {
       const auto& agent = policy->model().agents[k];
       std::printf("%s:", agent.name.c_str());

@@ -56,6 +56,7 @@ WalkCommand scripted(const Observation& o) {
 int main(int argc, char** argv) {
   CLI::App app{"fsrl-sim: the in-walk-kick world (Simbody)"};
   app.set_version_flag("--version", "fsrl-sim " FSRL_VERSION);
+  app.set_help_all_flag("--help-all", "Print the help of every subcommand and exit (the man page's text)");
   app.require_subcommand(1);
   auto* ep = app.add_subcommand("episode", "Run one episode and draw it top-down (SVG).");
   std::vector<double> robot = {2.5, 0.0, 180.0}, ball = {1.5, 0.0};

@@ -51,6 +51,30 @@ TEST(TrainCliTest, BrokenScriptExits3NamingFileAndLine) {
   EXPECT_THAT(usage.output, HasSubstr("scenario is required"));
 }
 
+// A scenario named without a path is one of the scenario folder's ($FSRL_SCRIPTS here; an
+// install's share/fsrl/scenarios: tests/install), with or without ".lua"; a path is only a path.
+TEST(TrainCliTest, AScenarioIsAFileOrTheNameOfAShippedOne) {
+  test::TempDir dir;
+  fs::create_directories(dir.file("shipped"));
+  fs::copy_file(std::string(kScripts) + "/walk_to_pose.lua", dir.file("shipped/walker.lua"));
+  fs::copy_file(std::string(kScripts) + "/inwalk_kick_common.lua", dir.file("shipped/inwalk_kick_common.lua"));
+  const std::string env = "FSRL_SCRIPTS=" + dir.file("shipped") + " ";
+  for (const char* name : {"walker", "walker.lua"}) {
+    const auto r = test::run_command(env + FSRL_TRAIN_CLI + " train " + name + " -o " + dir.file(name) +
+                                     " --episodes 2 --validate 0 -q --no-plot 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_TRUE(fs::exists(dir.file(name) + "/model.h5")) << name;
+  }
+  const auto e = test::run_command(env + FSRL_TRAIN_CLI + " evaluate --random -s walker -n 1 2>&1");
+  EXPECT_EQ(e.exit_code, 0) << e.output;
+  for (const std::string missing : {"runner", "./walker", "shipped/../walker", ".."}) {
+    const auto r = test::run_command(env + FSRL_TRAIN_CLI + " train " + missing + " -o " + dir.file("x") + " 2>&1");
+    EXPECT_EQ(r.exit_code, 2) << missing;
+    EXPECT_THAT(r.output, HasSubstr("no scenario file '" + missing + "', nor a scenario of that name in " +
+                                    dir.file("shipped")));
+  }
+}
+
 // --set over the scenario's declarations: recorded in the model's provenance; a resume with
 // other overrides is refused (the scenario's hash covers them); a bad one exits 3 naming it;
 // evaluate takes them too.

@@ -20,7 +20,7 @@ namespace fsrl::trainer::cli {
 struct ExperimentOptions {
   std::string name;  ///< figure4, figure5, figure5-default, mountain-car, kick-reliability
   std::string out;
-  std::string scripts = default_scripts_dir();
+  std::string scripts = scenarios_dir();
   int trials = 15;
   std::int64_t episodes = 0;  ///< 0: the scenarios'
   int jobs = 0;  ///< threads for trials and evaluations (the command line: the cores)

@@ -125,14 +125,29 @@ int main(int argc, char** argv) {
   CLI::App app{"fsrl-train: learn behaviours offline from Lua scenarios (Sarsa(lambda), D-RL over "
                "finite-support bases), evaluate models through the runtime, reproduce the paper"};
   app.set_version_flag("--version", std::string("fsrl-train ") + fsrl::version());
+  app.set_help_all_flag("--help-all", "Print the help of every subcommand and exit (the man page's text)");
   app.require_subcommand(1);
+  // A scenario is a file, or the name of a shipped one (paths.h).
+  const CLI::Validator scenario_file(
+      [](std::string& given) {
+        const std::string found = find_scenario(given);
+        if (found.empty()) {
+          return "no scenario file '" + given + "', nor a scenario of that name in " + scenarios_dir();
+        }
+        given = found;
+        return std::string();
+      },
+      "SCENARIO");
 
   RunOptions run;
   run.jobs = 0;  // unless -j: the cores (below)
   std::string scenario;
   bool quiet = false, no_plot = false;
   auto* train = app.add_subcommand("train", "train a scenario: N trials in parallel, checkpointed");
-  train->add_option("scenario", scenario, "scenario script (scripts/*.lua)")->required()->check(CLI::ExistingFile);
+  train->add_option("scenario", scenario, "scenario script: a file, or the name of a shipped one (in $FSRL_SCRIPTS, else the installed "
+                    "share/fsrl/scenarios, else the source tree's scripts/)")
+      ->required()
+      ->transform(scenario_file);
   train->add_option("-o,--out", run.out, "output folder")->required();
   train->add_option("--trials", run.trials, "independent trials (seeds seed, seed+1, ...)")->capture_default_str()->check(CLI::Range(1, 1000));
   train->add_option("-j,--jobs", run.jobs, "threads (default: the cores)")->check(CLI::Range(1, 256));
@@ -166,7 +181,9 @@ int main(int argc, char** argv) {
   bool json = false;
   auto* evaluate_cmd = app.add_subcommand("evaluate", "run a model file through the runtime in the simulator, greedily");
   evaluate_cmd->add_option("model", eval.model, "model file (.h5)");
-  evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features")->required()->check(CLI::ExistingFile);
+  evaluate_cmd->add_option("-s,--scenario", eval.scenario, "scenario giving the starts and features (a file, or a shipped one's name)")
+      ->required()
+      ->transform(scenario_file);
   evaluate_cmd->add_option("-n,--episodes", eval.episodes, "episodes")->capture_default_str()->check(CLI::Range(1, 1000000));
   evaluate_cmd->add_option("--seed", eval.seed, "seed of the starts")->capture_default_str();
   evaluate_cmd->add_option("--set", eval.overrides, "SECTION.KEY=VALUE over the scenario's declarations (as train's)")

@@ -32,9 +32,20 @@ std::string quote(const std::string& s) {
 
 }  // namespace
 
-std::string default_scripts_dir() {
+std::string scenarios_dir() {
   if (const char* env = std::getenv("FSRL_SCRIPTS")) return env;
-  return shared_file("scripts", FSRL_SOURCE_SCRIPTS);
+  return shared_file("scenarios", FSRL_SOURCE_SCRIPTS);
+}
+
+std::string find_scenario(const std::string& given) {
+  std::error_code ec;
+  if (fs::is_regular_file(given, ec)) return given;
+  if (given.empty() || given.find('/') != std::string::npos || given == "." || given == "..") return {};
+  for (const std::string& name : {given, given + ".lua"}) {
+    const fs::path p = fs::path(scenarios_dir()) / name;
+    if (fs::is_regular_file(p, ec)) return p.string();
+  }
+  return {};
 }
 
 bool run_plot_script(const std::string& name, const std::vector<std::string>& args) {

@@ -7,9 +7,14 @@
 
 namespace fsrl::trainer::cli {
 
-/// The scenario folder: FSRL_SCRIPTS if set, the installed share/fsrl/scripts beside the
+/// The scenario folder: FSRL_SCRIPTS if set, the installed share/fsrl/scenarios beside the
 /// program, or the source tree's scripts/ (a build tree: edits need no rebuild).
-std::string default_scripts_dir();
+std::string scenarios_dir();
+
+/// A scenario as the command line names it: a file that exists, else a bare name (no '/') of
+/// one in scenarios_dir(), with or without ".lua" (`fsrl-train train inwalk_kick_sharp`).
+/// Returns the path, or an empty string if there is neither.
+std::string find_scenario(const std::string& given);
 
 /// Runs the plotting script `name` (trainer/NAME, or the installed share/fsrl/NAME) with
 /// `args` under Debian's python3. Prints why and returns false if it cannot.
