@@ -203,6 +203,9 @@ PYBIND11_MODULE(_fsrl, m) {
                                   py::array_t<double>(static_cast<py::ssize_t>(rw.size()), rw.data()));
           },
           py::arg("actions"))
+      .def_property_readonly("draws", &fsrl::trainer::ScenarioStepper::draws)
+      .def("set_recording", &fsrl::trainer::ScenarioStepper::set_recording, py::arg("on"))
+      .def("picture", &fsrl::trainer::ScenarioStepper::picture, py::arg("title"))
       .def("metrics", [](const fsrl::trainer::ScenarioStepper& e) {
         const auto names = e.metric_names();
         std::vector<double> v(names.size());

@@ -129,13 +129,24 @@ class ScenarioEnv:
       scenario declares (metrics { metric { ... } }, its episode_metrics).
     - reset(seed=s) reseeds the starts: the same seed gives the same starts as
       `fsrl-train train --seed s` draws for its first trial.
+    - render_mode "rgb_array": render() gives the episode so far top-down, the picture of
+      `fsrl-train evaluate --svg` rasterized (uint8 [height, width, 3]; librsvg through
+      PyGObject, Debian's gir1.2-rsvg-2.0 and python3-gi-cairo); "svg": the picture's SVG text.
+      Only where the environment draws (the kick world and the soccer field; not the Mountain Car).
     """
 
-    metadata = {"render_modes": []}  # no rendering yet: the pictures are SVG (evaluate --svg)
+    metadata = {"render_modes": ["rgb_array", "svg"], "render_fps": 4}  # a frame per half-step
     render_mode = None
 
-    def __init__(self, scenario, seed=0):
+    def __init__(self, scenario, seed=0, render_mode=None):
         self._env = ScenarioStepper(str(scenario), int(seed))
+        if render_mode is not None:
+            if render_mode not in self.metadata["render_modes"]:
+                raise ValueError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+            if not self._env.draws:
+                raise ValueError(f"environment '{self._env.environment}' draws no pictures: render_mode must be None")
+            self._env.set_recording(True)
+        self.render_mode = render_mode
         dims = self._env.state
         continuous = [d["kind"] == "continuous" for d in dims]
         self.state_ranges = (np.array([d["min"] if c else 0.0 for d, c in zip(dims, continuous)]),
@@ -184,12 +195,44 @@ class ScenarioEnv:
             info["metrics"] = self._env.metrics()
         return obs, float(reward), bool(terminated), bool(truncated), info
 
+    def render(self):
+        """The episode so far (render_mode "rgb_array": an RGB array; "svg": SVG text); None
+        without a render_mode or before the first reset."""
+        if self.render_mode is None:
+            return None
+        svg = self._env.picture(f"{self._env.name}: the episode so far")
+        if not svg:
+            return None
+        return svg if self.render_mode == "svg" else _rasterize(svg)
+
     def close(self):
         pass
 
     def __repr__(self):
         return (f"{type(self).__name__}({self._env.name}: {self._env.environment}, {self.observation_space}, "
                 f"{self.action_space})")
+
+
+def _rasterize(svg):
+    """An SVG picture as an RGB array (uint8 [height, width, 3]) with librsvg and cairo."""
+    try:
+        import gi
+        gi.require_version("Rsvg", "2.0")
+        from gi.repository import Rsvg
+        import cairo
+    except (ImportError, ValueError) as e:
+        raise Error("render_mode 'rgb_array' needs librsvg through PyGObject (Debian: gir1.2-rsvg-2.0 "
+                    f"python3-gi-cairo): {e}") from e
+    handle = Rsvg.Handle.new_from_data(svg.encode())
+    _, w, h = handle.get_intrinsic_size_in_pixels()  # the picture's own width and height
+    width, height = int(np.ceil(w)), int(np.ceil(h))
+    surface = cairo.ImageSurface(cairo.FORMAT_RGB24, width, height)
+    viewport = Rsvg.Rectangle()
+    viewport.x, viewport.y, viewport.width, viewport.height = 0, 0, width, height
+    handle.render_document(cairo.Context(surface), viewport)
+    surface.flush()
+    pixels = np.frombuffer(surface.get_data(), np.uint8).reshape(height, surface.get_stride() // 4, 4)
+    return pixels[:, :width, 2::-1].copy()  # cairo's little-endian BGRX to RGB
 
 
 class KickEnv(ScenarioEnv):

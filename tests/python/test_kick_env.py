@@ -205,5 +205,46 @@ def test_gymnasium_conventions_unwrapped_and_np_random():
     a = env.np_random.integers(0, 1000, 5)
     env.reset(seed=5)
     assert (env.np_random.integers(0, 1000, 5) == a).all()  # seeded by reset(seed=...)
-    assert env.metadata["render_modes"] == [] and env.render_mode is None
+    assert env.metadata["render_modes"] == ["rgb_array", "svg"] and env.render_mode is None
+    assert env.render() is None  # no render_mode: Gymnasium's None
     env.close()
+
+
+def test_render_rgb_array_is_the_top_down_picture_rasterized():
+    env = fsrl.KickEnv(KICK, seed=0, render_mode="rgb_array")
+    assert env.render() is None  # nothing recorded before the first reset
+    env.reset(seed=3)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    colours, counts = np.unique(first.reshape(-1, 3), axis=0, return_counts=True)
+    assert tuple(colours[counts.argmax()]) == (0x2e, 0x7d, 0x32)  # the field's green fills most of it
+    assert ((first == (0x15, 0x65, 0xc0)).all(axis=2)).sum() > 20  # the robot's blue arrow is drawn
+    for _ in range(8):
+        env.step(np.asarray(env.action_space.nvec) - 1)  # full speed forward, sideways and turning
+    later = env.render()  # the walk so far: the frame grows with the paths
+    assert later.shape != first.shape or (later != first).any(axis=2).sum() > 100
+    svg_env = fsrl.KickEnv(KICK, seed=0, render_mode="svg")
+    svg_env.reset(seed=3)
+    svg = svg_env.render()
+    assert svg.startswith("<svg") and "the episode so far" in svg
+    width = np.ceil(float(svg.split("width='", 1)[1].split("'", 1)[0]))
+    height = np.ceil(float(svg.split("height='", 1)[1].split("'", 1)[0]))
+    assert first.shape[:2] == (height, width)  # the picture's own size, whole pixels
+
+
+def test_render_refuses_what_it_cannot_draw():
+    with pytest.raises(ValueError, match="render_mode 'human' is not one of"):
+        fsrl.KickEnv(KICK, render_mode="human")
+    with pytest.raises(ValueError, match="environment 'mountain_car_3d' draws no pictures"):
+        fsrl.ScenarioEnv(CAR, render_mode="rgb_array")
+
+
+def test_render_shades_what_the_scenario_highlights():
+    env = fsrl.ScenarioEnv(os.path.join(SCRIPTS, "dribble.lua"), seed=1, render_mode="svg")
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    for _ in range(20):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    assert "fault state" in env.render()  # a random walk leaves the fault bounds at once

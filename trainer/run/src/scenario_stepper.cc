@@ -54,10 +54,24 @@ ScenarioStepper::StepResult ScenarioStepper::step(std::span<const std::int64_t> 
   StepResult r;
   const Ending ending = end_of_step(*scenario_, *env_, rewards_, r.reward);
   scenario_->state(state_);
+  if (recording_ && scenario_->has_highlight()) drawing().highlight(scenario_->highlight());
   r.terminated = ending == Ending::kTerminal;
   r.truncated = ending == Ending::kStepCap;
   running_ = ending == Ending::kNone;
   return r;
 }
+
+EpisodeDrawing& ScenarioStepper::drawing() {
+  EpisodeDrawing* d = env_->drawing();
+  if (!d) throw UsageError("environment '" + scenario_->spec().environment + "' draws no pictures");
+  return *d;
+}
+
+void ScenarioStepper::set_recording(bool on) {
+  drawing().set_recording(on);
+  recording_ = on;
+}
+
+std::string ScenarioStepper::picture(const std::string& title) { return drawing().picture(title); }
 
 }  // namespace fsrl::trainer

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "fsrl/learning/drawing.h"
 #include "fsrl/learning/episode.h"
 #include "fsrl/learning/metrics.h"
 #include "fsrl/scenario/scenario.h"
@@ -59,7 +60,18 @@ class ScenarioStepper {
   /// episode_metrics). @throws ScriptError for what the script returns.
   void metrics(std::span<double> out) const { metrics_->metrics(out); }
 
+  /// Whether the environment draws its episodes (EpisodeDrawing: the kick world and the soccer
+  /// field do, top-down SVG; the Mountain Car does not).
+  bool draws() const { return env_->drawing() != nullptr; }
+  /// Records the episodes from the next reset on (the highlighted stretches included), so that
+  /// picture() can draw them. @throws UsageError where the environment does not draw.
+  void set_recording(bool on);
+  /// The episode so far, top-down (SVG text, with `title`); empty before the first recorded
+  /// reset. @throws UsageError where the environment does not draw.
+  std::string picture(const std::string& title);
+
  private:
+  EpisodeDrawing& drawing();
   std::unique_ptr<Scenario> scenario_;
   std::unique_ptr<Environment> env_;
   std::unique_ptr<JoinedMetrics> metrics_;
@@ -69,6 +81,7 @@ class ScenarioStepper {
   std::vector<std::size_t> counts_;
   std::vector<std::string> names_;
   bool running_ = false;
+  bool recording_ = false;
 };
 
 }  // namespace fsrl::trainer
