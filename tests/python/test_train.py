@@ -70,7 +70,7 @@ def test_a_bad_scenario_raises_script_error_naming_file_and_line(tmp_path):
 
 
 def test_ctrl_c_checkpoints_then_resume_finishes_the_same_run(tmp_path):
-    args = dict(trials=2, seed=9, episodes=400, jobs=2, validate=0)
+    args = dict(trials=2, seed=9, episodes=1500, jobs=2, validate=0)  # about 4 s: the Ctrl-C at 1 s lands inside
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     with pytest.raises(KeyboardInterrupt, match="continue with resume=True"):
