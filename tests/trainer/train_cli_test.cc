@@ -126,8 +126,15 @@ TEST(TrainCliTest, ExperimentTableTakesEachConditionsOwnLastTenth) {
       << "local kick = import 'inwalk_kick_common'\nkick.K = 500\n"
          "kick.proposed { name = 'inwalk_kick_sharp', episodes = 30 }\nreturn kick\n";
   const auto r = test::run_command(std::string(FSRL_TRAIN_CLI) + " experiment kick-reliability -q --trials 2 " +
-                                   "--held-out-episodes 2 --scripts " + dir.file("scripts") + " -o " + dir.file("out") + " 2>&1");
+                                   "--held-out-episodes 2 --scripts " + dir.file("scripts") + " -o " + dir.file("out") +
+                                   " --set learning.alpha=0.25 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // --set reaches every condition: their models' provenance and the table say so.
+  for (const char* slug : {"k500", "sharp"}) {
+    const Model m = read_model_file(dir.file(std::string("out/") + slug + "/trial-01.h5"));
+    EXPECT_EQ(std::get<std::string>(m.provenance.at("overrides")), "learning.alpha=0.25") << slug;
+  }
+  EXPECT_THAT(test::read_file(dir.file("out/table.md")), HasSubstr("Every condition with --set learning.alpha=0.25."));
   const std::string table = test::read_file(dir.file("out/table.csv"));
   for (const auto& [slug, episodes] : {std::pair{"k500", 10}, std::pair{"sharp", 30}}) {
     const Curves c = read_curves(dir.file(std::string("out/") + slug + "/curves.h5"));

@@ -79,6 +79,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
       e.scenario = (fs::path(o.scripts) / c.script).string();
       e.episodes = o.held_out_episodes;
       e.seed = o.held_out_seed;
+      e.overrides = o.overrides;
       rows[static_cast<std::size_t>(t)] = held_out_metrics(evaluate(e));
     });
     std::array<std::vector<double>, 3> columns;
@@ -102,6 +103,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
   e.scenario = (fs::path(o.scripts) / conditions.back().script).string();
   e.episodes = o.held_out_episodes;
   e.seed = o.held_out_seed;
+  e.overrides = o.overrides;
   e.oracle = true;
   const auto oracle = held_out_metrics(evaluate(e));
   std::snprintf(buf, sizeof buf, "oracle,0,0,%.4f,%.4f,%.4f\n", oracle[0], oracle[1], oracle[2]);
@@ -139,6 +141,7 @@ bool run_experiment(const ExperimentOptions& o) {
     run.seed = o.seed;
     run.episodes = o.episodes;
     run.kernel = c.kernel;
+    run.overrides = o.overrides;
     run.label = c.label;
     run.resume = o.resume;
     run.overwrite = o.overwrite;
@@ -157,6 +160,11 @@ bool run_experiment(const ExperimentOptions& o) {
   const Curves& any = done.front().second;
   std::vector<std::string> cols = headline(any.headline_metrics);
   std::ofstream md(fs::path(o.out) / "table.md"), csv(fs::path(o.out) / "table.csv");
+  if (!o.overrides.empty()) {
+    md << "Every condition with";
+    for (const std::string& set : o.overrides) md << " --set " << set;
+    md << ".\n\n";
+  }
   md << "| condition | trials | episodes |";
   csv << "condition,trials,episodes";
   for (const auto& col : cols) {

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "fsrl/run/trial_runner.h"
 #include "paths.h"
@@ -25,6 +26,9 @@ struct ExperimentOptions {
   std::int64_t episodes = 0;  ///< 0: the scenarios'
   int jobs = 0;  ///< threads for trials and evaluations (the command line: the cores)
   std::uint64_t seed = 1;
+  /// --set SECTION.KEY=VALUE over every condition's scenario (Scenario::load), its training and
+  /// its held-out evaluations; recorded in the models' provenance and in table.md.
+  std::vector<std::string> overrides;
   bool resume = false, overwrite = false, quiet = false;
   /// kick-reliability, figure5-default: the held-out starts every trial's model is evaluated on.
   int held_out_episodes = 300;

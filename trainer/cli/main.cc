@@ -209,6 +209,10 @@ int main(int argc, char** argv) {
   experiment->add_option("-j,--jobs", exp.jobs, "threads (default: the cores)");
   experiment->add_option("--seed", exp.seed, "seed of the first trial")->capture_default_str();
   experiment->add_option("--scripts", exp.scripts, "scenario folder")->capture_default_str();
+  experiment->add_option("--set", exp.overrides,
+                         "SECTION.KEY=VALUE over every condition's scenario (as train's), its training and its "
+                         "held-out evaluations")
+      ->take_all();
   experiment->add_flag("--resume", exp.resume, "continue from checkpoints");
   experiment->add_flag("--overwrite", exp.overwrite, "start over where a run is found (its outputs are removed)")
       ->excludes("--resume");
