@@ -75,7 +75,8 @@ end
 -- dribble_requested_speed.lua), vx_penalty ("as_run", the default: their GetReward.m as MATLAB
 -- evaluates it; "per_threshold": as its formula reads, each excess over its own threshold),
 -- noise (a noise declaration; default M.authors_noise, false for none), decision ("half_step",
--- the default, or a period in seconds: theirs is 0.2).
+-- the default, or a period in seconds: theirs is 0.2), alpha (the step size; theirs, 0.2, by
+-- default).
 function M.declare(options)
   scenario {
     name = options.name,
@@ -93,7 +94,7 @@ function M.declare(options)
   -- reached, a failure's included (without it, ending early is what agents earning -1 a step
   -- learn).
   learning {
-    alpha = 0.2, gamma = 0.99, lambda = 0.8, selection = "softmax", temperature = 11,
+    alpha = options.alpha or 0.2, gamma = 0.99, lambda = 0.8, selection = "softmax", temperature = 11,
     decay = math.log(20) * 7, episodes = 2000, bootstrap_at_terminal = true, bootstrap_at_cap = true,
   }
 

@@ -12,6 +12,7 @@ usage: plot_curves.py -o OUT.png [--title T] [--window N] [--level METRIC=VALUE:
                       LABEL=curves.h5 [LABEL=curves.h5 ...]
 """
 import argparse
+import textwrap
 
 import h5py
 import matplotlib
@@ -120,8 +121,10 @@ def main():
             ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
+    # The scenarios wrapped to the figure's width (about 5.5 points per character at 10 points).
+    described = textwrap.fill("; ".join(scenarios), width=max(60, int(fig.get_figwidth() * 72 / 5.5)))
     fig.suptitle(a.title + f"  (moving average over {a.window} episodes, band: standard error)\n"
-                 + "; ".join(scenarios), fontsize=10)
+                 + described, fontsize=10)
     fig.tight_layout()
     fig.savefig(a.out, dpi=110)
 
