@@ -28,7 +28,10 @@ double largest(const Ball& a) {
 }  // namespace
 
 BallOde::BallOde(const World::Impl& world, const BallParams& ball, double accuracy)
-    : world_(world), ball_(ball), accuracy_(accuracy) {}
+    : world_(world),
+      ball_(ball),
+      accuracy_(accuracy),
+      inertia_(ball.inertia_factor * ball.mass * ball.radius * ball.radius) {}
 
 void BallOde::restart(double time, const Vec3& c, const Vec3& v, const Vec3& w) {
   t_ = time;
@@ -39,8 +42,7 @@ void BallOde::restart(double time, const Vec3& c, const Vec3& v, const Vec3& w) 
 BallOde::Ball BallOde::rate(double t, const Ball& y) const {
   Vec3 force(0), torque(0);
   ball_contact_wrench(world_, ball_, t, y.c, y.v, y.w, force, torque);
-  const double inertia = ball_.inertia_factor * ball_.mass * ball_.radius * ball_.radius;
-  return {y.v, force / ball_.mass + Vec3(0, 0, -kGravity), torque / inertia};
+  return {y.v, force / ball_.mass + Vec3(0, 0, -kGravity), torque / inertia_};
 }
 
 void BallOde::advance_to(double time) {

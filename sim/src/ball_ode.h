@@ -42,6 +42,7 @@ class BallOde {
   const World::Impl& world_;
   BallParams ball_;
   double accuracy_;
+  double inertia_;  // f m r^2, about any axis
   double t_ = 0;
   Ball y_;
   double step_ = 0;  // the next step to try; 0 after a restart

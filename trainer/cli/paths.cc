@@ -40,7 +40,7 @@ std::string scenarios_dir() {
 std::string find_scenario(const std::string& given) {
   std::error_code ec;
   if (fs::is_regular_file(given, ec)) return given;
-  if (given.empty() || given.find('/') != std::string::npos || given == "." || given == "..") return {};
+  if (given.empty() || given.find('/') != std::string::npos) return {};
   for (const std::string& name : {given, given + ".lua"}) {
     const fs::path p = fs::path(scenarios_dir()) / name;
     if (fs::is_regular_file(p, ec)) return p.string();

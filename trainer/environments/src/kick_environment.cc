@@ -255,30 +255,28 @@ void KickEnvironment::step(std::span<const double> command) {
 
 void KickEnvironment::play_on_step(const sim::WalkCommand& c) {
   const sim::Vec3d ball = obs_.ball;
-  int touches = 0;
-  if (period_ <= 0) {  // one phase per decision
+  // The phases up to the next decision: the one phase of a half-step decision, or those until
+  // one holds the next decision's time (or the world's time is up); the decision then gets what
+  // happened since the last one.
+  bool world_end = false;  // the world's time is up before the next decision's
+  if (period_ <= 0) {
     const sim::StepResult r = world_.step(c);
-    events_ = r.events;
-    obs_ = r.observation;
-    touches = events_.contact ? 1 : 0;
-  } else {
-    // Simulate phases until one holds the next decision's time (or the world's time is up),
-    // then hand that decision what happened since the last one.
-    bool world_end = false;  // the world's time is up before the next decision's
-    while (captured_.empty() && !world_end) {
-      const sim::StepResult r = world_.step(c);
-      note_phase(r);
-      world_end = r.events.timeout && captured_.empty();
-      if (world_end) captured_.push_back(r.observation);
-    }
-    obs_ = captured_.front();
-    captured_.pop_front();
-    touches = take_events(obs_.time);
-    events_.timeout = world_end;
+    note_phase(r);
+    captured_.push_back(r.observation);
+    world_end = r.events.timeout;
   }
+  while (captured_.empty() && !world_end) {
+    const sim::StepResult r = world_.step(c);
+    note_phase(r);
+    world_end = r.events.timeout && captured_.empty();
+    if (world_end) captured_.push_back(r.observation);
+  }
+  obs_ = captured_.front();
+  captured_.pop_front();
+  const int touches = take_events(obs_.time);
   touches_ += touches;
   if (recording_) recorded_.touches.insert(recorded_.touches.end(), touches, ball);
-  events_.timeout = events_.timeout || obs_.time >= time_limit_ - 1e-9;
+  events_.timeout = world_end || obs_.time >= time_limit_ - 1e-9;
   over_ = events_.timeout;
 }
 
