@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import threading
+import time
 
 import pytest
 
@@ -70,8 +71,17 @@ def test_a_bad_scenario_raises_script_error_naming_file_and_line(tmp_path):
 
 
 def test_ctrl_c_checkpoints_then_resume_finishes_the_same_run(tmp_path):
-    args = dict(trials=2, seed=9, episodes=1500, jobs=2, validate=0)  # about 4 s: the Ctrl-C at 1 s lands inside
-    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    args = dict(trials=2, seed=9, episodes=1500, jobs=2, validate=0)
+
+    def interrupt_mid_run():  # once a trial has logged 50 episodes, however loaded the machine
+        log = tmp_path / "run" / "trial-01.progress.csv"
+        for _ in range(600):
+            if log.exists() and log.read_text().count("\n") > 50:
+                break
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Thread(target=interrupt_mid_run)
     timer.start()
     with pytest.raises(KeyboardInterrupt, match="continue with resume=True"):
         fsrl.train(KICK, str(tmp_path / "run"), **args)
