@@ -11,7 +11,7 @@ add_subdirectory(scenario)
 add_subdirectory(run)
 
 # fsrl-train: train, evaluate, experiment.
-add_executable(fsrl_train_cli cli/main.cc cli/experiments.cc cli/paths.cc cli/progress.cc
+add_executable(fsrl_train_cli cli/main.cc cli/experiments.cc cli/factorial.cc cli/paths.cc cli/progress.cc
                cli/training_ui.cc)
 set_target_properties(fsrl_train_cli PROPERTIES OUTPUT_NAME fsrl-train)
 target_link_libraries(fsrl_train_cli PRIVATE fsrl_run CLI11::CLI11 nlohmann_json::nlohmann_json
@@ -36,7 +36,7 @@ if(FSRL_MPI)
 endif()
 install(TARGETS fsrl_train_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl/scenarios)
-install(PROGRAMS plot_curves.py plot_reliability.py greedy_progress.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
+install(PROGRAMS plot_curves.py plot_reliability.py plot_factorial.py greedy_progress.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fsrl)
 
 if(FSRL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -428,7 +428,26 @@ TEST(LearnerTest, DivergenceIsAnError) {
   l.begin_episode();
   l.weights()[0] = INFINITY;
   l.evaluate(std::vector<double>{0.0}, s);
-  EXPECT_THROW(l.update(s, both(0.0), &s), fsrl::Error);
+  EXPECT_THAT([&] { l.update(s, both(0.0), &s); },
+              testing::ThrowsMessage<LearningDiverged>(testing::HasSubstr("the TD error of agent 'a' is not finite")));
+}
+
+// A weight that stays finite but grows past what a model file holds (kMaxMagnitude, 1e15) is
+// divergence too, caught at the update that takes it there, not later when the model is written.
+TEST(LearnerTest, AWeightBeyondTheModelFilesLimitIsDivergence) {
+  Learner l(tiny(), triangular());
+  auto s = l.make_step();
+  l.evaluate(std::vector<double>{0.0}, s);  // core 0 alone
+  s.actions = {1, 0};
+  l.begin_episode();
+  // agent a: delta = 1e15 - 0; w(core 0, action 1) += 0.5 * 1e15: within the limit.
+  l.update(s, std::array<double, 2>{1e15, 0.0}, nullptr);
+  EXPECT_FLOAT_EQ(l.weights()[1], 5e14f);
+  l.evaluate(std::vector<double>{0.0}, s);
+  // delta = 3e15 - 5e14; w += 0.5 * 2.5e15 (its trace is 1 again): 1.75e15.
+  EXPECT_THAT([&] { l.update(s, std::array<double, 2>{3e15, 0.0}, nullptr); },
+              testing::ThrowsMessage<LearningDiverged>(
+                  testing::HasSubstr("a weight of agent 'a' reached 1.75e+15, beyond the model file's limit of 1e15")));
 }
 
 }  // namespace

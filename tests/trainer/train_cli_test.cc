@@ -21,6 +21,7 @@ namespace fsrl::trainer {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 
 TEST(TrainCliTest, CtrlCCheckpointsAndExits130) {
@@ -147,6 +148,47 @@ TEST(TrainCliTest, ExperimentTableTakesEachConditionsOwnLastTenth) {
     EXPECT_THAT(table, HasSubstr(row)) << table;
   }
   EXPECT_THAT(test::read_file(dir.file("out/table.md")), HasSubstr("| distance_error first tenth | distance_error last tenth |"));
+}
+
+// figure5-factorial: every cell trains with its own basis (width 2 r, sigma r / 3, normalised
+// or not, the traces' features), is evaluated on the held-out starts, and is a row of
+// factorial.csv with the figures of its curves; a cell whose step size makes learning diverge
+// is reported as diverged, and the experiment goes on.
+TEST(TrainCliTest, FactorialTrainsEveryCellWithItsBasisAndReportsDivergence) {
+  test::TempDir dir;
+  fs::copy(kScripts, dir.file("scripts"));
+  std::ofstream(dir.file("scripts/inwalk_kick.lua"), std::ios::trunc)
+      << "local kick = import 'inwalk_kick_common'\nkick.proposed { name = 'inwalk_kick', episodes = 10 }\nreturn kick\n";
+  const auto r = test::run_command(std::string(FSRL_TRAIN_CLI) + " experiment figure5-factorial -q --trials 1 " +
+                                   "--held-out-episodes 1 --alphas 1 --scripts " + dir.file("scripts") + " -o " +
+                                   dir.file("out") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = test::read_file(dir.file("out/factorial.csv"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5 * 3 * 3 * 2) << csv;
+  // A cell at the scenario's step size: its basis in the model, its figures from its curves.
+  const Model m = read_model_file(dir.file("out/cosine-r2-unnormalised/trial-01.h5"));
+  EXPECT_EQ(m.basis.kernel, "cosine");
+  EXPECT_DOUBLE_EQ(m.basis.width, 4.0);
+  EXPECT_DOUBLE_EQ(m.basis.sigma, 2.0 / 3);
+  EXPECT_FALSE(m.basis.normalised);
+  const Model mixed = read_model_file(dir.file("out/gaussian3sigma-r1-traces-unnormalised/trial-01.h5"));
+  EXPECT_TRUE(mixed.basis.normalised);
+  EXPECT_THAT(std::get<std::string>(mixed.provenance.at("overrides")), HasSubstr("learning.trace_features=unnormalised"));
+  const Curves c = read_curves(dir.file("out/cosine-r2-unnormalised/curves.h5"));
+  const int de = c.column("distance_error");
+  char row[200];
+  std::snprintf(row, sizeof row, "cosine,2,unnormalised,0,1,0,");
+  const auto at = csv.find(row);
+  ASSERT_NE(at, std::string::npos) << csv;
+  std::snprintf(row, sizeof row, ",%g,0,", c.mean(de, 0, 10));  // the area: every episode's mean
+  EXPECT_THAT(csv.substr(at, csv.find('\n', at) - at), HasSubstr(row));
+  // alpha 1 is too large for the unnormalised features of radius 2 (their squares sum to more
+  // than 1): that cell diverges, is a row of its own, and its best step size is the scenario's.
+  EXPECT_THAT(csv, HasSubstr("epanechnikov,2,unnormalised,1,0,1,"));
+  EXPECT_THAT(r.output, HasSubstr("epanechnikov-r2-unnormalised-a1: learning diverged"));
+  const std::string md = test::read_file(dir.file("out/factorial.md"));
+  const std::string best = md.substr(md.find("## At each cell's best step size"));
+  EXPECT_THAT(best, HasSubstr("| epanechnikov | 2 | unnormalised | 0 |"));
 }
 
 }  // namespace

@@ -7,8 +7,10 @@
 #include <fstream>
 #include <vector>
 
-#include "fsrl/run/evaluate.h"
+#include "factorial.h"
+#include "fsrl/learning/sarsa.h"
 #include "fsrl/learning/parallel.h"
+#include "fsrl/run/evaluate.h"
 #include "training_ui.h"
 
 namespace fsrl::trainer::cli {
@@ -16,30 +18,46 @@ namespace {
 
 struct Condition {
   std::string slug, label, script, kernel;
+  std::vector<std::string> overrides;  ///< over the experiment's --set
+  int cell = -1;                       ///< figure5-factorial: index into factorial_cells()
 };
 
-std::vector<Condition> conditions(const std::string& name) {
+bool is_factorial(const std::string& name) {
+  return name == "figure5-factorial" || name == "figure5-factorial-default";
+}
+
+std::vector<Condition> conditions(const std::string& name, const std::vector<double>& alphas) {
+  if (is_factorial(name)) {
+    const char* script = name == "figure5-factorial" ? "inwalk_kick.lua" : "inwalk_kick_sharp.lua";
+    const auto cells = factorial_cells(alphas);
+    std::vector<Condition> c;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const FactorialCell& f = cells[i];
+      c.push_back({f.slug(), f.slug(), script, f.kernel, f.overrides(), static_cast<int>(i)});
+    }
+    return c;
+  }
   if (name == "figure4") {
-    return {{"proposed", "proposed model (Gaussian RBF)", "inwalk_kick.lua", "gaussian"},
-            {"base", "base model (Gaussian RBF)", "inwalk_kick_base.lua", "gaussian"}};
+    return {{"proposed", "proposed model (Gaussian RBF)", "inwalk_kick.lua", "gaussian", {}, -1},
+            {"base", "base model (Gaussian RBF)", "inwalk_kick_base.lua", "gaussian", {}, -1}};
   }
   if (name == "figure5" || name == "figure5-default") {
     // The paper's scenario (K = 50), or the default one, where learning works.
     const char* script = name == "figure5" ? "inwalk_kick.lua" : "inwalk_kick_sharp.lua";
     std::vector<Condition> c;
     for (const char* k : {"gaussian", "gaussian3sigma", "epanechnikov", "cosine", "triangular"}) {
-      c.push_back({k, k, script, k});
+      c.push_back({k, k, script, k, {}, -1});
     }
     return c;
   }
   if (name == "kick-reliability") {
-    return {{"k500", "K = 500 (the previous default)", "inwalk_kick_k500.lua", ""},
-            {"sharp", "sharpened touch reward (the default)", "inwalk_kick_sharp.lua", ""}};
+    return {{"k500", "K = 500 (the previous default)", "inwalk_kick_k500.lua", "", {}, -1},
+            {"sharp", "sharpened touch reward (the default)", "inwalk_kick_sharp.lua", "", {}, -1}};
   }
-  return {{"drl", "D-RL (2 agents x 3 actions)", "mountain_car_3d.lua", ""},
-          {"drl-own", "D-RL, each agent its own axis", "mountain_car_3d_own_axis.lua", ""},
-          {"crl5", "C-RL (5 joint actions)", "mountain_car_3d_crl5.lua", ""},
-          {"crl9", "C-RL (9 joint actions)", "mountain_car_3d_crl9.lua", ""}};
+  return {{"drl", "D-RL (2 agents x 3 actions)", "mountain_car_3d.lua", "", {}, -1},
+          {"drl-own", "D-RL, each agent its own axis", "mountain_car_3d_own_axis.lua", "", {}, -1},
+          {"crl5", "C-RL (5 joint actions)", "mountain_car_3d_crl5.lua", "", {}, -1},
+          {"crl9", "C-RL (9 joint actions)", "mountain_car_3d_crl9.lua", "", {}, -1}};
 }
 
 // The q-quantile of `v` (linear between order statistics, as numpy's default).
@@ -56,9 +74,17 @@ std::array<double, 3> held_out_metrics(const EvaluationResult& r) {
   return {r.mean_of("goal"), r.mean_of("distance_error"), r.mean_of("angle_error")};
 }
 
+std::vector<std::string> joined(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
 // kick-reliability: every trial's model of every condition on the held-out starts, the
-// oracle's ceiling on the same starts, the distributions over trials.
-void reliability(const ExperimentOptions& o, const std::vector<Condition>& conditions) {
+// oracle's ceiling on the same starts, the distributions over trials. Returns each condition's
+// rows (goal rate, DistanceError, AngleError per trial); `plot`: reliability.png too.
+std::vector<std::vector<std::array<double, 3>>> reliability(const ExperimentOptions& o,
+                                                            const std::vector<Condition>& conditions, bool plot) {
+  std::vector<std::vector<std::array<double, 3>>> all;
   namespace fs = std::filesystem;
   std::ofstream csv(fs::path(o.out) / "reliability.csv"), md(fs::path(o.out) / "reliability.md");
   csv << "condition,trial,seed,goal,distance_error,angle_error\n";
@@ -79,7 +105,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
       e.scenario = (fs::path(o.scripts) / c.script).string();
       e.episodes = o.held_out_episodes;
       e.seed = o.held_out_seed;
-      e.overrides = o.overrides;
+      e.overrides = joined(o.overrides, c.overrides);
       rows[static_cast<std::size_t>(t)] = held_out_metrics(evaluate(e));
     });
     std::array<std::vector<double>, 3> columns;
@@ -95,6 +121,7 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
       md << buf;
     }
     md << "\n";
+    all.push_back(std::move(rows));
   }
   // The ceiling: the oracle on the same starts (the starts do not depend on the condition).
   std::printf("\n=== the oracle on the same %d starts\n", o.held_out_episodes);
@@ -116,10 +143,11 @@ void reliability(const ExperimentOptions& o, const std::vector<Condition>& condi
   std::ifstream in(fs::path(o.out) / "reliability.md");
   std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
   const std::string png = (fs::path(o.out) / "reliability.png").string();
-  if (run_plot_script("plot_reliability.py", {"--title", o.name + ": held-out goal rate per trial", "-o", png,
-                                               (fs::path(o.out) / "reliability.csv").string()})) {
+  if (plot && run_plot_script("plot_reliability.py", {"--title", o.name + ": held-out goal rate per trial", "-o", png,
+                                                       (fs::path(o.out) / "reliability.csv").string()})) {
     std::printf("plot: %s\n", png.c_str());
   }
+  return all;
 }
 
 }  // namespace
@@ -129,11 +157,15 @@ bool run_experiment(const ExperimentOptions& o) {
   fs::create_directories(o.out);
   std::vector<std::pair<std::string, std::string>> plotted;
   std::vector<std::pair<Condition, Curves>> done;
-  for (const Condition& c : conditions(o.name)) {
+  std::vector<std::pair<Condition, std::string>> diverged;  // factorial cells, with the error
+  const std::vector<Condition> all = conditions(o.name, o.alphas);
+  for (const Condition& c : all) {
     std::printf("\n=== %s: %s, %d trials\n", o.name.c_str(), c.label.c_str(), o.trials);
     std::fflush(stdout);
     RunOptions run;
     run.validation_episodes = 0;  // the curves are the result; model.h5 is not used
+    // A factorial's cells share their scenario's random policy: its heat map does not show it.
+    if (c.cell >= 0) run.random_policy_episodes = 0;
     run.scenario = (fs::path(o.scripts) / c.script).string();
     run.out = (fs::path(o.out) / c.slug).string();
     run.trials = o.trials;
@@ -141,15 +173,23 @@ bool run_experiment(const ExperimentOptions& o) {
     run.seed = o.seed;
     run.episodes = o.episodes;
     run.kernel = c.kernel;
-    run.overrides = o.overrides;
+    run.overrides = joined(o.overrides, c.overrides);
     run.label = c.label;
     run.resume = o.resume;
     run.overwrite = o.overwrite;
     run.runner = o.runner;
     RunResult r;
-    if (!train_with_progress(run, o.quiet, r)) {
-      std::fprintf(stderr, "interrupted: continue with --resume\n");
-      return false;
+    try {
+      if (!train_with_progress(run, o.quiet, r)) {
+        std::fprintf(stderr, "interrupted: continue with --resume\n");
+        return false;
+      }
+    } catch (const LearningDiverged& e) {
+      if (c.cell < 0) throw;
+      // A factorial cell whose step size is too large for its features: a result, not an end.
+      std::printf("%s: %s (the cell is reported as diverged)\n", c.slug.c_str(), e.what());
+      diverged.push_back({c, e.what()});
+      continue;
     }
     print_run_summary(r, run.out);
     plotted.push_back({c.label, run.out + "/curves.h5"});
@@ -157,6 +197,7 @@ bool run_experiment(const ExperimentOptions& o) {
   }
   // Tables: the first and the last tenth of each condition's episodes (conditions may train
   // for different lengths), mean and standard error over trials.
+  if (done.empty()) throw Error(o.name + ": every condition's learning diverged");
   const Curves& any = done.front().second;
   std::vector<std::string> cols = headline(any.headline_metrics);
   std::ofstream md(fs::path(o.out) / "table.md"), csv(fs::path(o.out) / "table.csv");
@@ -198,10 +239,26 @@ bool run_experiment(const ExperimentOptions& o) {
   std::printf("\n%s/table.md:\n", o.out.c_str());
   std::ifstream in(fs::path(o.out) / "table.md");
   std::printf("%s", std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()).c_str());
+  // Held-out goal rates: every trial's model, beside the oracle's.
+  if (is_factorial(o.name)) {
+    // 45 or more conditions: the heat map instead of the curves and the per-trial plot.
+    std::vector<Condition> trained;
+    for (const auto& d : done) trained.push_back(d.first);
+    const auto held_out = reliability(o, trained, false);
+    const auto cells = factorial_cells(o.alphas);
+    std::vector<CellResult> results;
+    for (std::size_t i = 0; i < done.size(); ++i) {
+      results.push_back({cells[static_cast<std::size_t>(done[i].first.cell)], done[i].second, held_out[i], {}});
+    }
+    for (const auto& [c, why] : diverged) results.push_back({cells[static_cast<std::size_t>(c.cell)], {}, {}, why});
+    std::string title = o.name + ": " + all.front().script + ", " + std::to_string(o.trials) + " trials per cell";
+    if (!any.summary.empty()) title += " (" + any.summary + ")";
+    write_factorial(o.out, title, results);
+    return true;
+  }
   const std::string png = (fs::path(o.out) / "figure.png").string();
   if (plot_curves(plotted, png, o.name)) std::printf("plot: %s\n", png.c_str());
-  // Held-out goal rates: every trial's model, beside the oracle's.
-  if (o.name == "kick-reliability" || o.name == "figure5-default") reliability(o, conditions(o.name));
+  if (o.name == "kick-reliability" || o.name == "figure5-default") reliability(o, all, true);
   return true;
 }
 

@@ -7,7 +7,9 @@
 // in its own folder; the results folder gets table.md, table.csv and figure.png, and for
 // kick-reliability and figure5-default also every trial's model evaluated on held-out starts,
 // with the oracle's ceiling on the same starts: reliability.md, reliability.csv and
-// reliability.png.
+// reliability.png. figure5-factorial (the paper's scenario) and figure5-factorial-default: the
+// kernels crossed with support radius, normalisation and optionally step sizes (factorial.h),
+// every trial evaluated on held-out starts; factorial.md, factorial.csv and factorial.png.
 
 #include <cstdint>
 #include <string>
@@ -19,7 +21,7 @@
 namespace fsrl::trainer::cli {
 
 struct ExperimentOptions {
-  std::string name;  ///< figure4, figure5, figure5-default, mountain-car, kick-reliability
+  std::string name;  ///< figure4, figure5, figure5-default, figure5-factorial(-default), mountain-car, kick-reliability
   std::string out;
   std::string scripts = scenarios_dir();
   int trials = 15;
@@ -30,7 +32,10 @@ struct ExperimentOptions {
   /// its held-out evaluations; recorded in the models' provenance and in table.md.
   std::vector<std::string> overrides;
   bool resume = false, overwrite = false, quiet = false;
-  /// kick-reliability, figure5-default: the held-out starts every trial's model is evaluated on.
+  /// figure5-factorial: step sizes tried in every cell besides the scenario's.
+  std::vector<double> alphas;
+  /// kick-reliability, figure5-default, figure5-factorial: the held-out starts every trial's
+  /// model is evaluated on.
   int held_out_episodes = 300;
   std::uint64_t held_out_seed = 7;
   /// Where the trials run (RunOptions::runner); null: this process's threads.

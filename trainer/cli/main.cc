@@ -200,9 +200,11 @@ int main(int argc, char** argv) {
 
   ExperimentOptions exp;
   auto* experiment = app.add_subcommand("experiment", "reproduce a figure of the paper (or the Mountain Car validation)");
-  experiment->add_option("name", exp.name, "figure4 | figure5 | figure5-default | mountain-car | kick-reliability")->required()->check(CLI::IsMember({"figure4", "figure5", "figure5-default", "mountain-car", "kick-reliability"}));
-  experiment->add_option("--held-out-episodes", exp.held_out_episodes, "kick-reliability, figure5-default: held-out starts per trial")->capture_default_str()->check(CLI::Range(1, 100000));
-  experiment->add_option("--held-out-seed", exp.held_out_seed, "kick-reliability, figure5-default: seed of the held-out starts")->capture_default_str();
+  experiment->add_option("name", exp.name, "figure4 | figure5 | figure5-default | figure5-factorial | figure5-factorial-default | mountain-car | kick-reliability")->required()->check(CLI::IsMember({"figure4", "figure5", "figure5-default", "figure5-factorial", "figure5-factorial-default", "mountain-car", "kick-reliability"}));
+  experiment->add_option("--held-out-episodes", exp.held_out_episodes, "kick-reliability, figure5-default, figure5-factorial: held-out starts per trial")->capture_default_str()->check(CLI::Range(1, 100000));
+  experiment->add_option("--held-out-seed", exp.held_out_seed, "kick-reliability, figure5-default, figure5-factorial: seed of the held-out starts")->capture_default_str();
+  experiment->add_option("--alphas", exp.alphas, "figure5-factorial: step sizes to try in every cell besides the scenario's (a second table: each cell at its best)")
+      ->delimiter(',')->check(CLI::Range(1e-9, 1.0));
   experiment->add_option("-o,--out", exp.out, "results folder")->required();
   experiment->add_option("--trials", exp.trials, "trials per condition")->capture_default_str()->check(CLI::Range(1, 1000));
   experiment->add_option("--episodes", exp.episodes, "episodes per trial (default: the scenarios')");

@@ -18,6 +18,7 @@
 #include "fsrl/run/checkpoint.h"
 #include "fsrl/learning/parallel.h"
 #include "fsrl/learning/record.h"
+#include "fsrl/learning/sarsa.h"
 #include "trial_messages.h"
 
 namespace fsrl::trainer::mpi {
@@ -254,6 +255,7 @@ void Cluster::Root::handle(Run& run, int from, std::span<const char> bytes) {
       const std::string where = "trial " + std::to_string(m.trial + 1) + " on rank " + std::to_string(from) + ": ";
       if (m.outcome == Outcome::kScriptError) run.fail(std::make_exception_ptr(ScriptError(where + m.message)));
       if (m.outcome == Outcome::kError) run.fail(std::make_exception_ptr(Error(where + m.message)));
+      if (m.outcome == Outcome::kDiverged) run.fail(std::make_exception_ptr(LearningDiverged(where + m.message)));
       const int t = m.trial;
       run.done[static_cast<std::size_t>(t)] = std::move(m);
       run.end(t);
@@ -417,6 +419,9 @@ void Cluster::serve(int jobs, const SandboxLimits& limits, const std::atomic<boo
         d.decisions = r.decisions;
       } catch (const ScriptError& e) {
         d.outcome = Outcome::kScriptError;
+        d.message = e.what();
+      } catch (const LearningDiverged& e) {
+        d.outcome = Outcome::kDiverged;
         d.message = e.what();
       } catch (const std::exception& e) {
         d.outcome = Outcome::kError;

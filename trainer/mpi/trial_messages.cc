@@ -201,7 +201,7 @@ ProgressRows decode_progress(std::span<const char> bytes) {
 Done decode_done(std::span<const char> bytes) {
   Done m = read<Done>(bytes, Kind::kDone);
   const auto outcome = static_cast<std::uint8_t>(m.outcome);
-  if (outcome < static_cast<std::uint8_t>(Outcome::kComplete) || outcome > static_cast<std::uint8_t>(Outcome::kError)) {
+  if (outcome < static_cast<std::uint8_t>(Outcome::kComplete) || outcome > static_cast<std::uint8_t>(Outcome::kDiverged)) {
     Reader::fail("outcome " + std::to_string(outcome));
   }
   return m;

@@ -42,13 +42,13 @@ struct ProgressRows {
   std::vector<double> rows;          ///< rows x columns
 };
 
-enum class Outcome : std::uint8_t { kComplete = 1, kStopped, kScriptError, kError };
+enum class Outcome : std::uint8_t { kComplete = 1, kStopped, kScriptError, kError, kDiverged };
 
 struct Done {
   std::uint64_t run = 0;
   std::int32_t trial = 0;
   Outcome outcome = Outcome::kComplete;
-  std::string message;  ///< the error's text (kScriptError, kError)
+  std::string message;  ///< the error's text (kScriptError, kError, kDiverged)
   double seconds_sim = 0, seconds_lua = 0, seconds_learning = 0, seconds_total = 0;
   std::int64_t decisions = 0;
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "fsrl/error.h"
 
@@ -229,8 +230,8 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
     double delta = rewards[k] - q;
     if (next) delta += params_.gamma * q_next;
     if (!std::isfinite(delta)) {
-      throw Error("learning diverged: the TD error of agent '" + a.actions.layout.name +
-                               "' is not finite (learning rate too large?)");
+      throw LearningDiverged("learning diverged: the TD error of agent '" + a.actions.layout.name +
+                             "' is not finite (learning rate too large?)");
     }
     // True online: e.x with the traces before their decay.
     double e_dot_x = 0;
@@ -273,7 +274,17 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
       }
     }
     const auto step = static_cast<float>(params_.alpha * (true_online ? delta + q - a.q_old : delta));
-    for (const auto& t : a.traces) weights_[t.weight] += step * t.value;
+    for (const auto& t : a.traces) {
+      float& w = weights_[t.weight];
+      w += step * t.value;
+      // Finite but beyond what a model file holds (model.h: kMaxMagnitude): diverging too.
+      if (!(std::abs(w) <= kMaxMagnitude)) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%.3g", static_cast<double>(w));
+        throw LearningDiverged("learning diverged: a weight of agent '" + a.actions.layout.name + "' reached " +
+                               value + ", beyond the model file's limit of 1e15 (learning rate too large?)");
+      }
+    }
     if (true_online) {
       const auto correction = static_cast<float>(params_.alpha * (q - a.q_old));
       for (std::size_t j = 0; j < features.count; ++j) {

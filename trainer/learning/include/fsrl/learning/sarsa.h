@@ -40,6 +40,14 @@
 
 namespace fsrl::trainer {
 
+/// A TD error that is not finite: the step size is too large for the features (e.g. unnormalised
+/// Q). Its own type, so that an experiment can report a cell as diverged and go on.
+class LearningDiverged : public Error {
+ public:
+  using Error::Error;
+};
+
+
 /// The schedule's factor at episode `episode` (0-based) of `episodes`: exp(-decay * episode /
 /// episodes), or epsilon_factor^episode (LearningParams::exploration).
 double schedule_factor(const LearningParams& p, std::int64_t episode, std::int64_t episodes);
@@ -94,7 +102,7 @@ class Learner {
   void begin_episode();
   /// The update for the transition from `s` (its features and actions) with one reward per
   /// agent to `next` (nullptr: no bootstrap, as at a terminal state).
-  /// @throws Error if `rewards` has not one value per agent, or learning diverged.
+  /// @throws Error if `rewards` has not one value per agent; LearningDiverged.
   void update(const Step& s, std::span<const double> rewards, const Step* next);
 
   const LearningParams& params() const { return params_; }
