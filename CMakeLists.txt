@@ -72,6 +72,7 @@ find_package(Threads REQUIRED)
 if(NOT FSRL_RUNTIME_ONLY)
   find_package(Lua 5.3 EXACT REQUIRED)
   find_package(Simbody REQUIRED)
+  find_package(ZLIB REQUIRED)  # the 3-D replays' frames (sim/)
 endif()
 
 add_subdirectory(plugins)

@@ -149,10 +149,10 @@ if(FSRL_RUNTIME_ONLY)
 endif()
 
 # The simulator.
-add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/leg_kinematics_test.cc sim/top_down_svg_test.cc sim/walk_engine_test.cc
-               sim/world_test.cc)
+add_executable(fsrl_sim_tests sim/carpet_motion_test.cc sim/kick_sweep_test.cc sim/leg_kinematics_test.cc sim/replay_test.cc
+               sim/top_down_svg_test.cc sim/walk_engine_test.cc sim/world_test.cc)
 target_link_libraries(fsrl_sim_tests PRIVATE fsrl_sim GTest::gtest GTest::gmock GTest::gtest_main
-                      fsrl_warnings)
+                      ZLIB::ZLIB nlohmann_json::nlohmann_json fsrl_warnings)
 gtest_discover_tests(fsrl_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # fsrl-sim names the line of a commands file whose value overflows in SI units.
@@ -179,6 +179,16 @@ if(FSRL_SYSTEM_PYTHON)
             --scenario ${PROJECT_SOURCE_DIR}/scripts/inwalk_kick_sharp.lua
             --work ${CMAKE_CURRENT_BINARY_DIR}/pictures)
   set_tests_properties(pictures_tell_the_truth PROPERTIES LABELS unit
+    ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
+  # The 3-D replays in headless Chromium, offline: no console error, no network request, the
+  # simulator's samples to float32, the ball drawn against the kicking foot, their sizes.
+  add_test(NAME replay_in_browser
+    COMMAND ${FSRL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sim/replay_in_browser.py
+            --sim $<TARGET_FILE:fsrl_sim_cli> --train $<TARGET_FILE:fsrl_train_cli>
+            --model ${PROJECT_SOURCE_DIR}/models/inwalk_kick.h5
+            --scenario ${PROJECT_SOURCE_DIR}/scripts/inwalk_kick_sharp.lua
+            --work ${CMAKE_CURRENT_BINARY_DIR}/replays)
+  set_tests_properties(replay_in_browser PROPERTIES LABELS browser TIMEOUT 300
     ENVIRONMENT "FSRL_PLUGIN_PATH=${FSRL_PLUGIN_BUILD_DIR}")
 endif()
 

@@ -11,7 +11,7 @@ add_subdirectory(scenario)
 add_subdirectory(run)
 
 # fsrl-train: train, evaluate, experiment.
-add_executable(fsrl_train_cli cli/main.cc cli/experiments.cc cli/factorial.cc cli/paths.cc cli/progress.cc
+add_executable(fsrl_train_cli cli/main.cc cli/experiments.cc cli/factorial.cc cli/paths.cc cli/report.cc cli/progress.cc
                cli/training_ui.cc)
 set_target_properties(fsrl_train_cli PROPERTIES OUTPUT_NAME fsrl-train)
 target_link_libraries(fsrl_train_cli PRIVATE fsrl_run CLI11::CLI11 nlohmann_json::nlohmann_json

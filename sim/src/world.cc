@@ -235,13 +235,18 @@ StepResult World::step(const WalkCommand& command) {
 }
 
 RobotFrames World::robot_frames() const {
+  if (!impl_->started) throw UsageError("World::robot_frames before reset");
+  return robot_frames(impl_->clock);
+}
+
+RobotFrames World::robot_frames(double time) const {
   const Impl& w = *impl_;
   if (!w.started) throw UsageError("World::robot_frames before reset");
   // The whole biped's bodies, whichever system is integrated (the ball is not looked at).
   const SimTK::MultibodySystem& biped = w.biped.system;
   SimTK::State s = biped.getDefaultState();
   biped.realizeModel(s);
-  s.setTime(w.clock);
+  s.setTime(time);
   biped.realize(s, SimTK::Stage::Time);
   biped.prescribe(s);
   biped.realize(s, SimTK::Stage::Position);

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "experiments.h"
+#include "report.h"
 #include "fsrl/error.h"
 #include "fsrl/learning/environment.h"
 #include "fsrl/run/evaluate.h"
@@ -38,12 +39,16 @@ int cmd_train(const std::string& scenario, RunOptions o, bool quiet, bool plot) 
     return kExitInterrupted;
   }
   print_run_summary(r, o.out);
+  std::string png;
   if (plot) {
-    const std::string png = o.out + "/curves.png";
+    png = o.out + "/curves.png";
     if (plot_curves({{r.curves.label, o.out + "/curves.h5"}}, png, "learning curves: " + r.curves.label)) {
       std::printf("plot: %s\n", png.c_str());
+    } else {
+      png.clear();
     }
   }
+  std::printf("report: %s\n", write_report(o, r, png).c_str());
   return 0;
 }
 
@@ -101,6 +106,7 @@ int cmd_evaluate(const EvaluationOptions& o, bool json) {
   }
   if (!o.svg.empty()) std::printf("\npicture of the first episode with a touch: %s\n", o.svg.c_str());
   if (!o.gallery.empty()) std::printf("gallery of the first episodes and the map of starts: %s\n", o.gallery.c_str());
+  if (!o.html.empty()) std::printf("3-D replays of the first %d episodes: %s\n", std::min(o.html_episodes, o.episodes), o.html.c_str());
   return 0;
 }
 
@@ -196,6 +202,11 @@ int main(int argc, char** argv) {
                          "the environment's oracle instead of a model: a controller that knows the world, "
                          "every candidate from every start, the best counted (the ceiling)")->excludes(random_flag);
   evaluate_cmd->add_option("--svg", eval.svg, "draw the first episode with a touch top-down (kick)");
+  evaluate_cmd->add_option("--html", eval.html,
+                           "3-D replays of the first episodes, selectable, in one self-contained page that opens "
+                           "offline (kick, soccer field)");
+  evaluate_cmd->add_option("--html-episodes", eval.html_episodes, "episodes in the --html page")
+      ->capture_default_str()->check(CLI::Range(1, 1000));
   evaluate_cmd->add_flag("--json", json, "JSON instead of a table");
 
   ExperimentOptions exp;

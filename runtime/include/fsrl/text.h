@@ -51,4 +51,22 @@ inline std::string xml_text(std::string_view s) {
   return out;
 }
 
+/// `bytes` in base64 (RFC 4648, with padding), for binary inside a page (the 3-D replays'
+/// viewer and frames, a report's pictures). Inline for the same reason as xml_text.
+inline std::string base64(std::string_view bytes) {
+  static constexpr char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(bytes[i])); };
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned b = byte(i) << 16 | (i + 1 < bytes.size() ? byte(i + 1) << 8 : 0u) |
+                       (i + 2 < bytes.size() ? byte(i + 2) : 0u);
+    out += kDigits[b >> 18 & 63];
+    out += kDigits[b >> 12 & 63];
+    out += i + 1 < bytes.size() ? kDigits[b >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? kDigits[b & 63] : '=';
+  }
+  return out;
+}
+
 }  // namespace fsrl

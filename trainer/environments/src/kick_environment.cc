@@ -124,13 +124,38 @@ std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, cons
   return sim::start_map_svg(m);
 }
 
+bool KickEnvironment::keep_replay(const std::string& title) {
+  if (!replay_.recording()) return false;
+  replays_.push_back(replay_.finish(world_, trace_of_last(title, false).caption));
+  replays_.back().title = title;
+  return true;
+}
+
+std::string KickEnvironment::replay_page(const std::string& title, const std::string& before_html,
+                                         const std::string& after_html) {
+  if (replays_.empty()) return {};
+  sim::ReplayPage page;
+  page.title = title;
+  page.field = world_.params().field;
+  page.goal_width = kGoalWidth;
+  page.ball_radius = world_.params().ball.radius;
+  page.episodes = std::move(replays_);
+  page.before_html = before_html;
+  page.after_html = after_html;
+  replays_.clear();
+  return sim::replay_html(page);
+}
+
 void KickEnvironment::install_trace() {
   if (period_ <= 0 && !recording_) {
     world_.set_trace({});
     return;
   }
   world_.set_trace([this](const sim::Observation& o) {
-    if (recording_) recorded_.samples.push_back(o);
+    if (recording_) {
+      recorded_.samples.push_back(o);
+      replay_.sample(world_, o);
+    }
     if (period_ > 0 && o.time >= next_decision_ - 1e-9) {
       captured_.push_back(o);
       next_decision_ += period_;
@@ -197,7 +222,10 @@ void KickEnvironment::start_reset(const sim::EpisodeStart& s) {
     recorded_.field = world_.params().field;
   }
   obs_ = first;
-  if (recording_) recorded_.samples.push_back(obs_);
+  if (recording_) {
+    recorded_.samples.push_back(obs_);
+    replay_.begin("", world_, obs_);
+  }
   start_ = s;
   ball_start_ = obs_.ball;
   events_ = {};
@@ -224,6 +252,9 @@ void KickEnvironment::step(std::span<const double> command) {
   const sim::WalkCommand c{command[0], command[1], command[2]};
   command_ = c;
   step_start_ = obs_.time;
+  if (recording_) {
+    replay_.decision(obs_.time, static_cast<int>(obs_.time / world_.params().walk.half_step + 1e-9) + 1, c);
+  }
   if (play_on()) {
     play_on_step(c);
     return;
@@ -247,6 +278,7 @@ void KickEnvironment::step(std::span<const double> command) {
   }
   if (events_.touched) {
     outcome_ = world_.outcome();
+    if (recording_) replay_.touch(events_.touch_time, events_.touch_foot, outcome_.touch_position);
     metrics_ = kick_metrics(ball_start_, outcome_, start_.target_x, start_.target_y);
     over_ = true;
   }
@@ -273,7 +305,7 @@ void KickEnvironment::play_on_step(const sim::WalkCommand& c) {
   }
   obs_ = captured_.front();
   captured_.pop_front();
-  const int touches = take_events(obs_.time);
+  const int touches = take_events(obs_.time, ball);
   touches_ += touches;
   if (recording_) recorded_.touches.insert(recorded_.touches.end(), touches, ball);
   events_.timeout = world_end || obs_.time >= time_limit_ - 1e-9;
@@ -294,7 +326,7 @@ void KickEnvironment::note_phase(const sim::StepResult& r) {
   pending_.push_back({r.observation.time, 0, rest});
 }
 
-int KickEnvironment::take_events(double until) {
+int KickEnvironment::take_events(double until, const sim::Vec3d& ball) {
   events_ = {};
   int touches = 0;
   while (!pending_.empty() && pending_.front().time <= until + 1e-9) {
@@ -305,6 +337,7 @@ int KickEnvironment::take_events(double until) {
       events_.contact_time = e.contact_time;
     }
     touches += pending_.front().contacts;
+    if (recording_ && pending_.front().contacts > 0) replay_.touch(e.contact_time, e.contact_foot, ball);
     if (pending_.front().contacts == 0) {  // a phase's end: its state-like events are the latest
       events_.ball_at_rest = e.ball_at_rest;
       events_.stepped_on_ball = events_.stepped_on_ball || e.stepped_on_ball;

@@ -113,14 +113,20 @@ class Pictures {
  public:
   Pictures(const EvaluationOptions& o, Environment& env, const std::string& environment)
       : o_(o), drawing_(env.drawing()), want_picture_(!o.svg.empty() && drawing_),
-        want_gallery_(!o.gallery.empty()) {
+        want_gallery_(!o.gallery.empty()), want_html_(!o.html.empty()) {
     if (want_gallery_ && !drawing_) {
       throw Error("the environment '" + environment + "' draws no episodes: no gallery");
+    }
+    if (want_html_ && !drawing_) {
+      throw Error("the environment '" + environment + "' draws no episodes: no 3-D replay");
     }
   }
   bool gallery() const { return want_gallery_; }
   // Whether episode `ep` is to be recorded.
-  bool records(int ep) const { return (want_picture_ && !drawn_notable_) || (want_gallery_ && ep < o_.gallery_episodes); }
+  bool records(int ep) const {
+    return (want_picture_ && !drawn_notable_) || (want_gallery_ && ep < o_.gallery_episodes) ||
+           (want_html_ && ep < o_.html_episodes);
+  }
   void set_recording(bool on) {
     recording_ = on;
     if (drawing_) drawing_->set_recording(on);
@@ -131,6 +137,9 @@ class Pictures {
   }
   // After episode `ep` (recorded if records(ep)); `outcome` ends the picture's title.
   void take(int ep, const std::string& who, const std::string& outcome) {
+    if (want_html_ && ep < o_.html_episodes && !drawing_->keep_replay("episode " + std::to_string(ep + 1))) {
+      throw Error("this environment has no 3-D replays");
+    }
     if (want_gallery_ && ep < o_.gallery_episodes) thumbnails_.push_back(drawing_->thumbnail("episode " + std::to_string(ep + 1)));
     if (want_gallery_) marks_.push_back(drawing_->start_mark());
     if (want_picture_ && !drawn_notable_) {
@@ -142,7 +151,14 @@ class Pictures {
       }
     }
   }
-  void write(const std::string& who, const std::string& scenario_name) const {
+  void write(const std::string& who, const std::string& scenario_name) {
+    if (want_html_) {
+      std::ofstream out(o_.html);
+      out << drawing_->replay_page(!o_.html_title.empty() ? o_.html_title
+                                                          : who + ", " + scenario_name + " (seed " + std::to_string(o_.seed) + ")",
+                                   o_.html_before, o_.html_after);
+      if (!out) throw Error(o_.html + ": cannot write the replay");
+    }
     if (want_picture_) {
       std::ofstream out(o_.svg);
       out << picture_;
@@ -161,7 +177,7 @@ class Pictures {
  private:
   const EvaluationOptions& o_;
   EpisodeDrawing* drawing_;
-  bool want_picture_, want_gallery_;
+  bool want_picture_, want_gallery_, want_html_;
   bool drawn_notable_ = false, recording_ = false;
   std::string picture_;
   std::vector<std::string> thumbnails_;

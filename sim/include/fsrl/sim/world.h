@@ -161,6 +161,10 @@ class World {
   /// The robot's bodies now, from the Simbody state (for visualisers and checks).
   /// @throws fsrl::UsageError before reset().
   RobotFrames robot_frames() const;
+  /// The same at `time` of the phase being run, e.g. a trace callback's observation time (the
+  /// bodies are prescribed: they are known at any time of the phase; during outcome() the robot
+  /// holds the pose it ended the last phase in). @throws fsrl::UsageError before reset().
+  RobotFrames robot_frames(double time) const;
 
   /// Called with the observation at every report interval of step() and outcome(), e.g. to draw
   /// an episode. Empty: no tracing.

@@ -25,6 +25,7 @@
 #include <deque>
 #include <functional>
 
+#include "fsrl/sim/replay.h"
 #include "fsrl/sim/top_down_svg.h"
 #include "fsrl/sim/world.h"
 #include "fsrl/learning/drawing.h"
@@ -89,6 +90,11 @@ class KickEnvironment final : public Environment,
   std::string thumbnail(const std::string& title) const override;
   StartMark start_mark() const override;
   std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const override;
+  /// 3-D replays (sim/replay.h): the robot's bodies and the ball at the world's samples, each
+  /// decision's command, each touch, the outcome as the picture's caption gives it.
+  bool keep_replay(const std::string& title) override;
+  std::string replay_page(const std::string& title, const std::string& before_html,
+                          const std::string& after_html) override;
   /// The scripted controller of kick_oracle.h, candidate `index`.
   std::unique_ptr<Chooser> candidate(int index, const std::vector<CommandRange>& ranges) const override;
   std::string success_metric() const override { return play_on() ? "" : "goal"; }
@@ -111,12 +117,16 @@ class KickEnvironment final : public Environment,
     sim::Events events;
   };
   void note_phase(const sim::StepResult& r);
-  int take_events(double until);  // merges the pending events up to `until` into events_; returns the touches
+  // Merges the pending events up to `until` into events_; returns the touches (recorded with the
+  // ball where it was at the last decision, `ball`).
+  int take_events(double until, const sim::Vec3d& ball);
   double ball_travel() const;  // from the start to now [m]
   sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
   void install_trace();
   bool recording_ = false;
   sim::EpisodeTrace recorded_;
+  sim::ReplayRecorder replay_;
+  std::vector<sim::ReplayEpisode> replays_;  // kept for replay_page
   sim::World world_;
   double period_;
   KickRules rules_;

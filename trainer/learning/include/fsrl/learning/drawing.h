@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Pictures of episodes (the kick: top-down SVG, sim/top_down_svg.h), for evaluate's --svg and
-/// --gallery: an optional part of an environment (Environment::drawing). While recording, each
+/// Pictures of episodes (the kick: top-down SVG, sim/top_down_svg.h; 3-D replays, sim/replay.h),
+/// for evaluate's --svg, --gallery and --html: an optional part of an environment
+/// (Environment::drawing). While recording, each
 /// episode is recorded from its reset; the pictures draw the last one.
 /// Thread safety: that of its environment. Not real-time.
 
@@ -36,6 +37,17 @@ class EpisodeDrawing {
   virtual StartMark start_mark() const = 0;
   /// A map of where episodes started and how they went, as SVG.
   virtual std::string start_map(const std::vector<StartMark>& marks, const std::string& title) const = 0;
+  /// 3-D replays (evaluate --html): keeps the last recorded episode for a page, titled; false if
+  /// this environment has none.
+  virtual bool keep_replay(const std::string& title) { (void)title; return false; }
+  /// The page of the replays kept, titled (one self-contained HTML file), and forgets them;
+  /// "" if none were kept. `before_html` and `after_html`: trusted HTML around the viewer (a
+  /// report), else the viewer fills the page.
+  virtual std::string replay_page(const std::string& title, const std::string& before_html = {},
+                                  const std::string& after_html = {}) {
+    (void)title, (void)before_html, (void)after_html;
+    return {};
+  }
 };
 
 }  // namespace fsrl::trainer

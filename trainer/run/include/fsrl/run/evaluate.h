@@ -34,6 +34,13 @@ struct EvaluationOptions {
   /// gives the same starts for every model. @throws Error if the environment cannot draw.
   std::string gallery;
   int gallery_episodes = 12;
+  /// 3-D replays here (one self-contained HTML page, sim/replay.h): the first `html_episodes`
+  /// episodes, selectable in the page; empty: none. @throws Error if the environment has none.
+  std::string html;
+  int html_episodes = 12;
+  /// Trusted HTML around the page's viewer (train's report.html), else the viewer fills the page.
+  std::string html_before, html_after;
+  std::string html_title;  ///< the page's title; empty: who, the scenario and the seed
 };
 
 struct EvaluationResult {
