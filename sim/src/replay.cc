@@ -185,11 +185,12 @@ std::string replay_html(const ReplayPage& page) {
                  {"carpet_length", page.field.carpet_length}, {"carpet_width", page.field.carpet_width},
                  {"goal_width", page.goal_width}}},
       {"ball_radius", page.ball_radius},
-      // Box sizes [m] of the bodies, centred on their frames (segments: from the upper joint down).
-      {"bodies", {{"torso", {0.10, 0.12, 0.19}},
+      // Box sizes [m] of the bodies as the world has them, centred on their frames (the segments,
+      // rods in the world: from the upper joint down).
+      {"bodies", {{"torso", {2 * kTorsoHalf[0], 2 * kTorsoHalf[1], 2 * kTorsoHalf[2]}},
                   {"foot", {2 * kFootHalf[0], 2 * kFootHalf[1], 2 * kFootHalf[2]}},
-                  {"thigh", {0.03, 0.03, legs.thigh}},
-                  {"tibia", {0.028, 0.028, legs.tibia}}}},
+                  {"thigh", {2 * kSegmentRadius, 2 * kSegmentRadius, legs.thigh}},
+                  {"tibia", {2 * kSegmentRadius, 2 * kSegmentRadius, legs.tibia}}}},
       {"episodes", nlohmann::json::array()}};
   for (const ReplayEpisode& e : page.episodes) {
     if (e.frames.empty()) throw Error("replay: episode '" + e.title + "' has no frames");
@@ -213,7 +214,7 @@ std::string replay_html(const ReplayPage& page) {
                                     {"LAYOUT", report ? "report" : "replay"},
                                     {"BEFORE", page.before_html},
                                     {"AFTER", page.after_html},
-                                    {"DATA", script_safe(data.dump(-1, ' ', true))},
+                                    {"DATA", script_safe(data.dump(-1, ' ', true, nlohmann::json::error_handler_t::replace))},
                                     {"VIEWER", base64({reinterpret_cast<const char*>(assets::replay_viewer_gz), assets::replay_viewer_gz_size})}});
 }
 

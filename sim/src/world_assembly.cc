@@ -14,14 +14,14 @@ void Multibody::add_robot(const World::Impl& world) {
   // centres halfway down).
   const LegGeometry legs;
   const SimTK::Body::Rigid torso_body(
-      SimTK::MassProperties(1.05, Vec3(0), SimTK::UnitInertia::brick(0.05, 0.06, 0.095)));
+      SimTK::MassProperties(1.05, Vec3(0), SimTK::UnitInertia::brick(kTorsoHalf[0], kTorsoHalf[1], kTorsoHalf[2])));
   const SimTK::Body::Rigid foot_body(SimTK::MassProperties(
       0.172, Vec3(0), SimTK::UnitInertia::brick(kFootHalf[0], kFootHalf[1], kFootHalf[2])));
   auto segment_body = [](double mass, double length) {
     const Vec3 centre(0, 0, -length / 2);
     return SimTK::Body::Rigid(SimTK::MassProperties(
         mass, centre,
-        SimTK::UnitInertia::cylinderAlongZ(0.02, length / 2).shiftFromCentroid(-centre)));
+        SimTK::UnitInertia::cylinderAlongZ(kSegmentRadius, length / 2).shiftFromCentroid(-centre)));
   };
   const SimTK::Body::Rigid thigh_body = segment_body(0.390, legs.thigh);
   const SimTK::Body::Rigid tibia_body = segment_body(0.301, legs.tibia);

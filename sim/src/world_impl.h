@@ -28,6 +28,8 @@ using SimTK::Vec3;
 inline constexpr double kTorsoHeight = 0.30;
 inline constexpr double kGravity = 9.81;  // [m/s^2]
 inline const Vec3 kFootHalf(0.075, 0.0375, 0.015);  // NAO foot collision box 150 x 75 x 30 mm
+inline const Vec3 kTorsoHalf(0.05, 0.06, 0.095);     // the torso as a uniform box, 100 x 120 x 190 mm
+inline constexpr double kSegmentRadius = 0.02;       // thighs and tibias as rods
 
 enum RobotBody {
   kTorso,

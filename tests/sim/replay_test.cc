@@ -192,6 +192,19 @@ TEST(ReplayTest, TextFromOutsideCannotCloseAScriptOrAddMarkup) {
   EXPECT_EQ(data["episodes"][0]["outcome"], hostile);
 }
 
+// Text that is not UTF-8 (a file name from elsewhere) is shown with replacement characters, not
+// refused, and the page stays valid JSON.
+TEST(ReplayTest, TextThatIsNotUtf8IsShownReplaced) {
+  World world;
+  ReplayRecorder recorder;
+  ReplayPage page;
+  page.title = "model \xff\xfe.h5";
+  page.episodes.push_back(kick(world, recorder));
+  const std::string html = replay_html(page);
+  const auto data = nlohmann::json::parse(between(html, "<script id=\"fsrl-data\" type=\"application/json\">", "</script>"));
+  EXPECT_EQ(data["title"], "model \xef\xbf\xbd\xef\xbf\xbd.h5");
+}
+
 TEST(ReplayTest, APageNeedsEpisodesWithFrames) {
   ReplayPage page;
   EXPECT_THAT([&] { replay_html(page); }, testing::ThrowsMessage<Error>(HasSubstr("a page needs at least one episode")));
