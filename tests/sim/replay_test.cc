@@ -52,6 +52,11 @@ std::string between(const std::string& text, const std::string& open, const std:
   return text.substr(a + open.size(), b - a - open.size());
 }
 
+// The page's JSON (its data script).
+nlohmann::json page_data(const std::string& html) {
+  return nlohmann::json::parse(between(html, "<script id=\"fsrl-data\" type=\"application/json\">", "</script>"));
+}
+
 std::vector<unsigned char> from_base64(const std::string& s) {
   std::vector<unsigned char> out;
   unsigned bits = 0;
@@ -102,7 +107,7 @@ TEST(ReplayTest, ThePagesFramesAreTheRecordedSamplesInFloat32) {
   ASSERT_GT(e.frames.size(), 100u);
   ASSERT_EQ(e.touches.size(), 1u);
   const std::string html = replay_html(page);
-  const auto data = nlohmann::json::parse(between(html, "<script id=\"fsrl-data\" type=\"application/json\">", "</script>"));
+  const auto data = page_data(html);
   const auto& ep = data["episodes"][0];
   ASSERT_EQ(ep["frames"].get<std::size_t>(), e.frames.size());
   const std::size_t n = e.frames.size();
@@ -187,7 +192,7 @@ TEST(ReplayTest, TextFromOutsideCannotCloseAScriptOrAddMarkup) {
   const std::string viewer = between(html, "<script id=\"fsrl-viewer\" type=\"application/octet-stream\">", "</script>");
   ASSERT_GT(viewer.size(), 100000u);
   EXPECT_EQ(html.find(viewer.substr(0, 64)), html.rfind(viewer.substr(0, 64)));
-  const auto data = nlohmann::json::parse(between(html, "<script id=\"fsrl-data\" type=\"application/json\">", "</script>"));
+  const auto data = page_data(html);
   EXPECT_EQ(data["title"], hostile);  // the same text, read back
   EXPECT_EQ(data["episodes"][0]["outcome"], hostile);
 }
@@ -201,7 +206,7 @@ TEST(ReplayTest, TextThatIsNotUtf8IsShownReplaced) {
   page.title = "model \xff\xfe.h5";
   page.episodes.push_back(kick(world, recorder));
   const std::string html = replay_html(page);
-  const auto data = nlohmann::json::parse(between(html, "<script id=\"fsrl-data\" type=\"application/json\">", "</script>"));
+  const auto data = page_data(html);
   EXPECT_EQ(data["title"], "model \xef\xbf\xbd\xef\xbf\xbd.h5");
 }
 
