@@ -244,8 +244,7 @@ RobotFrames World::robot_frames(double time) const {
   if (!w.started) throw UsageError("World::robot_frames before reset");
   // The whole biped's bodies, whichever system is integrated (the ball is not looked at).
   const SimTK::MultibodySystem& biped = w.biped.system;
-  SimTK::State s = biped.getDefaultState();
-  biped.realizeModel(s);
+  SimTK::State& s = w.frames_state;
   s.setTime(time);
   biped.realize(s, SimTK::Stage::Time);
   biped.prescribe(s);

@@ -53,7 +53,9 @@ World::Impl::Impl(const WorldParams& p)
       system(p.fast_path ? ball_alone.system : biped.system),
       ball(p.fast_path ? ball_alone.ball : biped.ball),
       integrator(system),
-      fresh_state(system.getDefaultState()) {
+      fresh_state(system.getDefaultState()),
+      frames_state(biped.system.getDefaultState()) {
+  biped.system.realizeModel(frames_state);
   integrator.setAccuracy(p.accuracy);
   // Never step past a report time and interpolate back: trial states beyond a phase's end would
   // see the feet where the next phase has not put them, and register touches that never happen.

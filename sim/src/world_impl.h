@@ -101,6 +101,9 @@ struct World::Impl {
   const SimTK::MobilizedBody::Free& ball;
   SimTK::RungeKuttaMersonIntegrator integrator;  // restarted by each reset
   SimTK::State fresh_state;  // the system's default state, its model realized, at time 0
+  // The biped's state that robot_frames() moves to a time and realizes (built once: a default
+  // state costs allocations each time).
+  mutable SimTK::State frames_state;
   // The fast path's ball by its own equations (BallIntegrator::kOwnEquations; ball_ode.h).
   std::optional<BallOde> ode;
   bool started = false;
