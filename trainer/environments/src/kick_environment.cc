@@ -64,26 +64,28 @@ constexpr std::array<double, 4> kThumbnailFrame = {-0.5, -1.2, 2.7, 1.2};
 
 }  // namespace
 
-sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title, bool short_caption) const {
-  sim::EpisodeTrace t = recorded_;
-  t.title = title;
-  t.goal_width = kGoalWidth;
+std::string KickEnvironment::caption_of_last(bool short_caption) const {
+  char caption[160];  // a thumbnail's is short enough for its width
   if (play_on()) {
-    char caption[160];
     std::snprintf(caption, sizeof caption, "%d touch%s, the ball moved %.2f m", touches_, touches_ == 1 ? "" : "es",
                   ball_travel());
-    t.caption = caption;
   } else if (metrics_.touched) {
-    t.outcome = outcome_;
-    char caption[160];  // a thumbnail's is short enough for its width
     std::snprintf(caption, sizeof caption, short_caption ? "%s, rolled %.2f m; DE %.3f, AE %.3f"
                                                          : "%s: rolled %.2f m; DistanceError %.3f, AngleError %.3f",
                   metrics_.goal ? "Goal" : "No goal", outcome_.distance, metrics_.distance_error,
                   metrics_.angle_error);
-    t.caption = caption;
   } else {
-    t.caption = "No touch";
+    return "No touch";
   }
+  return caption;
+}
+
+sim::EpisodeTrace KickEnvironment::trace_of_last(const std::string& title, bool short_caption) const {
+  sim::EpisodeTrace t = recorded_;
+  t.title = title;
+  t.goal_width = kGoalWidth;
+  if (!play_on() && metrics_.touched) t.outcome = outcome_;
+  t.caption = caption_of_last(short_caption);
   return t;
 }
 
@@ -126,7 +128,7 @@ std::string KickEnvironment::start_map(const std::vector<StartMark>& marks, cons
 
 bool KickEnvironment::keep_replay(const std::string& title) {
   if (!replay_.recording()) return false;
-  replays_.push_back(replay_.finish(world_, trace_of_last(title, false).caption));
+  replays_.push_back(replay_.finish(world_, caption_of_last(false)));
   replays_.back().title = title;
   return true;
 }

@@ -121,6 +121,7 @@ class KickEnvironment final : public Environment,
   // ball where it was at the last decision, `ball`).
   int take_events(double until, const sim::Vec3d& ball);
   double ball_travel() const;  // from the start to now [m]
+  std::string caption_of_last(bool short_caption) const;  // the outcome, as pictures and replays say it
   sim::EpisodeTrace trace_of_last(const std::string& title, bool short_caption) const;
   void install_trace();
   bool recording_ = false;
