@@ -26,6 +26,12 @@ M.angle_factor = 0.3    -- GetReward.m
 -- physical world's own here.) A scenario's `noise` declaration (docs/scenario-api.md).
 M.authors_noise = { walk = { vx = 0.015, vy = 0.005, vtheta = 0.003 }, walk_sd = 0.3, perception = 0.00025 }
 
+-- Their acceleration limits (RUN_SCRIPT.m's maxDeltaV = Vr_max .* [1/3 1/3 1/2] per 0.2 s step),
+-- per decision here: an `actuation` declaration (docs/scenario-api.md). Off by default: the walk
+-- engine's own limit (a third of each range per half-step) stands for them, and with theirs as
+-- well both representations learn worse (docs/results.md).
+M.authors_limits = { vx = 100 / 3, vy = 40 / 3, vtheta = 20 }
+
 -- rho, gamma, phi from the dribbling foot's toe.
 function M.state(obs)
   local r = obs.robot
@@ -76,7 +82,9 @@ end
 -- evaluates it; "per_threshold": as its formula reads, each excess over its own threshold),
 -- noise (a noise declaration; default M.authors_noise, false for none), decision ("half_step",
 -- the default, or a period in seconds: theirs is 0.2), alpha (the step size; theirs, 0.2, by
--- default).
+-- default), limits (an actuation max_change table, e.g. M.authors_limits), oracle ("world", the
+-- default: the scripted dribbler reads the world; "state": the same rule on rho, gamma and phi;
+-- "nodes": on the table's nearest node of them, what a policy of the 13 x 9 x 9 table can do).
 function M.declare(options)
   scenario {
     name = options.name,
@@ -87,6 +95,9 @@ function M.declare(options)
   basis(options.basis)
   local noisy = options.noise == nil and M.authors_noise or options.noise
   if noisy then noise(noisy) end
+  if options.limits then actuation { max_change = options.limits } end
+  assert(options.oracle == nil or options.oracle == "world" or options.oracle == "state" or
+         options.oracle == "nodes", "oracle must be \"world\", \"state\" or \"nodes\"")
   local per_threshold = options.vx_penalty == "per_threshold"
   assert(options.vx_penalty == nil or per_threshold or options.vx_penalty == "as_run",
          "vx_penalty must be \"as_run\" or \"per_threshold\"")
@@ -218,7 +229,7 @@ function M.declare(options)
   -- docs/results.md).
   local scripted = { near = 0.2, touch_speed = 60, lateral_gain = 2.0, turn_gain = 2.0 }
 
-  function oracle(obs, event)
+  local function from_world(obs)
     local r, b, t = obs.robot, obs.ball, obs.target
     local ux, uy = t.x - b.x, t.y - b.y
     local n = math.sqrt(ux * ux + uy * uy)
@@ -233,6 +244,27 @@ function M.declare(options)
       vtheta = scripted.turn_gain * heading_error,
     }
   end
+
+  -- The same rule from the state alone: the toe is rho sin(phi) left of that line and rho
+  -- cos(phi) behind the ball (`near` from the toe, 0.1 m ahead of the centre), the target gamma +
+  -- phi off the heading; "nodes": the state snapped to the table's nearest node first.
+  local function node(v, lo, hi, step)
+    return lo + step * math.floor((math.max(lo, math.min(hi, v)) - lo) / step + 0.5)
+  end
+  local function from_state(obs)
+    local rho, gamma, phi = M.state(obs)
+    if options.oracle == "nodes" then
+      rho, gamma, phi = node(rho, 0, 600, 50), node(gamma, -40, 40, 10), node(phi, -40, 40, 10)
+    end
+    local behind, across = rho * math.cos(math.rad(phi)), rho * math.sin(math.rad(phi))  -- [mm]
+    return {
+      vx = behind > (scripted.near - M.toe) * 1000 and M.vx_max or scripted.touch_speed,
+      vy = -scripted.lateral_gain * across,
+      vtheta = scripted.turn_gain * (gamma + phi),
+    }
+  end
+
+  oracle = (options.oracle or "world") == "world" and from_world or from_state
 end
 
 return M

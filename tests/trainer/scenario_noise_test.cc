@@ -1,6 +1,7 @@
-// A scenario's declared noise (noise { walk, walk_sd, perception }; scenario.h): the walk's
-// factor and the perception's, checked by hand against the generator the scenario seeds from the
-// start's at each reset, on the real kick world; and every declaration it refuses.
+// A scenario's declared noise (noise { walk, walk_sd, perception }; scenario.h) and actuation
+// limits (actuation { max_change }): the walk's factor and the perception's, checked by hand
+// against the generator the scenario seeds from the start's at each reset, the limited command
+// step by step, on the real soccer field; and every declaration they refuse.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -20,7 +21,8 @@ using ::testing::HasSubstr;
 
 // The robot walks at 100 mm/s; the state shows the command the world got (obs.command, SI) and
 // the ball's distance ahead; `noise` is declared after the agents.
-std::string walker(const std::string& noise) {
+// `vx` and `vy` are the agents' action values.
+std::string walker(const std::string& noise, const std::string& vx = "{ 100 }", const std::string& vy = "{ 40 }") {
   return R"(scenario { name = "walker", environment = "soccer_field" }
 state {
   continuous { name = "vx", unit = "mm/s", min = 0, max = 200, cores = 3 },
@@ -29,8 +31,8 @@ state {
   discrete { name = "phaseType", values = 2 },
 }
 agents {
-  agent { name = "vx", unit = "mm/s", values = { 100 } },
-  agent { name = "vy", unit = "mm/s", values = { 40 } },
+  agent { name = "vx", unit = "mm/s", values = )" + vx + R"( },
+  agent { name = "vy", unit = "mm/s", values = )" + vy + R"( },
   agent { name = "vtheta", unit = "deg/s", values = { 0 } },
 }
 )" + noise + R"(
@@ -146,6 +148,59 @@ TEST_F(ScenarioNoiseTest, TheCommandLineSetsItsNumbers) {
   const std::string quiet = write(walker(""), "quiet.lua");
   EXPECT_THAT([&] { Scenario::load(quiet, {}, {"noise.perception=0.1"}); },
               ::testing::ThrowsMessage<ScriptError>(HasSubstr("declares no noise { ... } to set it in")));
+}
+
+// Actuation limits: the command walked moves from the last one walked by at most max_change per
+// step (the agent's unit; here vx 30 mm/s, vy 0.025 m/s declared in mm/s), from rest at each
+// episode's start; vtheta has none. By hand: vx asked 100 then 0, vy 40 then -40.
+TEST_F(ScenarioNoiseTest, ActuationLimitsTheChangePerStepFromRest) {
+  ScenarioStepper stepper(write(walker("actuation { max_change = { vx = 30, vy = 25 } }", "{ 0, 100 }", "{ -40, 40 }")), 1);
+  const double vx[] = {30, 60, 90, 100, 100, 70, 40, 10, 0, 0};
+  const double vy[] = {25, 40, 40, 40, 40, 15, -10, -35, -40, -40};
+  for (int episode = 0; episode < 2; ++episode) {
+    stepper.reset(static_cast<std::uint64_t>(episode));
+    for (int step = 0; step < 10; ++step) {
+      const std::int64_t actions[] = {step < 5 ? 1 : 0, step < 5 ? 1 : 0, 0};
+      stepper.step(actions);
+      EXPECT_NEAR(stepper.state()[0], vx[step], 1e-9) << "episode " << episode << ", step " << step;
+      EXPECT_NEAR(stepper.state()[1], vy[step], 1e-9) << "episode " << episode << ", step " << step;
+    }
+  }
+}
+
+// With walk noise too (Episode.m's order): the limit from the noisy speed last walked, then the
+// noise on the limited command.
+TEST_F(ScenarioNoiseTest, ActuationLimitsBeforeTheNoiseFromTheSpeedWalked) {
+  ScenarioStepper stepper(write(walker("actuation { max_change = { vx = 30 } }\n"
+                                       "noise { walk = { vx = 0.2 }, walk_sd = 0.1 }", "{ 0, 100 }")), 1);
+  Rng noise = first_noise();
+  stepper.reset();
+  double walked = 0;
+  for (int step = 0; step < 12; ++step) {
+    const std::int64_t actions[] = {step < 6 ? 1 : 0, 0, 0};
+    stepper.step(actions);
+    const double asked = step < 6 ? 100 : 0;
+    walked = (walked + std::clamp(asked - walked, -30.0, 30.0)) * std::clamp(1 + 0.1 * noise.normal(), 0.8, 1.2);
+    EXPECT_NEAR(stepper.state()[0], walked, 1e-9) << "step " << step;
+  }
+}
+
+TEST_F(ScenarioNoiseTest, ActuationRefusesWhatItCannotMean) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"actuation { max_change = { vx = 0 } }", "actuation: max_change.vx must be in (0, 1e9]"},
+      {"actuation { max_change = { vx = -5 } }", "actuation: max_change.vx must be in (0, 1e9]"},
+      {"actuation { max_change = { vx = 1e300 } }", "actuation: max_change.vx must be in (0, 1e9]"},
+      {"actuation { max_change = { vx = 0/0 } }", "actuation: max_change: vx must be a finite number"},
+      {"actuation { max_change = { } }", "actuation: max_change: no entries"},
+      {"actuation { max_change = { speed = 10 } }", "actuation: max_change.speed names no agent (vx, vy, vtheta)"},
+      {"actuation { max_change = 10 }", "'max_change' must be a table of name = number, got number"},
+      {"actuation { }", "missing key 'max_change'"},
+      {"actuation { max_change = { vx = 1 }, rate = 2 }", "actuation: unknown key 'rate' (expected: max_change)"},
+      {"actuation { max_change = { vx = 1 } } actuation { max_change = { vx = 1 } }", "actuation already declared at line"},
+  };
+  for (const auto& [declaration, message] : cases) {
+    EXPECT_THAT(load_error(walker(declaration)), HasSubstr(message)) << declaration;
+  }
 }
 
 }  // namespace

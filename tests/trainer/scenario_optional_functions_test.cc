@@ -111,6 +111,23 @@ TEST(ShippedDribblerTest, ScriptedDribblerScores) {
   EXPECT_GT(r.mean_of("touches"), 5.0);
 }
 
+// The same rule on the table's nearest node of the state (scripts/dribble_table_oracle.lua) still
+// scores from the authors' start, but the coarser state costs it: slower and more often in the
+// fault state than the dribbler that reads the world (docs/results.md: 13.5 against 10.5).
+TEST(ShippedDribblerTest, TheDribblerOnTheTablesNodesScoresWorse) {
+  EvaluationOptions e;
+  e.oracle = true;
+  e.episodes = 1;
+  e.scenario = std::string(kScripts) + "/dribble.lua";
+  const EvaluationResult world = evaluate(e);
+  e.scenario = std::string(kScripts) + "/dribble_table_oracle.lua";
+  const EvaluationResult nodes = evaluate(e);
+  EXPECT_EQ(nodes.mean_of("goal"), 1.0);
+  EXPECT_LT(nodes.mean_of("fitness"), 20.0);
+  EXPECT_GT(nodes.mean_of("fitness"), world.mean_of("fitness") + 1.0);
+  EXPECT_GT(nodes.mean_of("faults"), world.mean_of("faults"));
+}
+
 TEST_F(ScenarioTest, WhatHighlightReturnsIsChecked) {
   const auto highlight = [&](const std::string& returned) {
     KickEnvironment env(0);

@@ -132,14 +132,15 @@ std::unique_ptr<Scenario> Scenario::load(const std::string& path, const SandboxL
     }
   }
   s->check_observes();
-  for (const auto& [agent, bound] : s->spec_.noise.walk) {
-    bool found = false;
-    for (const auto& a : s->spec_.actions) found = found || a.name == agent;
-    if (!found) {
-      throw ScriptError(path + ":" + std::to_string(s->decl_->declared["noise"]) + ": noise: walk." + agent +
-                        " names no agent (" + s->agent_names() + ")");
+  auto check_agent = [&](const std::string& agent, const char* section, const char* key) {
+    for (const auto& a : s->spec_.actions) {
+      if (a.name == agent) return;
     }
-  }
+    throw ScriptError(path + ":" + std::to_string(s->decl_->declared[section]) + ": " + section + ": " + key +
+                      "." + agent + " names no agent (" + s->agent_names() + ")");
+  };
+  for (const auto& [agent, bound] : s->spec_.noise.walk) check_agent(agent, "noise", "walk");
+  for (const auto& [agent, limit] : s->spec_.actuation.max_change) check_agent(agent, "actuation", "max_change");
   // The four functions, each kept with where it is defined; the optional ones after them.
   s->sandbox_->push_env();
   auto keep = [&](int& ref, const char* name) {
@@ -303,9 +304,14 @@ void Scenario::bind(const Environment& env) {
   }
   spec_.actions = std::move(ordered);
   walk_bounds_.assign(spec_.actions.size(), 0);
-  for (const auto& [agent, bound] : spec_.noise.walk) {
-    for (std::size_t k = 0; k < spec_.actions.size(); ++k) {
+  max_change_.assign(spec_.actions.size(), 0);
+  walked_.assign(spec_.actions.size(), 0);
+  for (std::size_t k = 0; k < spec_.actions.size(); ++k) {
+    for (const auto& [agent, bound] : spec_.noise.walk) {
       if (spec_.actions[k].name == agent) walk_bounds_[k] = bound;
+    }
+    for (const auto& [agent, limit] : spec_.actuation.max_change) {
+      if (spec_.actions[k].name == agent) max_change_[k] = limit * spec_.actions[k].to_si;
     }
   }
   // The metrics: none of the environment's names again; score, headline and success name one
@@ -480,14 +486,22 @@ void Scenario::reset(Rng& rng, Environment& env) {
   // The episode's noise, from the start's generator (drawn from only where noise is declared,
   // so the starts of a scenario without noise are as they were).
   if (!spec_.noise.walk.empty() || spec_.noise.perception > 0) noise_rng_ = Rng(rng.bits());
+  std::fill(walked_.begin(), walked_.end(), 0.0);  // from rest
 }
 
+// Episode.m's order: the change limited from the speed last walked, then the noise on it.
 void Scenario::actuate(std::span<double> command) {
-  if (spec_.noise.walk.empty()) return;
-  const double factor = 1 + spec_.noise.walk_sd * noise_rng_.normal();  // one draw for every agent
-  for (std::size_t k = 0; k < command.size() && k < walk_bounds_.size(); ++k) {
-    if (walk_bounds_[k] > 0) command[k] *= std::clamp(factor, 1 - walk_bounds_[k], 1 + walk_bounds_[k]);
+  const std::size_t n = std::min(command.size(), walked_.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    if (max_change_[k] > 0) command[k] = walked_[k] + std::clamp(command[k] - walked_[k], -max_change_[k], max_change_[k]);
   }
+  if (!spec_.noise.walk.empty()) {
+    const double factor = 1 + spec_.noise.walk_sd * noise_rng_.normal();  // one draw for every agent
+    for (std::size_t k = 0; k < n; ++k) {
+      if (walk_bounds_[k] > 0) command[k] *= std::clamp(factor, 1 - walk_bounds_[k], 1 + walk_bounds_[k]);
+    }
+  }
+  std::copy_n(command.begin(), n, walked_.begin());
 }
 
 void Scenario::observe(const Environment& env) {

@@ -347,6 +347,23 @@ int decl_noise(lua_State* L) {
   });
 }
 
+int decl_actuation(lua_State* L) {
+  return declaration(L, [L](int line) {
+    auto& d = decl_of(L);
+    DeclTable t(L, "actuation", {"max_change"});
+    d.once("actuation", line);
+    auto& limits = d.spec->actuation.max_change;
+    limits = t.named_numbers("max_change", kMaxDeclarations);
+    if (limits.empty()) throw ScriptError("actuation: max_change: no entries");
+    for (const auto& [agent, limit] : limits) {
+      if (!(limit > 0 && limit <= 1e9)) {
+        throw ScriptError("actuation: max_change." + agent + " must be in (0, 1e9] (the agent's unit per step)");
+      }
+    }
+    return 0;
+  });
+}
+
 int decl_learning(lua_State* L) {
   return declaration(L, [L](int line) {
     auto& d = decl_of(L);
@@ -608,7 +625,8 @@ void install_declarations(lua_State* L, int env, Scenario::Declarations* decl) {
       {"scenario", decl_scenario}, {"basis", decl_basis},       {"learning", decl_learning},
       {"state", decl_state},       {"agents", decl_agents},     {"continuous", decl_continuous},
       {"discrete", decl_discrete}, {"agent", decl_agent},       {"metrics", decl_metrics},
-      {"metric", decl_metric},     {"noise", decl_noise}};
+      {"metric", decl_metric},     {"noise", decl_noise},
+      {"actuation", decl_actuation}};
   for (const auto& [name, fn] : functions) {
     lua_pushlightuserdata(L, decl);
     lua_pushcclosure(L, fn, 1);

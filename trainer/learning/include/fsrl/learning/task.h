@@ -32,7 +32,8 @@ class Task {
   virtual double reward(std::span<double> per_agent) = 0;
   virtual bool terminal() = 0;
   /// The command as the world gets it: after the chooser, before Environment::step, a task may
-  /// perturb it in place (actuator noise the world does not model). Default: unchanged.
+  /// perturb or limit it in place (actuator noise, acceleration limits the world does not model).
+  /// Default: unchanged.
   virtual void actuate(std::span<double> command) { (void)command; }
   /// The metrics the task itself reports per episode, after the environment's (JoinedMetrics,
   /// metrics.h); nullptr: none. Its score, headline and success metrics, where it names any,

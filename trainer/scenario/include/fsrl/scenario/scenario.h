@@ -65,6 +65,14 @@ struct ScenarioSpec : LearningProblem {
     /// p in [0, 0.5): every continuous feature times 1 + u, one u ~ U(-p, p) per state.
     double perception = 0;
   } noise;
+  /// Limits the walk obeys that the world does not (actuation { ... }, optional).
+  struct Actuation {
+    /// agent -> the most its command changes from one step to the next, in the agent's unit
+    /// (> 0): the command walked is the last one walked plus the change asked for, clamped to
+    /// that (the authors' dribbling prototype's acceleration limits, Episode.m's maxDeltaV),
+    /// before the walk noise; an episode starts from rest.
+    std::vector<std::pair<std::string, double>> max_change;
+  } actuation;
   /// What the command line set over the script's own declarations (Scenario::load's
   /// overrides, "section.key=value"), in order; part of `hash`.
   std::vector<std::string> overrides;
@@ -164,6 +172,8 @@ class Scenario final : public Task, private EpisodeMetrics {
   // The declared noise: its generator (seeded at each reset) and the walk's bound per output.
   Rng noise_rng_{0};
   std::vector<double> walk_bounds_;
+  // The declared actuation limits per output (SI, 0: none) and the command last walked.
+  std::vector<double> max_change_, walked_;
 };
 
 /// FNV-1a 64 of `bytes` as 16 hex digits.
