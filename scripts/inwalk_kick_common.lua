@@ -76,8 +76,9 @@ end
 -- Declares the paper's proposed model (section 4.2, Table 1) and defines its functions: rho,
 -- gamma and phi seen from the robot's centre, phaseType, one decision per gait half-step, three
 -- agents (vx, vy, vtheta) learning in parallel with the same reward (equation 5, with this
--- module's K, psi0 and alpha0 at the time of each reward). `options.name` names the scenario;
--- its other keys replace Table 2's learning parameters (e.g. episodes, traces).
+-- module's K, psi0 and alpha0 at the time of each reward). `options.name` names the scenario,
+-- `options.basis` replaces keys of Table 2's basis (e.g. kernel, normalised); its other keys
+-- replace Table 2's learning parameters (e.g. episodes, traces).
 function M.proposed(options)
   scenario {
     name = options.name,
@@ -86,11 +87,13 @@ function M.proposed(options)
     summary = M.summary(),
   }
 
-  basis { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
+  local b = { kernel = "gaussian3sigma", sigma = 0.5, width = 3 }  -- Table 2; the best FSBF of Figure 5
+  for key, value in pairs(options.basis or {}) do b[key] = value end
+  basis(b)
 
   local l = { alpha = 0.1, gamma = 0.99, lambda = 0.9, decay = 15, episodes = 1500 }  -- Table 2
   for key, value in pairs(options) do
-    if key ~= "name" then l[key] = value end
+    if key ~= "name" and key ~= "basis" then l[key] = value end
   end
   learning(l)
 

@@ -74,18 +74,24 @@ TEST_F(ScenarioTest, TheVariantsAreTheProposedModelWithTheirReward) {
     const char* summary;
     std::int64_t episodes;
     double decay;
-    double alpha;  // the step size: Table 2's 0.1 but in the default
-  } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500, 15, 0.1},
-                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 15, 0.3},
-                  {"inwalk_kick_sharp_quick.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 60, 0.1},
-                  {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000, 15, 0.1}};
+    double alpha;        // the step size: Table 2's 0.1 but in the default
+    const char* kernel;  // Table 2's normalised 3-sigma Gaussians but in the default
+    bool normalised;
+  } variants[] = {{"inwalk_kick_k500.lua", "K = 500, psi0 = 300 mm, alpha0 = 14 deg", 1500, 15, 0.1, "gaussian3sigma", true},
+                  {"inwalk_kick_sharp.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 15, 0.3, "triangular", false},
+                  {"inwalk_kick_sharp_quick.lua", "K = 500, psi0 = 100 mm, alpha0 = 7 deg", 6000, 60, 0.1, "gaussian3sigma", true},
+                  {"inwalk_kick_long.lua", "K = 50, psi0 = 300 mm, alpha0 = 14 deg", 8000, 15, 0.1, "gaussian3sigma", true}};
+  EXPECT_EQ(paper->spec().basis.kernel, "gaussian3sigma");
+  EXPECT_TRUE(paper->spec().basis.normalised);
   EXPECT_EQ(paper->spec().learning.alpha, 0.1);
   for (const auto& v : variants) {
     auto variant = Scenario::load(kScripts + "/" + v.file);
     EXPECT_EQ(variant->spec().state.size(), paper->spec().state.size()) << v.file;
     EXPECT_EQ(variant->spec().actions.size(), paper->spec().actions.size()) << v.file;
     EXPECT_EQ(variant->spec().decision_period, paper->spec().decision_period) << v.file;
-    EXPECT_EQ(variant->spec().basis.kernel, paper->spec().basis.kernel) << v.file;
+    EXPECT_EQ(variant->spec().basis.kernel, v.kernel) << v.file;
+    EXPECT_EQ(variant->spec().basis.normalised, v.normalised) << v.file;
+    EXPECT_EQ(variant->spec().basis.width, paper->spec().basis.width) << v.file;
     EXPECT_EQ(variant->spec().learning.alpha, v.alpha) << v.file;
     EXPECT_EQ(variant->spec().learning.episodes, v.episodes) << v.file;
     EXPECT_EQ(variant->spec().learning.decay, v.decay) << v.file;

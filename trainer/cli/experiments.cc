@@ -42,11 +42,13 @@ std::vector<Condition> conditions(const std::string& name, const std::vector<dou
             {"base", "base model (Gaussian RBF)", "inwalk_kick_base.lua", "gaussian", {}, -1}};
   }
   if (name == "figure5" || name == "figure5-default") {
-    // The paper's scenario (K = 50), or the default one, where learning works.
-    const char* script = name == "figure5" ? "inwalk_kick.lua" : "inwalk_kick_sharp.lua";
+    // The paper's scenario (K = 50), or the default one, where learning works, each kernel over
+    // normalised features as Table 2's (the default's own basis is not: docs/results.md).
+    const bool paper = name == "figure5";
+    const char* script = paper ? "inwalk_kick.lua" : "inwalk_kick_sharp.lua";
     std::vector<Condition> c;
     for (const char* k : {"gaussian", "gaussian3sigma", "epanechnikov", "cosine", "triangular"}) {
-      c.push_back({k, k, script, k, {}, -1});
+      c.push_back({k, k, script, k, paper ? std::vector<std::string>{} : std::vector<std::string>{"basis.normalised=true"}, -1});
     }
     return c;
   }
