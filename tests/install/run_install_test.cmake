@@ -43,7 +43,7 @@ run(${CMAKE_COMMAND} -S ${share}/examples -B ${WORK_DIR}/examples -DCMAKE_PREFIX
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/examples)
 set(examples ${WORK_DIR}/examples)
 run(${examples}/fsrl_example_cpp ${share}/models/inwalk_kick.h5)
-expect("kernel gaussian3sigma\nvx: vx=[-0-9.e]+ mm/s\nvy: vy=[-0-9.e]+ mm/s\nvtheta: vtheta=[-0-9.e]+ deg/s")
+expect("kernel triangular\nvx: vx=[-0-9.e]+ mm/s\nvy: vy=[-0-9.e]+ mm/s\nvtheta: vtheta=[-0-9.e]+ deg/s")
 run(${prefix}/bin/fsrl-runtime make-model -o ${WORK_DIR}/epanechnikov.h5 --kernel epanechnikov)
 run(${examples}/fsrl_example_cpp ${WORK_DIR}/epanechnikov.h5)
 expect("kernel epanechnikov\n")
