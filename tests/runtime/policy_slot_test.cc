@@ -161,6 +161,9 @@ TEST(PolicySlotTest, AStateReadByNameIsDecidedByTheModelThatReadIt) {
       ++decisions;
     }
   });
+  // Up to 4,000 swaps and 20,000 decisions, or 20 s where the machine is slow (i386 under qemu
+  // on 2 busy cores managed 2,584 swaps): what is asserted is that every decision was right
+  // across enough interleavings, not how fast they came.
   int swaps = 0;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   for (; (swaps < 4000 || decisions.load() < 20000) && std::chrono::steady_clock::now() < until; ++swaps) {
@@ -169,8 +172,8 @@ TEST(PolicySlotTest, AStateReadByNameIsDecidedByTheModelThatReadIt) {
   stop = true;
   reader_thread.join();
   EXPECT_EQ(wrong.load(), 0);
-  EXPECT_GE(swaps, 4000);
-  EXPECT_GE(decisions.load(), 20000);
+  EXPECT_GE(swaps, 500);
+  EXPECT_GE(decisions.load(), 2000);
 }
 
 // with_current releases its pin when the callable throws: a publish afterwards does not wait.
