@@ -55,6 +55,23 @@ TEST_F(ScenarioTest, OracleCommandsAreSiAndClampedToTheAgentsRanges) {
   EXPECT_EQ(again, command);
 }
 
+// Declared actuation limits hold in evaluate as in training (the same episode loop): an oracle
+// asking 120 mm/s from rest walks 30, 60, 90 mm/s over three steps at max_change 30.
+TEST_F(ScenarioTest, EvaluateWalksTheLimitedCommand) {
+  std::string text = replaced("function terminal(obs, event) return event.touched end",
+                              "local steps = 0\n"
+                              "function terminal(obs, event) steps = steps + 1; return steps % 3 == 0 end\n"
+                              "actuation { max_change = { vx = 30 } }\n"
+                              "metrics { metric { name = \"walked\", unit = \"mm/s\" } }\n"
+                              "function episode_metrics(obs, event) return { walked = obs.command.vx * 1000 } end\n");
+  text += "function oracle(obs, event) return { vx = 120, vy = 0, vtheta = 0 } end\n";
+  EvaluationOptions e;
+  e.scenario = write(text);
+  e.oracle = true;
+  e.episodes = 2;
+  EXPECT_NEAR(evaluate(e).mean_of("walked"), 90.0, 1e-9);
+}
+
 TEST_F(ScenarioTest, WhatOracleReturnsIsChecked) {
   const auto error = [&](const std::string& returned) {
     KickEnvironment env(0);
