@@ -52,9 +52,11 @@ expect("agent 0: action [0-9]+, first output [-0-9.e]+\nagent 1: .*agent 2: ")
 # The robot loops: 100 Hz for 5 s; a model dropped into the watched folder after 1 s is served
 # from then on (version 2), every tick decided.
 file(WRITE ${WORK_DIR}/drop_then_run.sh [=[
-# drop_then_run.sh LOOP MODEL DIR NEXT: runs LOOP on MODEL for 5 s, NEXT moved into DIR after 1 s
+# drop_then_run.sh LOOP MODEL DIR NEXT: runs LOOP on MODEL for 10 s, NEXT moved into DIR after
+# 1 s (the check of a dropped file runs in a child: under qemu on 2 busy cores it once took more
+# than the 4 s a 5 s run left it)
 (sleep 1; cp "$4" "$3/.next.h5" && mv "$3/.next.h5" "$3/next.h5") &
-"$1" "$2" "$3" 5
+"$1" "$2" "$3" 10
 rc=$?
 wait
 exit $rc
@@ -64,7 +66,7 @@ foreach(loop fsrl_robot_loop_cpp fsrl_robot_loop_c)
   file(MAKE_DIRECTORY ${WORK_DIR}/drop-${loop})
   run(sh ${WORK_DIR}/drop_then_run.sh ${examples}/${loop} ${share}/models/inwalk_kick.h5 ${WORK_DIR}/drop-${loop}
       ${WORK_DIR}/epanechnikov.h5)
-  expect("tick 0: deciding with model version 1 .*tick [0-9]+: deciding with model version 2 .*500 decisions in 500 ticks; last version 2")
+  expect("tick 0: deciding with model version 1 .*tick [0-9]+: deciding with model version 2 .*1000 decisions in 1000 ticks; last version 2")
 endforeach()
 
 # The commands: their versions, a tiny run from an installed scenario named without a path (a
