@@ -17,6 +17,9 @@ M.start_x = 6.0
 M.toe = 0.10            -- m ahead of the robot's centre: where rho is measured from
 M.foot_y = -0.05        -- m left of the centre: the dribbling foot (the right one)
 M.th_max = { 250, 15, 15 }  -- mm, deg, deg: beyond any, the "fault state"
+-- Their grid (feature_step 50 mm, 10 and 10 degrees): the state's nodes.
+M.grid = { rho = { min = 0, max = 600, cores = 13 }, gamma = { min = -40, max = 40, cores = 9 },
+           phi = { min = -40, max = 40, cores = 9 } }
 M.vx_max = 100          -- mm/s: their Vr_max(1); speed % is of this
 M.angle_factor = 0.3    -- GetReward.m
 
@@ -110,9 +113,9 @@ function M.declare(options)
   }
 
   state {
-    continuous { name = "rho",   unit = "mm",  min = 0,   max = 600, cores = 13 },
-    continuous { name = "gamma", unit = "deg", min = -40, max = 40,  cores = 9 },
-    continuous { name = "phi",   unit = "deg", min = -40, max = 40,  cores = 9 },
+    continuous { name = "rho",   unit = "mm",  min = M.grid.rho.min, max = M.grid.rho.max, cores = M.grid.rho.cores },
+    continuous { name = "gamma", unit = "deg", min = M.grid.gamma.min, max = M.grid.gamma.max, cores = M.grid.gamma.cores },
+    continuous { name = "phi",   unit = "deg", min = M.grid.phi.min, max = M.grid.phi.max, cores = M.grid.phi.cores },
   }
 
   agents {
@@ -248,13 +251,14 @@ function M.declare(options)
   -- The same rule from the state alone: the toe is rho sin(phi) left of that line and rho
   -- cos(phi) behind the ball (`near` from the toe, 0.1 m ahead of the centre), the target gamma +
   -- phi off the heading; "nodes": the state snapped to the table's nearest node first.
-  local function node(v, lo, hi, step)
-    return lo + step * math.floor((math.max(lo, math.min(hi, v)) - lo) / step + 0.5)
+  local function node(v, g)
+    local step = (g.max - g.min) / (g.cores - 1)
+    return g.min + step * math.floor((math.max(g.min, math.min(g.max, v)) - g.min) / step + 0.5)
   end
   local function from_state(obs)
     local rho, gamma, phi = M.state(obs)
     if options.oracle == "nodes" then
-      rho, gamma, phi = node(rho, 0, 600, 50), node(gamma, -40, 40, 10), node(phi, -40, 40, 10)
+      rho, gamma, phi = node(rho, M.grid.rho), node(gamma, M.grid.gamma), node(phi, M.grid.phi)
     end
     local behind, across = rho * math.cos(math.rad(phi)), rho * math.sin(math.rad(phi))  -- [mm]
     return {

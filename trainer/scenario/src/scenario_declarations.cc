@@ -353,8 +353,7 @@ int decl_actuation(lua_State* L) {
     DeclTable t(L, "actuation", {"max_change"});
     d.once("actuation", line);
     auto& limits = d.spec->actuation.max_change;
-    limits = t.named_numbers("max_change", kMaxDeclarations);
-    if (limits.empty()) throw ScriptError("actuation: max_change: no entries");
+    limits = t.named_numbers("max_change", kMaxDeclarations);  // at least one entry
     for (const auto& [agent, limit] : limits) {
       if (!(limit > 0 && limit <= 1e9)) {
         throw ScriptError("actuation: max_change." + agent + " must be in (0, 1e9] (the agent's unit per step)");
