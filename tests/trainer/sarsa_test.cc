@@ -93,6 +93,72 @@ TEST(LearnerTest, SoftmaxDrawsActionsWithTheBoltzmannProbabilities) {
   for (const double f : frequencies(1e6)) EXPECT_NEAR(f, 1.0 / 3.0, 0.005);
 }
 
+// choose_softmax records the probability of each action it draws: exp((Q(a) - max Q) / T) / sum.
+TEST(LearnerTest, SoftmaxRecordsTheProbabilityOfTheActionDrawn) {
+  LearningProblem p = tiny();
+  p.learning.selection = LearningParams::Selection::kSoftmax;
+  Learner l(p, triangular());
+  for (int a = 0; a < 3; ++a) l.weights()[static_cast<std::size_t>(2 + a)] = static_cast<float>(a);
+  auto step = l.make_step();
+  EXPECT_EQ(step.probabilities, (std::vector<double>{1.0, 1.0}));
+  l.evaluate(std::vector<double>{0.0}, step);
+  Rng rng(5);
+  const double z = std::exp(-2.0) + std::exp(-1.0) + 1.0;
+  std::array<bool, 3> seen{};
+  for (int i = 0; i < 200; ++i) {
+    l.choose_softmax(step, 1.0, rng);
+    EXPECT_DOUBLE_EQ(step.probabilities[0], 0.5);  // agent a's two Q-values tie
+    const auto b = static_cast<std::size_t>(step.actions[1]);
+    EXPECT_NEAR(step.probabilities[1], std::exp(static_cast<double>(b) - 2.0) / z, 1e-12);
+    seen[b] = true;
+  }
+  EXPECT_EQ(seen, (std::array<bool, 3>{true, true, true}));
+}
+
+// Frequency-adjusted coordination (the dribbling prototype's MAapproach 1, Episode.m at e52059d):
+// every agent's step is alpha * clamp(1 - min_k p_k, 1e-3, 1), the p_k those of the actions
+// updated; independent learners take alpha whatever the probabilities.
+TEST(LearnerTest, FrequencyAdjustedStepsByHand) {
+  LearningProblem p = tiny();
+  p.learning.selection = LearningParams::Selection::kSoftmax;
+  p.learning.coordination = LearningParams::Coordination::kFrequencyAdjusted;
+  const auto step_taken = [&](LearningParams::Coordination c, std::vector<double> probabilities) {
+    p.learning.coordination = c;
+    Learner l(p, triangular());
+    auto s = l.make_step();
+    l.evaluate(std::vector<double>{0.0}, s);  // core 0 alone, every Q 0
+    s.actions = {1, 2};
+    s.probabilities = std::move(probabilities);
+    l.begin_episode();
+    l.update(s, std::array<double, 2>{2.0, -4.0}, nullptr);  // delta_a = 2, delta_b = -4
+    EXPECT_FLOAT_EQ(l.weights()[0 * 16 + 2 + 2] / l.weights()[0 * 16 + 1], -2.0f);  // one factor for both
+    return static_cast<double>(l.weights()[0 * 16 + 1]) / (0.5 * 2.0);           // the factor of alpha
+  };
+  using C = LearningParams::Coordination;
+  EXPECT_NEAR(step_taken(C::kFrequencyAdjusted, {0.5, 0.2}), 0.8, 1e-6);  // 1 - min(0.5, 0.2)
+  EXPECT_NEAR(step_taken(C::kFrequencyAdjusted, {0.9, 0.95}), 0.1, 1e-6);
+  EXPECT_NEAR(step_taken(C::kFrequencyAdjusted, {1.0, 0.99999}), 1e-3, 1e-9);  // the floor
+  EXPECT_NEAR(step_taken(C::kFrequencyAdjusted, {0.0, 0.0}), 1.0, 1e-6);
+  EXPECT_NEAR(step_taken(C::kIndependent, {0.9, 0.95}), 1.0, 1e-6);
+  // As a learner draws them: at T = 0.01 agent a's tie keeps p_a = 0.5, so the step is halved.
+  p.learning.coordination = C::kFrequencyAdjusted;
+  Learner l(p, triangular());
+  for (int a = 0; a < 3; ++a) l.weights()[static_cast<std::size_t>(2 + a)] = static_cast<float>(a);
+  auto s = l.make_step();
+  l.evaluate(std::vector<double>{0.0}, s);
+  Rng rng(3);
+  l.choose_softmax(s, 0.01, rng);
+  ASSERT_EQ(s.actions[1], 2);
+  l.begin_episode();
+  const float before = l.weights()[static_cast<std::size_t>(s.actions[0])];
+  l.update(s, std::array<double, 2>{1.0, 2.0}, nullptr);
+  EXPECT_FLOAT_EQ(l.weights()[static_cast<std::size_t>(s.actions[0])] - before, 0.5f * 0.5f * 1.0f);
+  // No coordination without softmax's probabilities.
+  p.learning.selection = LearningParams::Selection::kEpsilonGreedy;
+  EXPECT_THAT([&] { validate(p.learning); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("give selection = \"softmax\"")));
+}
+
 // The authors' schedule (Dribbling2d.m at e52059d): tau_k = tau_0 exp(-k ln(20) decay / episodes),
 // T = 1 + tau_k; with tau_0 = 70 and their decay 6 over 2,000 episodes, T = 71 at the start and
 // 1 + 70 x 0.05 = 4.5 after a sixth of the episodes.

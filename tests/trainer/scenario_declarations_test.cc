@@ -172,6 +172,27 @@ TEST_F(ScenarioTest, SoftmaxSelection) {
   EXPECT_THAT(error("selection = \"softmax\", temperature = 1/0"), HasSubstr("'temperature' must be finite"));
 }
 
+// The dribbling prototype's coordination of the agents' steps (its MAapproach): independent by
+// default, frequency-adjusted with softmax only, any other name refused.
+TEST_F(ScenarioTest, Coordination) {
+  const auto learning = [&](const std::string& body) {
+    return Scenario::load(write(std::string(kValid) + "learning { " + body + " }\n"))->spec().learning;
+  };
+  EXPECT_EQ(Scenario::load(write(kValid))->spec().learning.coordination, LearningParams::Coordination::kIndependent);
+  EXPECT_EQ(learning("selection = \"softmax\", temperature = 11, coordination = \"frequency_adjusted\"").coordination,
+            LearningParams::Coordination::kFrequencyAdjusted);
+  EXPECT_EQ(learning("coordination = \"independent\"").coordination, LearningParams::Coordination::kIndependent);
+  const auto error = [&](const std::string& body) {
+    return load_error(std::string(kValid) + "learning { " + body + " }\n");
+  };
+  EXPECT_THAT(error("coordination = \"frequency_adjusted\""),
+              HasSubstr("learning: coordination = \"frequency_adjusted\" scales each step by the softmax "
+                        "probabilities of the actions taken: give selection = \"softmax\""));
+  EXPECT_THAT(error("selection = \"softmax\", temperature = 1, coordination = \"lenient\""),
+              HasSubstr("learning: coordination must be \"independent\" or \"frequency_adjusted\""));
+  EXPECT_THAT(error("coordination = 1"), HasSubstr("coordination"));
+}
+
 // --set SECTION.KEY=VALUE over the script's declarations: checked as the script's own keys,
 // typed from their text, part of the hash; a section the script lacks or another one is refused.
 TEST_F(ScenarioTest, OverridesSetDeclarationKeysAsTheScriptWould) {

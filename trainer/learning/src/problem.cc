@@ -22,6 +22,11 @@ void validate(const LearningParams& p) {
     throw Error("learning: trace_features = \"unnormalised\" does not go with "
                 "traces = \"true_online\" (dutch traces assume the features Q sees)");
   }
+  if (p.coordination == LearningParams::Coordination::kFrequencyAdjusted &&
+      p.selection != LearningParams::Selection::kSoftmax) {
+    throw Error("learning: coordination = \"frequency_adjusted\" scales each step by the softmax "
+                "probabilities of the actions taken: give selection = \"softmax\"");
+  }
   in01(p.alpha, "alpha", true);
   in01(p.gamma, "gamma", true);
   in01(p.lambda, "lambda", true);

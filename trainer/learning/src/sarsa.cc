@@ -104,6 +104,7 @@ Learner::Step Learner::make_step() const {
     s.views.push_back(std::move(b));
   }
   s.actions.assign(agents_.size(), 0);
+  s.probabilities.assign(agents_.size(), 1.0);
   return s;
 }
 
@@ -179,6 +180,7 @@ void Learner::choose_softmax(Step& step, double temperature, Rng& rng) const {
       }
     }
     step.actions[k] = static_cast<std::int32_t>(pick);
+    step.probabilities[k] = (softmax_scratch_[pick] - (pick > 0 ? softmax_scratch_[pick - 1] : 0.0)) / sum;
   }
 }
 
@@ -215,6 +217,13 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
   const auto decay = static_cast<float>(params_.gamma * params_.lambda);
   const auto cutoff = static_cast<float>(params_.trace_cutoff);
   const bool true_online = params_.traces == LearningParams::Traces::kTrueOnline;
+  // Frequency-adjusted coordination (Episode.m's MAapproach 1): 1 - the least sure agent's
+  // probability, so the step is small only where every agent was sure of its action.
+  double alpha = params_.alpha;
+  if (params_.coordination == LearningParams::Coordination::kFrequencyAdjusted) {
+    const double least_sure = *std::min_element(s.probabilities.begin(), s.probabilities.end());
+    alpha *= std::clamp(1.0 - least_sure, 1e-3, 1.0);
+  }
   for (std::size_t k = 0; k < agents_.size(); ++k) {
     Agent& a = agents_[k];
     const View& view = views_[a.view];
@@ -243,7 +252,7 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
         if (slot >= 0) e_dot_x += static_cast<double>(a.traces[static_cast<std::size_t>(slot)].value * phi);
       }
     }
-    const auto dutch = static_cast<float>(1.0 - params_.alpha * params_.gamma * params_.lambda * e_dot_x);
+    const auto dutch = static_cast<float>(1.0 - alpha * params_.gamma * params_.lambda * e_dot_x);
     // Decay, dropping what falls below the cut-off.
     for (std::size_t i = 0; i < a.traces.size();) {
       a.traces[i].value *= decay;
@@ -273,7 +282,7 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
         e = params_.traces == LearningParams::Traces::kReplacing ? std::max(e, phi) : e + add;
       }
     }
-    const auto step = static_cast<float>(params_.alpha * (true_online ? delta + q - a.q_old : delta));
+    const auto step = static_cast<float>(alpha * (true_online ? delta + q - a.q_old : delta));
     for (const auto& t : a.traces) {
       float& w = weights_[t.weight];
       w += step * t.value;
@@ -286,7 +295,7 @@ void Learner::update(const Step& s, std::span<const double> rewards, const Step*
       }
     }
     if (true_online) {
-      const auto correction = static_cast<float>(params_.alpha * (q - a.q_old));
+      const auto correction = static_cast<float>(alpha * (q - a.q_old));
       for (std::size_t j = 0; j < features.count; ++j) {
         const float phi = features.value[j];
         if (phi <= 0.0f) continue;

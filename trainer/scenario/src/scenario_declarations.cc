@@ -369,7 +369,7 @@ int decl_learning(lua_State* L) {
     DeclTable t(L, "learning",
                 {"alpha", "gamma", "lambda", "selection", "epsilon", "temperature", "temperature_floor",
                  "decay", "epsilon_factor", "traces", "trace_features", "trace_cutoff",
-                 "bootstrap_at_terminal", "bootstrap_at_cap", "greedy_ties", "episodes"});
+                 "bootstrap_at_terminal", "bootstrap_at_cap", "greedy_ties", "coordination", "episodes"});
     d.once("learning", line);
     LearningParams& p = d.spec->learning;
     p.alpha = t.number("alpha", p.alpha);
@@ -410,6 +410,14 @@ int decl_learning(lua_State* L) {
       throw ScriptError("learning: greedy_ties must be \"lowest\" or \"random\"");
     }
     p.random_greedy_ties = ties == "random";
+    const std::string coordination = t.string("coordination", "independent");
+    if (coordination == "independent") {
+      p.coordination = LearningParams::Coordination::kIndependent;
+    } else if (coordination == "frequency_adjusted") {
+      p.coordination = LearningParams::Coordination::kFrequencyAdjusted;
+    } else {
+      throw ScriptError("learning: coordination must be \"independent\" or \"frequency_adjusted\"");
+    }
     const std::string trace_features = t.string("trace_features", "as_q");
     if (trace_features == "as_q") {
       p.trace_features = LearningParams::TraceFeatures::kAsQ;

@@ -76,6 +76,15 @@ struct LearningParams {
   /// Greedy ties while learning: the lowest action index (the runtime's rule, greedy_action),
   /// or one of the tied actions uniformly at random (the prototypes' GetBestAction.m).
   bool random_greedy_ties = false;
+  /// How the decentralized agents' steps are coordinated: independent learners (each takes
+  /// alpha: the prototypes' MAapproach 0, DRL-Ind), or frequency-adjusted (MAapproach 1 of the
+  /// dribbling prototype at e52059d, the DRL-CA: every agent's step of a transition is
+  /// alpha * clamp(1 - min_k p_k, 1e-3, 1), p_k the probability with which agent k chose the
+  /// action being updated: small only where every agent was sure of its action, so a joint
+  /// action all agents keep taking moves the weights little). Softmax only (the probabilities
+  /// are softmax's).
+  enum class Coordination { kIndependent, kFrequencyAdjusted };
+  Coordination coordination = Coordination::kIndependent;
   std::int64_t episodes = 1500;
 };
 
@@ -95,7 +104,8 @@ struct LearningProblem {
 /// trace_cutoff in (0, 1), epsilon in [0, 1], decay >= 0, epsilon_factor in (0, 1] for the
 /// geometric schedule, for softmax a finite temperature >= 0 and temperature_floor > 0,
 /// episodes >= 1) or two options that do not go together (unnormalised
-/// trace features with true online traces), as "learning: alpha must be in (0, 1]".
+/// trace features with true online traces; frequency-adjusted coordination without softmax), as
+/// "learning: alpha must be in (0, 1]".
 void validate(const LearningParams& params);
 
 /// validate(problem.learning), the basis (sigma and width > 0) and the agents: at least one

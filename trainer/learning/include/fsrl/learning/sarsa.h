@@ -18,6 +18,8 @@
 ///   delta_k = r_k + gamma Q_k(s', a'_k) - Q_k(s, a_k)   (no bootstrap at an ending, by default)
 ///   e_k <- gamma lambda e_k; e_k(f, a_k) <- max(e_k, phi_f) or e_k + phi_f for active f
 ///   w_k <- w_k + alpha delta_k e_k
+/// (with frequency-adjusted coordination, LearningParams::coordination, alpha times
+/// clamp(1 - min_k p_k, 1e-3, 1), p_k the probabilities of the transition's actions)
 /// with Q_k(s, a_k) recomputed with the current weights. True online Sarsa(lambda) (van Seijen
 /// et al., JMLR 2016, Algorithm 2), as an option, with x the active features of (s, a_k):
 ///   e_k <- gamma lambda e_k + (1 - alpha gamma lambda e_k.x) x       (dutch traces)
@@ -73,6 +75,9 @@ class Learner {
     };
     std::vector<View> views;            ///< one per view; one when every agent sees everything
     std::vector<std::int32_t> actions;  ///< one per agent
+    /// One per agent: the probability with which choose_softmax drew its action (what
+    /// frequency-adjusted coordination reads; choose and greedy leave it as it was).
+    std::vector<double> probabilities;
   };
   Step make_step() const;
 
@@ -85,7 +90,7 @@ class Learner {
   /// Softmax per agent at temperature `temperature` > 0: action a with probability
   /// exp((Q(a) - max Q) / T) / sum, drawn with one uniform number u per agent as the first
   /// action whose cumulative weight reaches u times the sum (the prototypes'
-  /// softmax_selection.m).
+  /// softmax_selection.m); each action's probability goes to step.probabilities.
   void choose_softmax(Step& step, double temperature, Rng& rng) const;
   /// Greedy per agent by the runtime's rule, whatever the learning options: what a model
   /// written from these weights decides.
