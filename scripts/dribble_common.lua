@@ -87,7 +87,9 @@ end
 -- the default, or a period in seconds: theirs is 0.2), alpha (the step size; theirs, 0.2, by
 -- default), limits (an actuation max_change table, e.g. M.authors_limits), oracle ("world", the
 -- default: the scripted dribbler reads the world; "state": the same rule on rho, gamma and phi;
--- "nodes": on the table's nearest node of them, what a policy of the 13 x 9 x 9 table can do).
+-- "nodes": on the table's nearest node of them, what a policy of the 13 x 9 x 9 table can do),
+-- failure_reward (every agent's reward at a failing step instead of GetReward.m's: theirs has
+-- no penalty for failing, so ending the episode cuts a stream of negative rewards short).
 function M.declare(options)
   scenario {
     name = options.name,
@@ -101,6 +103,9 @@ function M.declare(options)
   if options.limits then actuation { max_change = options.limits } end
   assert(options.oracle == nil or options.oracle == "world" or options.oracle == "state" or
          options.oracle == "nodes", "oracle must be \"world\", \"state\" or \"nodes\"")
+  local fr = options.failure_reward
+  assert(fr == nil or (type(fr) == "number" and fr == fr and math.abs(fr) < math.huge),
+         "failure_reward must be a finite number")
   local per_threshold = options.vx_penalty == "per_threshold"
   assert(options.vx_penalty == nil or per_threshold or options.vx_penalty == "as_run",
          "vx_penalty must be \"as_run\" or \"per_threshold\"")
@@ -141,6 +146,15 @@ function M.declare(options)
     return { rho, gamma, phi }
   end
 
+  -- Their failures: either 3 m to the side, the robot past the line first, the ball behind the
+  -- start, the ball beside or behind the robot (|gamma| > 90 from its centre) or far off the
+  -- target's line (|phi| > 150).
+  local function failed(obs)
+    local gamma, phi = M.centre_angles(obs)
+    return math.abs(obs.robot.y) > 3 or math.abs(obs.ball.y) > 3 or obs.robot.x < M.line_x
+        or obs.ball.x > x0 or math.abs(gamma) > 90 or math.abs(phi) > 150
+  end
+
   -- GetReward.m: vx's reward is its speed where nothing is off and it walks near full speed,
   -- else the shortfall and how far off it is; vy's the alignment phi; vtheta's gamma and phi.
   -- The speed: the robot's progress towards the line over the step, or (options.requested_speed)
@@ -152,6 +166,10 @@ function M.declare(options)
     local speed = (last_x - obs.robot.x) * 1000 / step_time  -- [mm/s]
     last_x = obs.robot.x
     if options.requested_speed then speed = obs.command.vx * 1000 end
+    if options.failure_reward and failed(obs) then
+      local f = options.failure_reward
+      return { vx = f, vy = f, vtheta = f }
+    end
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
     if over[1] or over[2] or over[3] then faults = faults + 1 end
     local vmax = M.vx_max * 0.9
@@ -175,15 +193,6 @@ function M.declare(options)
     r.vtheta = (math.abs(gamma) > gamma_band or math.abs(phi) > phi_band) and -1
                or 1 + (1 - math.abs(gamma) / gamma_band) + (1 - math.abs(phi) / phi_band)
     return r
-  end
-
-  -- Their failures: either 3 m to the side, the robot past the line first, the ball behind the
-  -- start, the ball beside or behind the robot (|gamma| > 90 from its centre) or far off the
-  -- target's line (|phi| > 150).
-  local function failed(obs)
-    local gamma, phi = M.centre_angles(obs)
-    return math.abs(obs.robot.y) > 3 or math.abs(obs.ball.y) > 3 or obs.robot.x < M.line_x
-        or obs.ball.x > x0 or math.abs(gamma) > 90 or math.abs(phi) > 150
   end
 
   function terminal(obs, event)

@@ -43,5 +43,36 @@ TEST(ShippedScenariosTest, EachLoadsBindsAndSteps) {
   }
 }
 
+// dribble_failure_penalty.lua: turning in place at full speed loses the ball beside the robot
+// (a failure); that step costs every agent the penalty, -100, where dribble.lua's same step pays
+// GetReward.m's own rewards, and the steps before are the same in both.
+TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
+  const auto last_rewards = [](const std::string& script, std::vector<std::vector<double>>& all) {
+    ScenarioStepper stepper(kScripts + "/" + script, 1);
+    stepper.reset();
+    const std::int64_t turn[] = {0, 8, 16};  // vx 0, vy 0, vtheta 40 deg/s
+    ScenarioStepper::StepResult r;
+    for (int i = 0; i < 200 && !r.terminated && !r.truncated; ++i) {
+      r = stepper.step(turn);
+      all.emplace_back(stepper.rewards().begin(), stepper.rewards().end());
+    }
+    EXPECT_TRUE(r.terminated) << script;
+    const std::vector<std::string> names = stepper.metric_names();
+    std::vector<double> m(names.size());
+    stepper.metrics(m);
+    const auto failed = std::find(names.begin(), names.end(), "failed");
+    EXPECT_NE(failed, names.end());
+    EXPECT_EQ(m[static_cast<std::size_t>(failed - names.begin())], 1.0) << script;
+    return all.back();
+  };
+  std::vector<std::vector<double>> plain, penalised;
+  const std::vector<double> theirs = last_rewards("dribble.lua", plain);
+  EXPECT_EQ(last_rewards("dribble_failure_penalty.lua", penalised), (std::vector<double>{-100, -100, -100}));
+  ASSERT_EQ(plain.size(), penalised.size());
+  ASSERT_GT(plain.size(), 2u);
+  for (const double r : theirs) EXPECT_GT(r, -10.0);
+  for (std::size_t i = 0; i + 1 < plain.size(); ++i) EXPECT_EQ(plain[i], penalised[i]) << "step " << i;
+}
+
 }  // namespace
 }  // namespace fsrl::trainer
