@@ -159,6 +159,36 @@ TEST(LearnerTest, FrequencyAdjustedStepsByHand) {
               testing::ThrowsMessage<Error>(testing::HasSubstr("give selection = \"softmax\"")));
 }
 
+// initial_q (the prototypes' Q_INIT): every weight of every agent starts there, the padding
+// columns of the fused rows at 0; Q of a state on a core is that value, and the first update
+// learns from it.
+TEST(LearnerTest, InitialQByHand) {
+  LearningProblem p = tiny();
+  p.learning.initial_q = -5;
+  Learner l(p, triangular());
+  for (std::size_t f = 0; f < 3; ++f) {
+    for (std::size_t c = 0; c < 16; ++c) EXPECT_EQ(l.weights()[f * 16 + c], c < 5 ? -5.0f : 0.0f) << f << ", " << c;
+  }
+  auto s = l.make_step();
+  l.evaluate(std::vector<double>{1.0}, s);  // core 1 alone
+  for (std::size_t k = 0; k < 2; ++k) {
+    for (const float q : l.q_values(s, k)) EXPECT_EQ(q, -5.0f);
+  }
+  s.actions = {0, 1};
+  l.begin_episode();
+  l.update(s, both(1.0), nullptr);
+  // delta = 1 - (-5) = 6: w(core 1, a's action 0) = -5 + 0.5 * 6; b's action 1 likewise
+  EXPECT_FLOAT_EQ(l.weights()[1 * 16 + 0], -2.0f);
+  EXPECT_FLOAT_EQ(l.weights()[1 * 16 + 2 + 1], -2.0f);
+  EXPECT_FLOAT_EQ(l.weights()[1 * 16 + 1], -5.0f);
+  EXPECT_EQ(l.model().agents[0].weights, (std::vector<float>{-5, -5, -2, -5, -5, -5}));
+  for (const double bad : {std::nan(""), 1e10, -HUGE_VAL}) {
+    p.learning.initial_q = bad;
+    EXPECT_THAT([&] { validate(p.learning); },
+                testing::ThrowsMessage<Error>(testing::HasSubstr("initial_q must be a finite number within +-1e9")));
+  }
+}
+
 // The authors' schedule (Dribbling2d.m at e52059d): tau_k = tau_0 exp(-k ln(20) decay / episodes),
 // T = 1 + tau_k; with tau_0 = 70 and their decay 6 over 2,000 episodes, T = 71 at the start and
 // 1 + 70 x 0.05 = 4.5 after a sixth of the episodes.

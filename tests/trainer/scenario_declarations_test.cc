@@ -193,6 +193,18 @@ TEST_F(ScenarioTest, Coordination) {
   EXPECT_THAT(error("coordination = 1"), HasSubstr("coordination"));
 }
 
+// initial_q: 0 by default, any finite number within +-1e9.
+TEST_F(ScenarioTest, InitialQ) {
+  EXPECT_EQ(Scenario::load(write(kValid))->spec().learning.initial_q, 0.0);
+  EXPECT_EQ(Scenario::load(write(std::string(kValid) + "learning { initial_q = -20 }\n"))->spec().learning.initial_q, -20.0);
+  const auto error = [&](const std::string& body) {
+    return load_error(std::string(kValid) + "learning { " + body + " }\n");
+  };
+  EXPECT_THAT(error("initial_q = 1e300"), HasSubstr("learning: initial_q must be a finite number within +-1e9"));
+  EXPECT_THAT(error("initial_q = 0/0"), HasSubstr("'initial_q' must be finite"));
+  EXPECT_THAT(error("initial_q = '-20'"), HasSubstr("initial_q"));
+}
+
 // --set SECTION.KEY=VALUE over the script's declarations: checked as the script's own keys,
 // typed from their text, part of the hash; a section the script lacks or another one is refused.
 TEST_F(ScenarioTest, OverridesSetDeclarationKeysAsTheScriptWould) {

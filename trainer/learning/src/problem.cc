@@ -27,6 +27,7 @@ void validate(const LearningParams& p) {
     throw Error("learning: coordination = \"frequency_adjusted\" scales each step by the softmax "
                 "probabilities of the actions taken: give selection = \"softmax\"");
   }
+  if (!(std::abs(p.initial_q) <= 1e9)) throw Error("learning: initial_q must be a finite number within +-1e9");
   in01(p.alpha, "alpha", true);
   in01(p.gamma, "gamma", true);
   in01(p.lambda, "lambda", true);

@@ -90,7 +90,14 @@ void Learner::add_views(const LearningProblem& spec, const std::shared_ptr<const
   }
   for (Agent& a : agents_) a.slot.assign(views_[a.view].map.num_features() * a.count, -1);
   for (const View& view : views_) q_scratch_.emplace_back(view.row_stride, 0.0f);
-  weights_.assign(static_cast<std::size_t>(weights), 0.0f);
+  weights_.assign(static_cast<std::size_t>(weights), 0.0f);  // padding columns stay 0
+  for (const Agent& a : agents_) {
+    const View& view = views_[a.view];
+    for (std::size_t f = 0; f < view.map.num_features(); ++f) {
+      std::fill_n(weights_.data() + view.weight_base + f * view.row_stride + a.offset, a.count,
+                  static_cast<float>(params_.initial_q));
+    }
+  }
 }
 
 Learner::Step Learner::make_step() const {

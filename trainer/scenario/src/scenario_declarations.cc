@@ -369,7 +369,7 @@ int decl_learning(lua_State* L) {
     DeclTable t(L, "learning",
                 {"alpha", "gamma", "lambda", "selection", "epsilon", "temperature", "temperature_floor",
                  "decay", "epsilon_factor", "traces", "trace_features", "trace_cutoff",
-                 "bootstrap_at_terminal", "bootstrap_at_cap", "greedy_ties", "coordination", "episodes"});
+                 "bootstrap_at_terminal", "bootstrap_at_cap", "greedy_ties", "coordination", "initial_q", "episodes"});
     d.once("learning", line);
     LearningParams& p = d.spec->learning;
     p.alpha = t.number("alpha", p.alpha);
@@ -427,6 +427,7 @@ int decl_learning(lua_State* L) {
       throw ScriptError("learning: trace_features must be \"as_q\" or \"unnormalised\"");
     }
     p.trace_cutoff = t.number("trace_cutoff", p.trace_cutoff);
+    p.initial_q = t.number("initial_q", p.initial_q);
     if (t.has("episodes")) p.episodes = t.integer("episodes", 1);
     const std::string traces = t.string("traces", "replacing");
     if (traces == "replacing") {

@@ -85,6 +85,11 @@ struct LearningParams {
   /// are softmax's).
   enum class Coordination { kIndependent, kFrequencyAdjusted };
   Coordination coordination = Coordination::kIndependent;
+  /// Every weight before learning (the prototypes' Q_INIT, 0 in all of them): Q starts at this
+  /// value wherever the features sum to 1 (a normalised basis, a table of nearest nodes). A
+  /// learner whose returns are negative finds every untried action better than those it tried
+  /// while Q starts at 0.
+  double initial_q = 0;
   std::int64_t episodes = 1500;
 };
 
@@ -104,7 +109,8 @@ struct LearningProblem {
 /// trace_cutoff in (0, 1), epsilon in [0, 1], decay >= 0, epsilon_factor in (0, 1] for the
 /// geometric schedule, for softmax a finite temperature >= 0 and temperature_floor > 0,
 /// episodes >= 1) or two options that do not go together (unnormalised
-/// trace features with true online traces; frequency-adjusted coordination without softmax), as
+/// trace features with true online traces; frequency-adjusted coordination without softmax;
+/// initial_q not a finite number within +-1e9), as
 /// "learning: alpha must be in (0, 1]".
 void validate(const LearningParams& params);
 
