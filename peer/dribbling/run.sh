@@ -8,6 +8,8 @@
 #
 # usage: peer/dribbling/run.sh THESIS_DRL_GIT_DIR OUT [RUNS=5] [EPISODES=2000] [JOBS=2]
 #   THESIS_DRL_GIT_DIR: a clone of github.com/dleottau/Thesis-DRL (its git directory)
+#   PEER_PATCH=no_fa.patch: a further patch of this folder applied after e52059d.patch
+#   PEER_APPROACHES="ca": the settings to run (default "ca ind")
 # needs: apt-get install octave liboctave-dev python3-h5py python3-numpy
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -23,6 +25,7 @@ rm -rf "$src"
 mkdir -p "$src"
 git --git-dir="$repo" archive e52059d Dribbling | tar -x -C "$src"
 (cd "$src" && patch -s -p1 < "$here/e52059d.patch")
+if [ -n "${PEER_PATCH:-}" ]; then (cd "$src" && patch -s -p1 < "$here/$PEER_PATCH"); fi
 # Their MATLAB binaries of mov.c would shadow Octave's build of it.
 rm -f "$src"/Dribbling/mov.mex{a64,glx,w64}
 (cd "$src/Dribbling" && mkoctfile --mex mov.c >/dev/null)
@@ -39,9 +42,14 @@ one_run() {  # approach run: a private copy of the folder (each run saves into f
 }
 export -f one_run
 export out src here episodes
-for approach in ca ind; do for run in $(seq 1 "$runs"); do echo "$approach $run"; done; done |
+for approach in ${PEER_APPROACHES:-ca ind}; do for run in $(seq 1 "$runs"); do echo "$approach $run"; done; done |
   xargs -P "$jobs" -L 1 bash -c 'one_run "$0" "$1"'
 # Debian's Python, which has h5py (a python3 earlier on PATH may not).
 py=$( [ -x /usr/bin/python3 ] && echo /usr/bin/python3 || echo python3 )
-"$py" "$here/to_curves.py" "$out/ca.h5" "DRL-CA (their MA1)" "$out"/ca-run-*.csv
-"$py" "$here/to_curves.py" "$out/ind.h5" "DRL-Ind (their MA0)" "$out"/ind-run-*.csv
+for approach in ${PEER_APPROACHES:-ca ind}; do
+  case $approach in
+    ca) label="DRL-CA (their MA1)" ;;
+    *) label="DRL-Ind (their MA0)" ;;
+  esac
+  "$py" "$here/to_curves.py" "$out/$approach.h5" "$label" "$out"/"$approach"-run-*.csv
+done

@@ -19,3 +19,9 @@ t0 = tic;
 RUN_SCRIPT(x, 1);
 wall = toc(t0);
 dlmwrite(out, [PEER_LOG; wall 0 0 0], "precision", "%.6f");
+% With no_fa.patch: the frequency factor each step would have had, its mean per episode.
+global FA_LOG FA_I;
+if ~isempty(FA_I)
+  [d, n, e] = fileparts(out);
+  dlmwrite(fullfile(d, ["fap-" n e]), accumarray(FA_LOG(1:FA_I, 1), FA_LOG(1:FA_I, 2), [], @mean), "precision", "%.6f");
+end
