@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "fsrl/learning/record.h"
 #include "fsrl/run/scenario_stepper.h"
 #include "scripts.h"
+#include "test_util.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -72,6 +75,23 @@ TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
   ASSERT_GT(plain.size(), 2u);
   for (const double r : theirs) EXPECT_GT(r, -10.0);
   for (std::size_t i = 0; i + 1 < plain.size(); ++i) EXPECT_EQ(plain[i], penalised[i]) << "step " << i;
+}
+
+// failure_reward must be a finite number: anything else stops the load, naming it.
+TEST(ShippedScenariosTest, ADribblingFailureRewardThatIsNoFiniteNumberIsRefused) {
+  test::TempDir dir;
+  for (const char* module : {"dribble_common.lua", "inwalk_kick_common.lua"}) {
+    std::filesystem::copy_file(kScripts + "/" + module, dir.file(module));
+  }
+  for (const char* bad : {"0/0", "1/0", "-1/0", "'-100'", "{}"}) {
+    SCOPED_TRACE(bad);
+    std::ofstream(dir.file("bad.lua")) << "local d = import 'dribble_common'\n"
+                                          "d.declare { name = 'bad', summary = 'x', basis = { kernel = 'box' },\n"
+                                          "  start = d.authors_start, failure_reward = " << bad << " }\n"
+                                          "return d\n";
+    EXPECT_THAT([&] { ScenarioStepper(dir.file("bad.lua"), 1); },
+                testing::ThrowsMessage<ScriptError>(testing::HasSubstr("failure_reward must be a finite number")));
+  }
 }
 
 }  // namespace
