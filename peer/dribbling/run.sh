@@ -21,14 +21,9 @@ jobs=${5:-2}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 src="$out/src"
-rm -rf "$src"
-mkdir -p "$src"
-git --git-dir="$repo" archive e52059d Dribbling | tar -x -C "$src"
-(cd "$src" && patch -s -p1 < "$here/e52059d.patch")
-if [ -n "${PEER_PATCH:-}" ]; then (cd "$src" && patch -s -p1 < "$here/$PEER_PATCH"); fi
-# Their MATLAB binaries of mov.c would shadow Octave's build of it.
-rm -f "$src"/Dribbling/mov.mex{a64,glx,w64}
-(cd "$src/Dribbling" && mkoctfile --mex mov.c >/dev/null)
+source "$here/prepare.sh"
+# shellcheck disable=SC2086
+prepare_source "$repo" "$src" ${PEER_PATCH:-}
 one_run() {  # approach run: a private copy of the folder (each run saves into finalTests/)
   local approach=$1 run=$2 dir
   dir=$(mktemp -d "$out/work-XXXXXX")

@@ -15,12 +15,8 @@ seed=${4:-1}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 src="$out/src"
-rm -rf "$src"
-mkdir -p "$src"
-git --git-dir="$repo" archive e52059d Dribbling | tar -x -C "$src"
-(cd "$src" && patch -s -p1 < "$here/e52059d.patch" && patch -s -p1 < "$here/scripted.patch")
-rm -f "$src"/Dribbling/mov.mex{a64,glx,w64}
-(cd "$src/Dribbling" && mkoctfile --mex mov.c >/dev/null)
+source "$here/prepare.sh"
+prepare_source "$repo" "$src" scripted.patch
 (cd "$src/Dribbling" && octave-cli -q --eval "episodes=$episodes; seed=$seed; out='$out/scripted.csv'; source('$here/scripted.m');" \
    > "$out/scripted.log" 2>&1)
 for nodes in 0 1; do
