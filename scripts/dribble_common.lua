@@ -166,12 +166,9 @@ function M.declare(options)
     local speed = (last_x - obs.robot.x) * 1000 / step_time  -- [mm/s]
     last_x = obs.robot.x
     if options.requested_speed then speed = obs.command.vx * 1000 end
-    if options.failure_reward and failed(obs) then
-      local f = options.failure_reward
-      return { vx = f, vy = f, vtheta = f }
-    end
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
     if over[1] or over[2] or over[3] then faults = faults + 1 end
+    if fr and failed(obs) then return { vx = fr, vy = fr, vtheta = fr } end
     local vmax = M.vx_max * 0.9
     local r = {}
     if over[1] or over[2] or over[3] or speed < vmax then

@@ -48,9 +48,12 @@ TEST(ShippedScenariosTest, EachLoadsBindsAndSteps) {
 
 // dribble_failure_penalty.lua: turning in place at full speed loses the ball beside the robot
 // (a failure); that step costs every agent the penalty, -100, where dribble.lua's same step pays
-// GetReward.m's own rewards, and the steps before are the same in both.
+// GetReward.m's own rewards, and the steps before are the same in both; the penalty changes
+// rewards only: the episode's metrics (the fault state of every step, the failing one's too)
+// are dribble.lua's.
 TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
-  const auto last_rewards = [](const std::string& script, std::vector<std::vector<double>>& all) {
+  std::vector<std::vector<double>> metrics;
+  const auto last_rewards = [&metrics](const std::string& script, std::vector<std::vector<double>>& all) {
     ScenarioStepper stepper(kScripts + "/" + script, 1);
     stepper.reset();
     const std::int64_t turn[] = {0, 8, 16};  // vx 0, vy 0, vtheta 40 deg/s
@@ -66,6 +69,7 @@ TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
     const auto failed = std::find(names.begin(), names.end(), "failed");
     EXPECT_NE(failed, names.end());
     EXPECT_EQ(m[static_cast<std::size_t>(failed - names.begin())], 1.0) << script;
+    metrics.push_back(m);
     return all.back();
   };
   std::vector<std::vector<double>> plain, penalised;
@@ -75,6 +79,8 @@ TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
   ASSERT_GT(plain.size(), 2u);
   for (const double r : theirs) EXPECT_GT(r, -10.0);
   for (std::size_t i = 0; i + 1 < plain.size(); ++i) EXPECT_EQ(plain[i], penalised[i]) << "step " << i;
+  ASSERT_EQ(metrics.size(), 2u);
+  EXPECT_EQ(metrics[0], metrics[1]);
 }
 
 // failure_reward must be a finite number: anything else stops the load, naming it.
