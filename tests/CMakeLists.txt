@@ -204,7 +204,7 @@ gtest_discover_tests(fsrl_sim_fast_path_test DISCOVERY_TIMEOUT 60 PROPERTIES LAB
 add_executable(fsrl_learning_tests trainer/choosers_test.cc trainer/environment_test.cc
                trainer/episode_test.cc trainer/kick_environment_test.cc trainer/kick_metrics_test.cc
                trainer/kick_oracle_test.cc trainer/parallel_test.cc trainer/problem_test.cc
-               trainer/mountain_car_3d_test.cc trainer/record_test.cc trainer/rng_test.cc
+               trainer/mountain_car_3d_test.cc trainer/point_field_test.cc trainer/record_test.cc trainer/rng_test.cc
                trainer/sarsa_test.cc)
 target_link_libraries(fsrl_learning_tests PRIVATE fsrl_learning
                       "$<LINK_LIBRARY:WHOLE_ARCHIVE,fsrl_environments>" fsrl_test_util GTest::gtest_main)
