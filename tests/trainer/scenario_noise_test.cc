@@ -185,6 +185,30 @@ TEST_F(ScenarioNoiseTest, ActuationLimitsBeforeTheNoiseFromTheSpeedWalked) {
   }
 }
 
+// obs.requested: what the agents asked for, before the limit and the noise (here in place of
+// the state's vy: vx asked 100 then 0), while obs.command is what was walked; 0 after reset.
+TEST_F(ScenarioNoiseTest, ObsRequestedIsTheCommandAsAskedBeforeLimitsAndNoise) {
+  std::string script = walker("actuation { max_change = { vx = 30 } }\n"
+                              "noise { walk = { vx = 0.2 }, walk_sd = 0.1 }", "{ 0, 100 }");
+  const std::string vy = "obs.command.vy * 1000";
+  script.replace(script.find(vy), vy.size(), "obs.requested.vx * 1000");
+  ScenarioStepper stepper(write(script), 1);
+  Rng noise = first_noise();
+  stepper.reset();
+  EXPECT_EQ(stepper.state()[1], 0);
+  double walked = 0;
+  for (int step = 0; step < 8; ++step) {
+    const std::int64_t actions[] = {step < 4 ? 1 : 0, 0, 0};
+    stepper.step(actions);
+    const double asked = step < 4 ? 100 : 0;
+    walked = (walked + std::clamp(asked - walked, -30.0, 30.0)) * std::clamp(1 + 0.1 * noise.normal(), 0.8, 1.2);
+    EXPECT_NEAR(stepper.state()[0], walked, 1e-9) << "step " << step;
+    EXPECT_NEAR(stepper.state()[1], asked, 1e-9) << "step " << step;
+  }
+  stepper.reset(2);
+  EXPECT_EQ(stepper.state()[1], 0);
+}
+
 TEST_F(ScenarioNoiseTest, ActuationRefusesWhatItCannotMean) {
   const std::pair<const char*, const char*> cases[] = {
       {"actuation { max_change = { vx = 0 } }", "actuation: max_change.vx must be in (0, 1e9]"},

@@ -306,6 +306,7 @@ void Scenario::bind(const Environment& env) {
   walk_bounds_.assign(spec_.actions.size(), 0);
   max_change_.assign(spec_.actions.size(), 0);
   walked_.assign(spec_.actions.size(), 0);
+  requested_.assign(spec_.actions.size(), 0);
   for (std::size_t k = 0; k < spec_.actions.size(); ++k) {
     for (const auto& [agent, bound] : spec_.noise.walk) {
       if (spec_.actions[k].name == agent) walk_bounds_[k] = bound;
@@ -487,11 +488,13 @@ void Scenario::reset(Rng& rng, Environment& env) {
   // so the starts of a scenario without noise are as they were).
   if (!spec_.noise.walk.empty() || spec_.noise.perception > 0) noise_rng_ = Rng(rng.bits());
   std::fill(walked_.begin(), walked_.end(), 0.0);  // from rest
+  std::fill(requested_.begin(), requested_.end(), 0.0);
 }
 
 // Episode.m's order: the change limited from the speed last walked, then the noise on it.
 void Scenario::actuate(std::span<double> command) {
   const std::size_t n = std::min(command.size(), walked_.size());
+  std::copy_n(command.begin(), n, requested_.begin());
   for (std::size_t k = 0; k < n; ++k) {
     if (max_change_[k] > 0) command[k] = walked_[k] + std::clamp(command[k] - walked_[k], -max_change_[k], max_change_[k]);
   }
@@ -511,6 +514,13 @@ void Scenario::observe(const Environment& env) {
   {
     TableWriter w(L, -1);
     env.observe(w);
+    // What the agents asked for, before the actuation limits and the walk noise (SI).
+    RecordWriter& r = w.child("requested");
+    const auto& outputs = env.outputs();
+    for (std::size_t k = 0; k < outputs.size() && k < requested_.size(); ++k) {
+      r.number(outputs[k].name.c_str(), requested_[k]);
+    }
+    r.done();
   }
   lua_rawgeti(L, LUA_REGISTRYINDEX, event_);
   {

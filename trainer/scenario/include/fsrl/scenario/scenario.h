@@ -104,7 +104,8 @@ class Scenario final : public Task, private EpisodeMetrics {
   void reset(Rng& rng, Environment& env) override;
   /// The declared walk noise on the step's command (spec().noise; nothing without one).
   void actuate(std::span<double> command) override;
-  /// Refreshes the observation and event tables from `env`.
+  /// Refreshes the observation and event tables from `env`, and obs.requested: each output's
+  /// command as the agents asked for it at the last step (SI; 0 after reset), before actuate().
   void observe(const Environment& env) override;
   /// The Lua function features(obs): one value per state dimension, finite, discrete ones integers in range.
   void state(std::span<double> state) override;
@@ -172,8 +173,9 @@ class Scenario final : public Task, private EpisodeMetrics {
   // The declared noise: its generator (seeded at each reset) and the walk's bound per output.
   Rng noise_rng_{0};
   std::vector<double> walk_bounds_;
-  // The declared actuation limits per output (SI, 0: none) and the command last walked.
-  std::vector<double> max_change_, walked_;
+  // The declared actuation limits per output (SI, 0: none), the command last walked and the one
+  // last asked for (before the limits and the noise: obs.requested).
+  std::vector<double> max_change_, walked_, requested_;
 };
 
 /// FNV-1a 64 of `bytes` as 16 hex digits.
