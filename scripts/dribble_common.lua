@@ -16,6 +16,11 @@ M.line_x = 0.0          -- the goal line; the robot starts 6 m from it (their ma
 M.start_x = 6.0
 M.toe = 0.10            -- m ahead of the robot's centre: where rho is measured from
 M.foot_y = -0.05        -- m left of the centre: the dribbling foot (the right one)
+-- Where rho, gamma and phi are measured from, ahead of and left of the robot's centre: the
+-- biped's dribbling toe on the soccer field; the centre itself on the point field (their robot
+-- is a point: the authors' own world, environment "point_field").
+M.biped = { ahead = M.toe, left = M.foot_y }
+M.point = { ahead = 0, left = 0 }
 M.th_max = { 250, 15, 15 }  -- mm, deg, deg: beyond any, the "fault state"
 -- Their grid (feature_step 50 mm, 10 and 10 degrees): the state's nodes.
 M.grid = { rho = { min = 0, max = 600, cores = 13 }, gamma = { min = -40, max = 40, cores = 9 },
@@ -28,6 +33,9 @@ M.angle_factor = 0.3    -- GetReward.m
 -- the perceived state times 1 + U(-1, 1) x NOISE x 0.0025. (Their ball noise, mov.c's, is the
 -- physical world's own here.) A scenario's `noise` declaration (docs/scenario-api.md).
 M.authors_noise = { walk = { vx = 0.015, vy = 0.005, vtheta = 0.003 }, walk_sd = 0.3, perception = 0.00025 }
+-- Their ball noise on the point field (mov.c's ran at NOISE 0.1): a push's direction 20 deg x
+-- N(0, 0.2^2), its speed 78.24 mm/s x N(0, 0.08^2) (the point field's push_noise).
+M.authors_push_noise = { direction = 4.0, speed = 0.0062592 }
 
 -- Their acceleration limits (RUN_SCRIPT.m's maxDeltaV = Vr_max .* [1/3 1/3 1/2] per 0.2 s step),
 -- per decision here: an `actuation` declaration (docs/scenario-api.md). Off by default: the walk
@@ -35,33 +43,40 @@ M.authors_noise = { walk = { vx = 0.015, vy = 0.005, vtheta = 0.003 }, walk_sd =
 -- well both representations learn worse (docs/results.md).
 M.authors_limits = { vx = 100 / 3, vy = 40 / 3, vtheta = 20 }
 
--- rho, gamma, phi from the dribbling foot's toe.
-function M.state(obs)
+-- The point `ref` (M.biped, the default, or M.point) of a robot at x, y facing theta.
+local function reference_point(x, y, theta, ref)
+  ref = ref or M.biped
+  local c, s = math.cos(theta), math.sin(theta)
+  return x + ref.ahead * c - ref.left * s, y + ref.ahead * s + ref.left * c
+end
+
+-- rho, gamma, phi from the point `ref` (the dribbling foot's toe by default).
+function M.state(obs, ref)
   local r = obs.robot
-  local c, s = math.cos(r.theta), math.sin(r.theta)
-  local x, y = r.x + M.toe * c - M.foot_y * s, r.y + M.toe * s + M.foot_y * c
+  local x, y = reference_point(r.x, r.y, r.theta, ref)
   return kick.geometry(x, y, r.theta, obs.ball, obs.target)
 end
 
 -- Their start: the robot 6 m from the line facing it, the ball 0.99 x 250 mm in front of it
--- (here of the dribbling foot's toe: rho 247.5 mm, gamma 0), the target 2 m past the line.
-function M.authors_start(rng, world)
+-- (of the dribbling foot's toe on the biped: rho 247.5 mm, gamma 0), the target 2 m past the
+-- line.
+function M.authors_start(rng, world, ref)
+  ref = ref or M.biped
   return {
     robot = { x = M.start_x, y = 0.0, theta = math.pi },  -- facing the line: its right is +y
-    ball = { x = M.start_x - M.toe - 0.2475, y = -M.foot_y },
+    ball = { x = M.start_x - ref.ahead - 0.2475, y = -ref.left },
     target = { x = M.line_x - 2.0, y = 0.0 },
   }
 end
 
 -- Starts nobody trained on (their start is fixed): the robot 5.5 to 6.5 m from the line and up
 -- to 1 m to either side, heading up to 20 degrees off the line to the target; the ball 100 to
--- 350 mm from the dribbling foot's toe, up to 20 degrees off its heading.
-function M.random_start(rng, world)
+-- 350 mm from the dribbling foot's toe (the point `ref`), up to 20 degrees off its heading.
+function M.random_start(rng, world, ref)
   local target = { x = M.line_x - 2.0, y = 0.0 }
   local x, y = M.start_x + rng:uniform(-0.5, 0.5), rng:uniform(-1.0, 1.0)
   local theta = math.atan(target.y - y, target.x - x) + math.rad(rng:uniform(-20, 20))
-  local c, s = math.cos(theta), math.sin(theta)
-  local fx, fy = x + M.toe * c - M.foot_y * s, y + M.toe * s + M.foot_y * c
+  local fx, fy = reference_point(x, y, theta, ref)
   local d, bearing = rng:uniform(0.10, 0.35), theta + math.rad(rng:uniform(-20, 20))
   return {
     robot = { x = x, y = y, theta = theta },
@@ -89,12 +104,24 @@ end
 -- default: the scripted dribbler reads the world; "state": the same rule on rho, gamma and phi;
 -- "nodes": on the table's nearest node of them, what a policy of the 13 x 9 x 9 table can do),
 -- failure_reward (every agent's reward at a failing step instead of GetReward.m's: theirs has
--- no penalty for failing, so ending the episode cuts a stream of negative rewards short).
+-- no penalty for failing, so ending the episode cuts a stream of negative rewards short),
+-- environment ("soccer_field", the default, the biped; "point_field", the authors' own
+-- kinematic world: their point robot, rho from its centre, decisions every 0.2 s unless
+-- `decision` says otherwise, and their push noise, push_noise: M.authors_push_noise by default,
+-- false for none).
 function M.declare(options)
+  local environment = options.environment or "soccer_field"
+  assert(environment == "soccer_field" or environment == "point_field",
+         "environment must be \"soccer_field\" or \"point_field\"")
+  local on_point = environment == "point_field"
+  local ref = on_point and M.point or M.biped
+  assert(options.push_noise == nil or on_point, "push_noise is the point field's")
+  local push_noise = options.push_noise == nil and M.authors_push_noise or options.push_noise
+  local decision = options.decision or (on_point and 0.2 or "half_step")
   scenario {
     name = options.name,
-    environment = "soccer_field",
-    decision = options.decision or "half_step",
+    environment = environment,
+    decision = decision,
     summary = options.summary,
   }
   basis(options.basis)
@@ -131,18 +158,26 @@ function M.declare(options)
   }
 
   -- Per episode: where the robot started, the steps, those in the fault state, where the last
-  -- step started; a step's duration (a half-step, or the decision period).
-  local x0, steps, faults, last_x, step_time = M.start_x, 0, 0, M.start_x, 0.2625
+  -- step started; a step's duration (a half-step, or the decision period); the world's time
+  -- limit.
+  local x0, steps, faults, last_x, step_time, time_limit = M.start_x, 0, 0, M.start_x, 0.2625, 200
 
   function reset(rng, world)
-    local start = options.start(rng, world)
+    local start = options.start(rng, world, ref)
     x0, steps, faults, last_x = start.robot.x, 0, 0, start.robot.x
-    step_time = type(options.decision) == "number" and options.decision or world.half_step
+    step_time = type(decision) == "number" and decision or world.half_step
+    time_limit = world.timeout
+    if on_point and push_noise then
+      start.push_noise = { direction = push_noise.direction, speed = push_noise.speed,
+                           seed = rng:integer(0, 1 << 53) }
+    end
     return start
   end
 
+  local function state(obs) return M.state(obs, ref) end
+
   function features(obs)
-    local rho, gamma, phi = M.state(obs)
+    local rho, gamma, phi = state(obs)
     return { rho, gamma, phi }
   end
 
@@ -150,7 +185,7 @@ function M.declare(options)
   -- start, the ball beside or behind the robot (|gamma| > 90 from its centre) or far off the
   -- target's line (|phi| > 150).
   local function failed(obs)
-    local gamma, phi = M.centre_angles(obs)
+    local gamma, phi = M.centre_angles(obs)  -- the state's own on the point robot
     return math.abs(obs.robot.y) > 3 or math.abs(obs.ball.y) > 3 or obs.robot.x < M.line_x
         or obs.ball.x > x0 or math.abs(gamma) > 90 or math.abs(phi) > 150
   end
@@ -158,14 +193,15 @@ function M.declare(options)
   -- GetReward.m: vx's reward is its speed where nothing is off and it walks near full speed,
   -- else the shortfall and how far off it is; vy's the alignment phi; vtheta's gamma and phi.
   -- The speed: the robot's progress towards the line over the step, or (options.requested_speed)
-  -- the one the vx agent asked for, as their Episode.m hands GetReward the requested Vr_req(1).
+  -- the one the vx agent asked for (before the limits and the noise), as their Episode.m hands
+  -- GetReward the requested Vr_req(1).
   function reward(obs, event)
-    local rho, gamma, phi = M.state(obs)
+    local rho, gamma, phi = state(obs)
     local th = M.th_max
     steps = steps + 1
     local speed = (last_x - obs.robot.x) * 1000 / step_time  -- [mm/s]
     last_x = obs.robot.x
-    if options.requested_speed then speed = obs.command.vx * 1000 end
+    if options.requested_speed then speed = obs.requested.vx * 1000 end
     local over = { rho > th[1], math.abs(gamma) > th[2], math.abs(phi) > th[3] }
     if over[1] or over[2] or over[3] then faults = faults + 1 end
     if fr and failed(obs) then return { vx = fr, vy = fr, vtheta = fr } end
@@ -209,7 +245,8 @@ function M.declare(options)
 
   -- Episode.m: speed is the robot's progress over the time (0 for a failed episode), faults the
   -- share of steps in the fault state, fitness (100 - speed + faults) / 2, lower is better.
-  -- time_to_line: 200 s (the world's limit) where the ball did not reach it.
+  -- time_to_line: the world's time limit (200 s on the soccer field) where the ball did not
+  -- reach it.
   function episode_metrics(obs, event)
     local failure = failed(obs)
     local crossed = obs.ball.x < M.line_x and not failure
@@ -222,13 +259,13 @@ function M.declare(options)
       faults = faults_pct,
       goal = crossed and math.abs(obs.ball.y) < 0.75,
       failed = failure,
-      time_to_line = crossed and obs.time or 200,
+      time_to_line = crossed and obs.time or time_limit,
     }
   end
 
   -- The pictures shade the fault state (evaluate --svg).
   function highlight(obs, event)
-    local rho, gamma, phi = M.state(obs)
+    local rho, gamma, phi = state(obs)
     return (rho > M.th_max[1] or math.abs(gamma) > M.th_max[2] or math.abs(phi) > M.th_max[3]) and "fault state"
   end
 
@@ -245,7 +282,7 @@ function M.declare(options)
     ux, uy = ux / n, uy / n
     local px, py = r.x - b.x, r.y - b.y                     -- the robot from the ball
     local along = px * ux + py * uy                         -- < 0: behind the ball
-    local across = -px * uy + py * ux + M.foot_y            -- the foot's distance left of the line
+    local across = -px * uy + py * ux + ref.left            -- the foot's distance left of the line
     local heading_error = kick.wrap(math.deg(math.atan(uy, ux) - r.theta))
     return {
       vx = along < -scripted.near and M.vx_max or scripted.touch_speed,
@@ -255,20 +292,20 @@ function M.declare(options)
   end
 
   -- The same rule from the state alone: the toe is rho sin(phi) left of that line and rho
-  -- cos(phi) behind the ball (`near` from the toe, 0.1 m ahead of the centre), the target gamma +
+  -- cos(phi) behind the ball (`near` from the toe, 0.1 m ahead of the biped's centre), the target gamma +
   -- phi off the heading; "nodes": the state snapped to the table's nearest node first.
   local function node(v, g)
     local step = (g.max - g.min) / (g.cores - 1)
     return g.min + step * math.floor((math.max(g.min, math.min(g.max, v)) - g.min) / step + 0.5)
   end
   local function from_state(obs)
-    local rho, gamma, phi = M.state(obs)
+    local rho, gamma, phi = state(obs)
     if options.oracle == "nodes" then
       rho, gamma, phi = node(rho, M.grid.rho), node(gamma, M.grid.gamma), node(phi, M.grid.phi)
     end
     local behind, across = rho * math.cos(math.rad(phi)), rho * math.sin(math.rad(phi))  -- [mm]
     return {
-      vx = behind > (scripted.near - M.toe) * 1000 and M.vx_max or scripted.touch_speed,
+      vx = behind > (scripted.near - ref.ahead) * 1000 and M.vx_max or scripted.touch_speed,
       vy = -scripted.lateral_gain * across,
       vtheta = scripted.turn_gain * (gamma + phi),
     }

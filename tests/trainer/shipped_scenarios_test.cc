@@ -83,6 +83,52 @@ TEST(ShippedScenariosTest, ADribblingFailureCostsEveryAgentThePenalty) {
   EXPECT_EQ(metrics[0], metrics[1]);
 }
 
+// dribble_point.lua plays the authors' dribble in their own world (point_field): rho from the
+// robot's centre, their start 247.5 mm behind the ball as dribble.lua's from the toe; walking
+// straight at full speed (their acceleration limit: 33.3 mm/s per 0.2 s step) reaches the ball
+// with the centre (30 mm) and pushes it about 3 m on; the module refuses a world it does not know and the
+// point field's push noise elsewhere.
+TEST(ShippedScenariosTest, ThePointFieldDribbleMeasuresFromTheRobotsCentreAndPushes) {
+  for (const char* script : {"dribble_point.lua", "dribble.lua"}) {
+    ScenarioStepper stepper(kScripts + "/" + script, 1);
+    stepper.reset();
+    EXPECT_NEAR(stepper.state()[0], 247.5, 247.5 * 0.00025 + 1e-9) << script;  // their perception noise
+  }
+  ScenarioStepper stepper(kScripts + "/dribble_point.lua", 1);
+  stepper.reset();
+  const std::int64_t ahead[] = {16, 8, 8};  // vx 100 mm/s, vy 0, vtheta 0
+  ScenarioStepper::StepResult r;
+  int steps = 0;
+  for (; steps < 300 && !r.terminated && !r.truncated; ++steps) r = stepper.step(ahead);
+  const std::vector<std::string> names = stepper.metric_names();
+  std::vector<double> m(names.size());
+  stepper.metrics(m);
+  const auto metric = [&](const char* name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    EXPECT_NE(it, names.end()) << name;
+    return it == names.end() ? std::nan("") : m[static_cast<std::size_t>(it - names.begin())];
+  };
+  EXPECT_GE(metric("touches"), 1);
+  EXPECT_GT(metric("ball_travel"), 2.0);
+  EXPECT_LT(steps, 300);
+  test::TempDir dir;
+  for (const char* module : {"dribble_common.lua", "inwalk_kick_common.lua"}) {
+    std::filesystem::copy_file(kScripts + "/" + module, dir.file(module));
+  }
+  const std::pair<const char*, const char*> bad[] = {
+      {"environment = 'inwalk_kick'", "environment must be \"soccer_field\" or \"point_field\""},
+      {"push_noise = false", "push_noise is the point field's"},
+  };
+  for (const auto& [option, message] : bad) {
+    std::ofstream(dir.file("bad.lua")) << "local d = import 'dribble_common'\n"
+                                          "d.declare { name = 'bad', summary = 'x', basis = { kernel = 'box' },\n"
+                                          "  start = d.authors_start, " << option << " }\n"
+                                          "return d\n";
+    EXPECT_THAT([&] { ScenarioStepper(dir.file("bad.lua"), 1); },
+                testing::ThrowsMessage<ScriptError>(testing::HasSubstr(message))) << option;
+  }
+}
+
 // failure_reward must be a finite number: anything else stops the load, naming it.
 TEST(ShippedScenariosTest, ADribblingFailureRewardThatIsNoFiniteNumberIsRefused) {
   test::TempDir dir;
