@@ -108,7 +108,9 @@ end
 -- environment ("soccer_field", the default, the biped; "point_field", the authors' own
 -- kinematic world: their point robot, rho from its centre, decisions every 0.2 s unless
 -- `decision` says otherwise, and their push noise, push_noise: M.authors_push_noise by default,
--- false for none).
+-- false for none), half_step (the biped's gait half-step in seconds, the walk engine's 0.2625 by
+-- default: a world setting of soccer_field, and with decisions once per half-step, the decision
+-- period too).
 function M.declare(options)
   local environment = options.environment or "soccer_field"
   assert(environment == "soccer_field" or environment == "point_field",
@@ -118,11 +120,13 @@ function M.declare(options)
   assert(options.push_noise == nil or on_point, "push_noise is the point field's")
   local push_noise = options.push_noise == nil and M.authors_push_noise or options.push_noise
   local decision = options.decision or (on_point and 0.2 or "half_step")
+  assert(options.half_step == nil or not on_point, "half_step is the biped's (soccer_field)")
   scenario {
     name = options.name,
     environment = environment,
     decision = decision,
     summary = options.summary,
+    world = options.half_step and { half_step = options.half_step } or nil,
   }
   basis(options.basis)
   local noisy = options.noise == nil and M.authors_noise or options.noise

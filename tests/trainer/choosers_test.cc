@@ -56,7 +56,7 @@ TEST(ChoosersTest, PolicyChooserMapsOutputsByNameAndUnit) {
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("model output 'vx' is not a command of the environment"));
   }
-  const auto kick = make_environment("inwalk_kick", 0);
+  const auto kick = make_environment("inwalk_kick");
   PolicyChooser chooser(policy, *kick);
   std::vector<double> command(3);
   const std::vector<double> state = {400, 10, -20, 1};

@@ -1,5 +1,6 @@
 // The environment registry (fsrl/learning/environment.h): the built-ins register themselves.
 #include "fsrl/learning/environment.h"
+#include "fsrl/learning/record.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,23 +14,52 @@ TEST(EnvironmentTest, BuiltInsAreRegisteredByName) {
   const auto names = environment_names();
   EXPECT_THAT(names, ::testing::IsSupersetOf({"inwalk_kick", "mountain_car_3d", "point_field", "soccer_field"}));
   EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
-  const auto car = make_environment("mountain_car_3d", 0);
+  const auto car = make_environment("mountain_car_3d");
   ASSERT_EQ(car->outputs().size(), 2u);
   EXPECT_EQ(car->outputs()[0].name, "fx");
-  EXPECT_EQ(make_environment("inwalk_kick", 0)->outputs().size(), 3u);
-  EXPECT_EQ(make_environment("point_field", 0)->outputs().size(), 3u);
+  EXPECT_EQ(make_environment("inwalk_kick")->outputs().size(), 3u);
+  EXPECT_EQ(make_environment("point_field")->outputs().size(), 3u);
 }
 
 TEST(EnvironmentTest, UnknownNamesAndTimingsAreRefused) {
   try {
-    make_environment("pong", 0);
+    make_environment("pong");
     ADD_FAILURE() << "an unknown environment was made";
   } catch (const ScriptError& e) {
     EXPECT_THAT(e.what(), HasSubstr("unknown environment 'pong' (known: inwalk_kick, mountain_car_3d, point_field, soccer_field"));
   }
-  EXPECT_THROW(make_environment("mountain_car_3d", 0.1), ScriptError);
-  EXPECT_THROW(register_environment("mountain_car_3d", [](double) { return std::unique_ptr<Environment>(); }),
+  EXPECT_THROW(make_environment("mountain_car_3d", {.decision_period = 0.1}), ScriptError);
+  EXPECT_THROW(register_environment("mountain_car_3d", [](const EnvironmentOptions&) { return std::unique_ptr<Environment>(); }),
                UsageError);
+}
+
+// World settings: each environment takes the ones it knows, checked against their ranges, and
+// refuses any other by name, listing what it knows.
+TEST(EnvironmentTest, WorldSettingsAreTakenOrRefusedByName) {
+  Record world("world");
+  make_environment("soccer_field", {.world = {{"half_step", 0.2}}})->describe(world);
+  EXPECT_EQ(world.get("half_step"), 0.2);
+  Record pushes("world");
+  make_environment("point_field", {.world = {{"friction", 0.3}, {"push_radius", 0.05}}})->describe(pushes);
+  EXPECT_EQ(pushes.get("push_radius"), 0.05);
+  EXPECT_EQ(pushes.get("friction"), 0.3);
+  const std::pair<EnvironmentOptions, const char*> bad[] = {
+      {{.world = {{"half_step", 0.1}}}, "environment 'soccer_field': world.half_step must be in [0.15, 0.5], got 0.1"},
+      {{.world = {{"half_step", 1e300}}}, "world.half_step must be in [0.15, 0.5], got 1e+300"},
+      {{.world = {{"gravity", 9.81}}}, "environment 'soccer_field' has no world setting 'gravity' (it knows: half_step)"},
+  };
+  for (const auto& [options, message] : bad) {
+    EXPECT_THAT([&] { make_environment("soccer_field", options); },
+                ::testing::ThrowsMessage<ScriptError>(HasSubstr(message)));
+  }
+  EXPECT_THAT([] { make_environment("inwalk_kick", {.world = {{"half_step", 0.6}}}); },
+              ::testing::ThrowsMessage<ScriptError>(HasSubstr("environment 'inwalk_kick': world.half_step")));
+  EXPECT_THAT([] { make_environment("point_field", {.world = {{"push_radius", 0}}}); },
+              ::testing::ThrowsMessage<ScriptError>(HasSubstr("world.push_radius must be in [0.001, 1], got 0")));
+  EXPECT_THAT([] { make_environment("point_field", {.world = {{"half_step", 0.2}}}); },
+              ::testing::ThrowsMessage<ScriptError>(HasSubstr("has no world setting 'half_step' (it knows: push_radius, friction)")));
+  EXPECT_THAT([] { make_environment("mountain_car_3d", {.world = {{"x", 1}}}); },
+              ::testing::ThrowsMessage<ScriptError>(HasSubstr("has no world setting 'x' (it knows: none)")));
 }
 
 }  // namespace

@@ -150,7 +150,7 @@ TEST(EpisodeTest, FeaturesAtAnEndingOnlyForAChooserThatBootstrapsThere) {
 
 // No Lua anywhere: a C++ task, the built-in Mountain Car, Sarsa(lambda) through run_episode.
 TEST(EpisodeTest, ACxxTaskLearnsTheMountainCarWithoutLua) {
-  auto env = make_environment("mountain_car_3d", 0);
+  auto env = make_environment("mountain_car_3d");
   tasks::MountainCarTask task;
   const LearningProblem problem = tasks::mountain_car_problem("epanechnikov");
   Learner learner(problem, fsrl::test::build_plugin("epanechnikov"));

@@ -38,7 +38,7 @@ TEST(ScenarioStepperTest, StepsThroughTheEpisodesRunEpisodeRuns) {
   ASSERT_EQ(env.state_dims(), 4u);
   // The reference: run_episode with the same fixed actions, from the same start generator.
   auto scenario = Scenario::load(kKick);
-  auto world = make_environment(scenario->spec().environment, scenario->spec().decision_period);
+  auto world = make_environment(scenario->spec().environment, scenario->spec().environment_options());
   scenario->bind(*world);
   Learner learner(scenario->spec(), BasisPlugin::find(scenario->spec().basis.kernel));
   Rng starts(derive_seed(21, 0));

@@ -285,7 +285,7 @@ TEST_F(ScenarioTest, SharedModuleIsImportedThroughTheHost) {
 // through the one episode loop.
 TEST(ScenarioTaskTest, TheLuaScenarioAndItsCxxTwinTrainAlike) {
   auto scenario = Scenario::load(kScripts + "/mountain_car_3d.lua");
-  auto lua_env = make_environment("mountain_car_3d", 0), cxx_env = make_environment("mountain_car_3d", 0);
+  auto lua_env = make_environment("mountain_car_3d"), cxx_env = make_environment("mountain_car_3d");
   scenario->bind(*lua_env);
   LearningProblem lua_problem = scenario->spec();
   lua_problem.basis.kernel = "epanechnikov";  // finite support: a quick test

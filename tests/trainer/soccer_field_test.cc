@@ -111,5 +111,42 @@ TEST(SoccerFieldTest, AStartDeclaresItsEpisodesTimeLimit) {
   EXPECT_THAT([&] { k.reset(); }, testing::ThrowsMessage<ScriptError>(testing::HasSubstr("time_limit")));
 }
 
+// The scenario sets the gait's half-step (scenario { world = { half_step = 0.2 } }): the world
+// describes it to reset, and a decision per half-step lands every 0.2 s (the same 10 s time
+// limit ends the 50th). A value out of range or a setting the world does not know stops the
+// load, naming it; a setting that is no number is refused by the declaration.
+TEST(SoccerFieldTest, AScenarioSetsTheGaitsHalfStep) {
+  test::TempDir dir;
+  const std::string head = "scenario { name = \"push\", environment = \"soccer_field\" }";
+  const auto with_world = [&](const std::string& world, const char* file) {
+    std::string text = kPush;
+    text.replace(text.find(head), head.size(),
+                 "scenario { name = \"push\", environment = \"soccer_field\", world = " + world + " }");
+    const std::string from = "target = { x = 0, y = 0 } }";
+    text.replace(text.find(from), from.size(), "target = { x = 0, y = 0 }, time_limit = 10 }");
+    const std::string reset = "  touches_seen = 0\n";
+    text.replace(text.find(reset), reset.size(), reset + "  assert(world.half_step == 0.2, 'half_step ' .. world.half_step)\n");
+    std::ofstream(dir.file(file)) << text;
+    return dir.file(file);
+  };
+  ScenarioStepper stepper(with_world("{ half_step = 0.2 }", "fast.lua"), 1);
+  const std::int64_t still[] = {0, 0, 0};
+  int steps = 0;
+  const ScenarioStepper::StepResult r = run_episode_of(stepper, still, steps);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_EQ(steps, 50);  // 50 x 0.2 s = 10 s
+  const std::pair<const char*, const char*> bad[] = {
+      {"{ half_step = 0.01 }", "environment 'soccer_field': world.half_step must be in [0.15, 0.5], got 0.01"},
+      {"{ gait = 1 }", "environment 'soccer_field' has no world setting 'gait' (it knows: half_step)"},
+      {"{ half_step = 'fast' }", "scenario: world: half_step must be a finite number"},
+      {"{ half_step = 0/0 }", "scenario: world: half_step must be a finite number"},
+      {"{ }", "scenario: world: no entries"},
+  };
+  for (const auto& [world, message] : bad) {
+    EXPECT_THAT([&] { ScenarioStepper(with_world(world, "bad.lua"), 1); },
+                testing::ThrowsMessage<ScriptError>(testing::HasSubstr(message))) << world;
+  }
+}
+
 }  // namespace
 }  // namespace fsrl::trainer

@@ -32,9 +32,9 @@ TEST(BestTrialTest, RanksByTheEnvironmentsScoreMetrics) {
   // Trial 0: high return, large errors; trial 1: low return, small errors. Ten episodes each.
   c.trials = {std::vector<std::vector<double>>(10, {-10, 5, 0, 0.9, 0.9}),
               std::vector<std::vector<double>>(10, {-50, 5, 0, 0.2, 0.3})};
-  c.score_metrics = metrics_of(*make_environment("inwalk_kick", 0)).score_metrics();
+  c.score_metrics = metrics_of(*make_environment("inwalk_kick")).score_metrics();
   EXPECT_EQ(best_trial(c), 1);
-  c.score_metrics = metrics_of(*make_environment("mountain_car_3d", 0)).score_metrics();
+  c.score_metrics = metrics_of(*make_environment("mountain_car_3d")).score_metrics();
   EXPECT_TRUE(c.score_metrics.empty());
   EXPECT_EQ(best_trial(c), 0);
   // Only the last tenth counts: trial 0's errors drop to 0 in its last episode.

@@ -83,7 +83,7 @@ std::vector<std::string> headline(const std::vector<std::string>& headline_metri
 
 ScenarioColumns columns_of(const std::string& scenario, const std::vector<std::string>& overrides) {
   auto s = Scenario::load(scenario, cli_limits(), overrides);
-  const auto env = make_environment(s->spec().environment, s->spec().decision_period);
+  const auto env = make_environment(s->spec().environment, s->spec().environment_options());
   s->bind(*env);
   const JoinedMetrics metrics(metrics_of(*env), s->episode_metrics());
   return {curve_columns(metrics), metrics.headline_metrics()};

@@ -29,11 +29,22 @@ void vec(RecordWriter& parent, const char* key, const sim::Vec3d& v) {
   t.done();
 }
 
-const bool registered = register_environment("inwalk_kick", [](double decision_period) {
-  return std::make_unique<KickEnvironment>(decision_period);
+// The world settings a scenario may give the kick world: the gait's half-step (the walk
+// engine's phase, 0.2625 s by default), in [0.15, 0.5] s.
+sim::WorldParams with_settings(sim::WorldParams p, const char* environment, const EnvironmentOptions& options) {
+  WorldSettings world(environment, options);
+  p.walk.half_step = world.take("half_step", p.walk.half_step, 0.15, 0.5);
+  world.finish();
+  return p;
+}
+
+const bool registered = register_environment("inwalk_kick", [](const EnvironmentOptions& options) {
+  return std::make_unique<KickEnvironment>(options.decision_period, with_settings({}, "inwalk_kick", options));
 });
-const bool registered_field = register_environment("soccer_field", [](double decision_period) {
-  return std::make_unique<KickEnvironment>(decision_period, soccer_field_params(), KickRules::kPlayOn);
+const bool registered_field = register_environment("soccer_field", [](const EnvironmentOptions& options) {
+  return std::make_unique<KickEnvironment>(options.decision_period,
+                                           with_settings(soccer_field_params(), "soccer_field", options),
+                                           KickRules::kPlayOn);
 });
 
 }  // namespace

@@ -21,10 +21,11 @@ void axis(double force, double& p, double& v) {
   }
 }
 
-const bool registered = register_environment("mountain_car_3d", [](double decision_period) {
-  if (decision_period != 0) {
+const bool registered = register_environment("mountain_car_3d", [](const EnvironmentOptions& options) {
+  if (options.decision_period != 0) {
     throw ScriptError("environment 'mountain_car_3d' decides every step: leave decision out");
   }
+  WorldSettings("mountain_car_3d", options).finish();  // it has none
   return std::make_unique<MountainCar3D>();
 });
 

@@ -11,8 +11,13 @@
 namespace fsrl::trainer {
 namespace {
 
-const bool registered = register_environment("point_field", [](double decision_period) {
-  return std::make_unique<PointField>(decision_period);
+const bool registered = register_environment("point_field", [](const EnvironmentOptions& options) {
+  WorldSettings world("point_field", options);
+  PointFieldParams p;
+  p.push_radius = world.take("push_radius", p.push_radius, 0.001, 1.0);
+  p.friction = world.take("friction", p.friction, 0, 10);
+  world.finish();
+  return std::make_unique<PointField>(options.decision_period, p);
 });
 
 [[noreturn]] void refuse(const char* format, double value) {
@@ -30,7 +35,8 @@ void point(RecordWriter& parent, const char* key, double x, double y) {
 
 }  // namespace
 
-PointField::PointField(double period) : period_(period == 0 ? kDefaultPeriod : period) {
+PointField::PointField(double period, const PointFieldParams& params)
+    : period_(period == 0 ? kDefaultPeriod : period), params_(params) {
   if (!(period_ > 0 && period_ <= 10)) {
     throw ScriptError("environment 'point_field': decision must be a period in (0, 10] s");
   }
@@ -43,8 +49,8 @@ void PointField::describe(RecordWriter& world) const {
   const sim::FieldParams field;
   world.number("field_length", field.length);
   world.number("field_width", field.width);
-  world.number("push_radius", kPushRadius);
-  world.number("friction", kFriction);
+  world.number("push_radius", params_.push_radius);
+  world.number("friction", params_.friction);
   world.number("period", period_);
   world.number("timeout", kTimeLimit);
 }
@@ -108,7 +114,7 @@ void PointField::step(std::span<const double> command) {
   const bool rolling = ball_speed_ > 0;
   ball_.x += std::cos(ball_direction_) * ball_speed_ * dt;
   ball_.y += std::sin(ball_direction_) * ball_speed_ * dt;
-  const double v2 = ball_speed_ * ball_speed_ - 2 * kFriction * ball_speed_ * dt;
+  const double v2 = ball_speed_ * ball_speed_ - 2 * params_.friction * ball_speed_ * dt;
   ball_speed_ = v2 > 0 ? std::sqrt(v2) : 0;
   // 2. The robot walks, in its heading at the period's start.
   const double c = std::cos(theta_), s = std::sin(theta_);
@@ -118,7 +124,7 @@ void PointField::step(std::span<const double> command) {
   theta_ += vtheta * dt;
   // 3. The push, from the robot's new place.
   const double dx = ball_.x - robot_.x, dy = ball_.y - robot_.y;
-  touched_ = std::hypot(dx, dy) < kPushRadius;
+  touched_ = std::hypot(dx, dy) < params_.push_radius;
   if (touched_) {
     const double speed = std::hypot(vx, vy);
     const double z1 = direction_sd_ > 0 ? noise_.normal() : 0;

@@ -1,7 +1,10 @@
 #include "fsrl/learning/environment.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <map>
 #include "fsrl/error.h"
+#include "fsrl/text.h"
 #include "fsrl/learning/metrics.h"
 
 namespace fsrl::trainer {
@@ -37,14 +40,41 @@ std::vector<std::string> environment_names() {
   return names;
 }
 
-std::unique_ptr<Environment> make_environment(const std::string& name, double decision_period) {
+WorldSettings::WorldSettings(std::string environment, const EnvironmentOptions& options)
+    : environment_(std::move(environment)), options_(options) {}
+
+double WorldSettings::take(const std::string& name, double fallback, double lo, double hi) {
+  known_.push_back(name);
+  for (const auto& [key, value] : options_.world) {
+    if (key != name) continue;
+    if (!(value >= lo && value <= hi)) {
+      char range[96];
+      std::snprintf(range, sizeof range, " must be in [%g, %g], got %g", lo, hi, value);
+      throw ScriptError("environment '" + environment_ + "': world." + name + range);
+    }
+    return value;
+  }
+  return fallback;
+}
+
+void WorldSettings::finish() const {
+  for (const auto& entry : options_.world) {
+    if (std::find(known_.begin(), known_.end(), entry.first) != known_.end()) continue;
+    std::string known;
+    for (const auto& k : known_) known += (known.empty() ? "" : ", ") + k;
+    throw ScriptError("environment '" + environment_ + "' has no world setting '" +
+                      fsrl::escape_text(entry.first, 48) + "' (it knows: " + (known.empty() ? "none" : known) + ")");
+  }
+}
+
+std::unique_ptr<Environment> make_environment(const std::string& name, const EnvironmentOptions& options) {
   const auto it = registry().find(name);
   if (it == registry().end()) {
     std::string known;
     for (const auto& n : environment_names()) known += (known.empty() ? "" : ", ") + n;
     throw ScriptError("unknown environment '" + name + "' (known: " + known + ")");
   }
-  return it->second(decision_period);
+  return it->second(options);
 }
 
 }  // namespace fsrl::trainer

@@ -220,7 +220,7 @@ bool outranks(const Rank& a, const Rank& b) {
 
 EvaluationResult evaluate(const EvaluationOptions& o) {
   auto scenario = Scenario::load(o.scenario, o.limits, o.overrides);
-  auto env = make_environment(scenario->spec().environment, scenario->spec().decision_period);
+  auto env = make_environment(scenario->spec().environment, scenario->spec().environment_options());
   scenario->bind(*env);
   const ScenarioSpec& spec = scenario->spec();
   const JoinedMetrics metrics(metrics_of(*env), scenario->episode_metrics());

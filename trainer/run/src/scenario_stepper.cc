@@ -8,7 +8,7 @@ namespace fsrl::trainer {
 
 ScenarioStepper::ScenarioStepper(const std::string& scenario, std::uint64_t seed, const SandboxLimits& limits)
     : scenario_(Scenario::load(scenario, limits)),
-      env_(make_environment(scenario_->spec().environment, scenario_->spec().decision_period)),
+      env_(make_environment(scenario_->spec().environment, scenario_->spec().environment_options())),
       start_rng_(derive_seed(seed, 0)) {
   scenario_->bind(*env_);
   metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());

@@ -90,7 +90,7 @@ class Trial {
       throw Error(o.scenario + ": the scenario changed since the run started (hash " + o.scenario_hash +
                   ", now " + scenario_->spec().hash + "): every trial of a run trains on the same sources");
     }
-    env_ = make_environment(scenario_->spec().environment, scenario_->spec().decision_period);
+    env_ = make_environment(scenario_->spec().environment, scenario_->spec().environment_options());
     scenario_->bind(*env_);
     metrics_ = std::make_unique<JoinedMetrics>(metrics_of(*env_), scenario_->episode_metrics());
     spec_ = scenario_->spec();

@@ -284,7 +284,7 @@ Scenario::Declarations& decl_of(lua_State* L) {
 int decl_scenario(lua_State* L) {
   return declaration(L, [L](int line) {
     auto& d = decl_of(L);
-    DeclTable t(L, "scenario", {"name", "environment", "decision", "summary"});
+    DeclTable t(L, "scenario", {"name", "environment", "decision", "summary", "world"});
     d.once("scenario", line);
     d.spec->name = t.string("name");
     d.spec->environment = t.string("environment");
@@ -304,6 +304,7 @@ int decl_scenario(lua_State* L) {
         d.spec->decision_period = p;
       }
     }
+    if (t.has("world")) d.spec->world = t.named_numbers("world", kMaxDeclarations);
     return 0;
   });
 }

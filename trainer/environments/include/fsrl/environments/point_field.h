@@ -10,9 +10,10 @@
 /// in the heading at the period's start) times dt, and its heading by vtheta times dt. Per
 /// period, in mov.c's order:
 ///   1. the ball rolls: its position moves by its speed v times dt along its direction, and
-///      v becomes sqrt(v^2 - 2 F v dt) (F = 0.15 m/s^2, their Fr), or 0 where that is not real;
+///      v becomes sqrt(v^2 - 2 F v dt) (F = 0.15 m/s^2, their Fr: PointFieldParams), or 0 where that is
+///      not real;
 ///   2. the robot walks;
-///   3. if the robot's centre is within 30 mm of the ball, the ball is pushed: its direction
+///   3. if the robot's centre is within 30 mm of the ball (PointFieldParams), the ball is pushed: its direction
 ///      becomes the line from the robot to it, plus direction_sd x z1 degrees; its speed
 ///      (10 s + speed_sd x z2) cos(d - w) s / S, at least 0, where s is the walk's speed, S =
 ///      0.1 m/s (their Vxrmax), d the ball's direction before the push and w the walk's
@@ -39,15 +40,20 @@
 
 namespace fsrl::trainer {
 
+/// Their constants, which a scenario may change (scenario { world = { ... } }) to see what each
+/// does: push_radius in [0.001, 1] m, friction in [0, 10] m/s^2.
+struct PointFieldParams {
+  double push_radius = 0.030;  ///< [m] mov.c's ro < 30 mm
+  double friction = 0.15;      ///< [m/s^2] their Fr
+};
+
 class PointField final : public Environment, public EpisodeMetrics {
  public:
   static constexpr double kDefaultPeriod = 0.2;   ///< [s] their Ts
   static constexpr double kTimeLimit = 1000;      ///< [s] Episode.m's
-  static constexpr double kPushRadius = 0.030;    ///< [m] mov.c's ro < 30 mm
-  static constexpr double kFriction = 0.15;       ///< [m/s^2] their Fr
   static constexpr double kSpeedScale = 0.1;      ///< [m/s] their Vxrmax
-  /// `period` 0: their 0.2 s. @throws ScriptError for a negative or non-finite period.
-  explicit PointField(double period);
+  /// `period` 0: their 0.2 s. @throws ScriptError for a period outside (0, 10] s.
+  explicit PointField(double period, const PointFieldParams& params = {});
 
   const std::vector<OutputSpec>& outputs() const override { return outputs_; }
   void describe(RecordWriter& world) const override;
@@ -72,6 +78,7 @@ class PointField final : public Environment, public EpisodeMetrics {
   };
   std::vector<OutputSpec> outputs_;
   double period_;
+  PointFieldParams params_;
   double time_limit_ = kTimeLimit;
   double direction_sd_ = 0, speed_sd_ = 0;  // [rad], [m/s]
   Rng noise_{0};

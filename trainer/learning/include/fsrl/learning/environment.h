@@ -14,6 +14,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fsrl/learning/record.h"
@@ -55,9 +56,35 @@ class Environment {
   virtual const Oracle* oracle() const { return nullptr; }
 };
 
-/// Builds an environment; `decision_period` 0 means the environment's own decision timing.
-/// @throws ScriptError for a timing the environment cannot do.
-using EnvironmentFactory = std::function<std::unique_ptr<Environment>(double decision_period)>;
+/// What a task asks of the environment it makes: the decision timing and the world's own
+/// settings (a scenario's `scenario { world = { name = value } }`), each a finite number that
+/// the environment checks and refuses by name if it does not know it.
+struct EnvironmentOptions {
+  double decision_period = 0;  ///< seconds; 0: the environment's own decision timing
+  std::vector<std::pair<std::string, double>> world = {};  ///< name -> value, each name once
+};
+
+/// Reads the world settings an environment knows: take() each, then finish() refuses the rest.
+/// Not thread-safe; one per factory call.
+class WorldSettings {
+ public:
+  WorldSettings(std::string environment, const EnvironmentOptions& options);
+  /// The setting `name` if given, else `fallback`.
+  /// @throws ScriptError naming the setting and its range if the value lies outside [lo, hi].
+  double take(const std::string& name, double fallback, double lo, double hi);
+  /// @throws ScriptError naming a setting not taken and listing the ones this environment knows
+  /// ("none" if it knows none).
+  void finish() const;
+
+ private:
+  std::string environment_;
+  const EnvironmentOptions& options_;
+  std::vector<std::string> known_;
+};
+
+/// Builds an environment from the options (decision_period 0: its own decision timing).
+/// @throws ScriptError for a timing the environment cannot do or a world setting it refuses.
+using EnvironmentFactory = std::function<std::unique_ptr<Environment>(const EnvironmentOptions& options)>;
 
 /// Registers `factory` under `name` (at static initialisation: `const bool registered =
 /// register_environment(...)` in the environment's source). Returns true.
@@ -68,7 +95,8 @@ bool register_environment(const std::string& name, EnvironmentFactory factory);
 std::vector<std::string> environment_names();
 
 /// The environment registered as `name`.
-/// @throws ScriptError for an unknown name (listing the known ones) or a timing it cannot do.
-std::unique_ptr<Environment> make_environment(const std::string& name, double decision_period);
+/// @throws ScriptError for an unknown name (listing the known ones), a timing it cannot do or
+/// a world setting it refuses.
+std::unique_ptr<Environment> make_environment(const std::string& name, const EnvironmentOptions& options = {});
 
 }  // namespace fsrl::trainer

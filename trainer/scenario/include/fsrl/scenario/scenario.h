@@ -45,6 +45,10 @@ struct ScenarioSpec : LearningProblem {
   std::string summary;
   std::string environment;  ///< a registered environment (environment.h)
   double decision_period = 0;  ///< seconds; 0: once per gait half-step
+  /// The environment's own settings (scenario { world = { name = value } }), sorted by name;
+  /// the environment checks them (environment.h: WorldSettings).
+  std::vector<std::pair<std::string, double>> world;
+  EnvironmentOptions environment_options() const { return {decision_period, world}; }
   std::string hash;  ///< FNV-1a 64 of the script and the modules it imported, hex
   /// The scenario's own metrics (after the environment's, in this order), and, where declared
   /// (`declares_ranking`), the metrics that rank trials (`score`, lower is better), head the
