@@ -275,9 +275,9 @@ function M.declare(options)
 
   -- A scripted dribbler (evaluate --oracle): keeps the dribbling foot on the ball-to-target line
   -- behind the ball, faces the target, walks at full speed while the ball is more than `near`
-  -- ahead and at `touch_speed` through it (the best of a sweep from the authors' start:
-  -- docs/results.md).
-  local scripted = { near = 0.2, touch_speed = 60, lateral_gain = 2.0, turn_gain = 2.0 }
+  -- ahead of the toe (the point `ref`) and at `touch_speed` through it (the best of a sweep from
+  -- the authors' start: docs/results.md).
+  local scripted = { near = 0.1, touch_speed = 60, lateral_gain = 2.0, turn_gain = 2.0 }
 
   local function from_world(obs)
     local r, b, t = obs.robot, obs.ball, obs.target
@@ -289,15 +289,15 @@ function M.declare(options)
     local across = -px * uy + py * ux + ref.left            -- the foot's distance left of the line
     local heading_error = kick.wrap(math.deg(math.atan(uy, ux) - r.theta))
     return {
-      vx = along < -scripted.near and M.vx_max or scripted.touch_speed,
+      vx = along < -(scripted.near + ref.ahead) and M.vx_max or scripted.touch_speed,
       vy = -scripted.lateral_gain * across * 1000,
       vtheta = scripted.turn_gain * heading_error,
     }
   end
 
   -- The same rule from the state alone: the toe is rho sin(phi) left of that line and rho
-  -- cos(phi) behind the ball (`near` from the toe, 0.1 m ahead of the biped's centre), the target gamma +
-  -- phi off the heading; "nodes": the state snapped to the table's nearest node first.
+  -- cos(phi) behind the ball, the target gamma + phi off the heading; "nodes": the state snapped
+  -- to the table's nearest node first.
   local function node(v, g)
     local step = (g.max - g.min) / (g.cores - 1)
     return g.min + step * math.floor((math.max(g.min, math.min(g.max, v)) - g.min) / step + 0.5)
@@ -309,7 +309,7 @@ function M.declare(options)
     end
     local behind, across = rho * math.cos(math.rad(phi)), rho * math.sin(math.rad(phi))  -- [mm]
     return {
-      vx = behind > (scripted.near - ref.ahead) * 1000 and M.vx_max or scripted.touch_speed,
+      vx = behind > scripted.near * 1000 and M.vx_max or scripted.touch_speed,
       vy = -scripted.lateral_gain * across,
       vtheta = scripted.turn_gain * (gamma + phi),
     }
