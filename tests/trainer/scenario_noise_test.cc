@@ -169,25 +169,9 @@ TEST_F(ScenarioNoiseTest, ActuationLimitsTheChangePerStepFromRest) {
 }
 
 // With walk noise too (Episode.m's order): the limit from the noisy speed last walked, then the
-// noise on the limited command.
+// noise on the limited command. obs.requested keeps what the agent asked for, before both (here
+// in place of the state's vy: vx asked 100, then 0), and is 0 after a reset.
 TEST_F(ScenarioNoiseTest, ActuationLimitsBeforeTheNoiseFromTheSpeedWalked) {
-  ScenarioStepper stepper(write(walker("actuation { max_change = { vx = 30 } }\n"
-                                       "noise { walk = { vx = 0.2 }, walk_sd = 0.1 }", "{ 0, 100 }")), 1);
-  Rng noise = first_noise();
-  stepper.reset();
-  double walked = 0;
-  for (int step = 0; step < 12; ++step) {
-    const std::int64_t actions[] = {step < 6 ? 1 : 0, 0, 0};
-    stepper.step(actions);
-    const double asked = step < 6 ? 100 : 0;
-    walked = (walked + std::clamp(asked - walked, -30.0, 30.0)) * std::clamp(1 + 0.1 * noise.normal(), 0.8, 1.2);
-    EXPECT_NEAR(stepper.state()[0], walked, 1e-9) << "step " << step;
-  }
-}
-
-// obs.requested: what the agents asked for, before the limit and the noise (here in place of
-// the state's vy: vx asked 100 then 0), while obs.command is what was walked; 0 after reset.
-TEST_F(ScenarioNoiseTest, ObsRequestedIsTheCommandAsAskedBeforeLimitsAndNoise) {
   std::string script = walker("actuation { max_change = { vx = 30 } }\n"
                               "noise { walk = { vx = 0.2 }, walk_sd = 0.1 }", "{ 0, 100 }");
   const std::string vy = "obs.command.vy * 1000";
@@ -197,10 +181,10 @@ TEST_F(ScenarioNoiseTest, ObsRequestedIsTheCommandAsAskedBeforeLimitsAndNoise) {
   stepper.reset();
   EXPECT_EQ(stepper.state()[1], 0);
   double walked = 0;
-  for (int step = 0; step < 8; ++step) {
-    const std::int64_t actions[] = {step < 4 ? 1 : 0, 0, 0};
+  for (int step = 0; step < 12; ++step) {
+    const std::int64_t actions[] = {step < 6 ? 1 : 0, 0, 0};
     stepper.step(actions);
-    const double asked = step < 4 ? 100 : 0;
+    const double asked = step < 6 ? 100 : 0;
     walked = (walked + std::clamp(asked - walked, -30.0, 30.0)) * std::clamp(1 + 0.1 * noise.normal(), 0.8, 1.2);
     EXPECT_NEAR(stepper.state()[0], walked, 1e-9) << "step " << step;
     EXPECT_NEAR(stepper.state()[1], asked, 1e-9) << "step " << step;
