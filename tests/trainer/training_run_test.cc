@@ -251,5 +251,24 @@ TEST(TrainingRunTest, IntermediateModelsOfEveryTrial) {
   EXPECT_FALSE(read_model_file(dir.file("trial-01.h5")).provenance.contains("trained_episodes"));
 }
 
+// A scenario's world settings (scenario { world = { ... } }) go into its models' provenance;
+// a scenario without them records none.
+TEST(TrainingRunTest, TheWorldSettingsAreInTheProvenance) {
+  test::TempDir dir;
+  RunOptions o;
+  o.scenario = kScripts + "/dribble_short_steps.lua";
+  o.out = dir.path().string();
+  o.trials = 1;
+  o.episodes = 2;
+  o.random_policy_episodes = 0;
+  run_training(o);
+  EXPECT_EQ(std::get<std::string>(read_model_file(dir.file("trial-01.h5")).provenance.at("world")), "half_step=0.2");
+  test::TempDir kick;
+  o.scenario = kKick;
+  o.out = kick.path().string();
+  run_training(o);
+  EXPECT_FALSE(read_model_file(kick.file("trial-01.h5")).provenance.contains("world"));
+}
+
 }  // namespace
 }  // namespace fsrl::trainer

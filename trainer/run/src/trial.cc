@@ -265,6 +265,16 @@ class Trial {
         {"trainer", std::string("fsrl ") + FSRL_VERSION},
         {"date", creation_date()},
     };
+    if (!spec_.world.empty()) {  // the environment's own settings the scenario declared
+      std::string world;
+      for (const auto& [name, value] : spec_.world) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.15g", value);  // as written, unless it needs all 17 digits
+        if (std::strtod(text, nullptr) != value) std::snprintf(text, sizeof text, "%.17g", value);
+        world += (world.empty() ? "" : " ") + name + "=" + text;
+      }
+      model.provenance["world"] = world;
+    }
     if (!spec_.overrides.empty()) {
       std::string set;
       for (const auto& s : spec_.overrides) set += (set.empty() ? "" : " ") + s;
