@@ -65,6 +65,13 @@ TEST(EvaluateTest, RunsTheModelThroughTheRuntime) {
   EXPECT_THAT(gallery, HasSubstr("where the 3 episodes started"));
   e.scenario = kScripts + "/mountain_car_3d.lua";
   EXPECT_THAT([&] { evaluate(e); }, testing::ThrowsMessage<fsrl::Error>(HasSubstr("draws no episodes: no gallery")));
+  // A picture too is refused, not silently left out (the authors' point field draws none either).
+  e.gallery.clear();
+  e.svg = dir.file("none.svg");
+  e.scenario = kScripts + "/dribble_point.lua";
+  EXPECT_THAT([&] { evaluate(e); },
+              testing::ThrowsMessage<fsrl::Error>(HasSubstr("the environment 'point_field' draws no episodes: no picture")));
+  EXPECT_FALSE(std::filesystem::exists(e.svg));
 }
 
 // The oracle kicks from every start, is seeded, draws its pick, and is refused for an environment

@@ -112,8 +112,11 @@ std::unique_ptr<Chooser> make_chooser(const EvaluationOptions& o, const Scenario
 class Pictures {
  public:
   Pictures(const EvaluationOptions& o, Environment& env, const std::string& environment)
-      : o_(o), drawing_(env.drawing()), want_picture_(!o.svg.empty() && drawing_),
+      : o_(o), drawing_(env.drawing()), want_picture_(!o.svg.empty()),
         want_gallery_(!o.gallery.empty()), want_html_(!o.html.empty()) {
+    if (!o.svg.empty() && !drawing_) {
+      throw Error("the environment '" + environment + "' draws no episodes: no picture");
+    }
     if (want_gallery_ && !drawing_) {
       throw Error("the environment '" + environment + "' draws no episodes: no gallery");
     }
