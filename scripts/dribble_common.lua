@@ -110,7 +110,8 @@ end
 -- `decision` says otherwise, and their push noise, push_noise: M.authors_push_noise by default,
 -- false for none), half_step (the biped's gait half-step in seconds, the walk engine's 0.2625 by
 -- default: a world setting of soccer_field, and with decisions once per half-step, the decision
--- period too).
+-- period too), world (any of the environment's world settings, e.g. point_field's push_radius;
+-- half_step, if given, joins them).
 function M.declare(options)
   local environment = options.environment or "soccer_field"
   assert(environment == "soccer_field" or environment == "point_field",
@@ -121,12 +122,18 @@ function M.declare(options)
   local push_noise = options.push_noise == nil and M.authors_push_noise or options.push_noise
   local decision = options.decision or (on_point and 0.2 or "half_step")
   assert(options.half_step == nil or not on_point, "half_step is the biped's (soccer_field)")
+  local world = nil
+  if options.world or options.half_step then
+    world = {}
+    for k, v in pairs(options.world or {}) do world[k] = v end
+    world.half_step = options.half_step or world.half_step
+  end
   scenario {
     name = options.name,
     environment = environment,
     decision = decision,
     summary = options.summary,
-    world = options.half_step and { half_step = options.half_step } or nil,
+    world = world,
   }
   basis(options.basis)
   local noisy = options.noise == nil and M.authors_noise or options.noise
