@@ -118,6 +118,10 @@ TEST(ShippedScenariosTest, ThePointFieldDribbleMeasuresFromTheRobotsCentreAndPus
   const std::pair<const char*, const char*> bad[] = {
       {"environment = 'inwalk_kick'", "environment must be \"soccer_field\" or \"point_field\""},
       {"push_noise = false", "push_noise is the point field's"},
+      {"environment = 'point_field', half_step = 0.2", "half_step is the biped's (soccer_field)"},
+      {"environment = 'point_field', world = { gravity = 9.81 }",
+       "environment 'point_field' has no world setting 'gravity' (it knows: push_radius, friction)"},
+      {"world = { half_step = 'fast' }", "scenario: world: half_step must be a finite number"},
   };
   for (const auto& [option, message] : bad) {
     std::ofstream(dir.file("bad.lua")) << "local d = import 'dribble_common'\n"
