@@ -104,14 +104,8 @@ Observation World::reset(const EpisodeStart& s) {
        {s.robot.x, s.robot.y, s.robot.theta, s.ball_x, s.ball_y, s.target_x, s.target_y}) {
     require(std::isfinite(v), "episode start must be finite");
   }
-  // The field's frame: the target goal line at x = 0, the field towards +x.
-  const double cx = params_.field.length / 2;
-  require(std::abs(s.robot.x - cx) <= params_.field.carpet_length / 2 &&
-              std::abs(s.robot.y) <= params_.field.carpet_width / 2,
-          "episode start: the robot must stand on the carpet");
-  require(std::abs(s.ball_x - cx) <= params_.field.length / 2 &&
-              std::abs(s.ball_y) <= params_.field.width / 2,
-          "episode start: the ball must lie inside the field lines");
+  require(!params_.field.off_carpet(s.robot.x, s.robot.y), "episode start: the robot must stand on the carpet");
+  require(!params_.field.off_lines(s.ball_x, s.ball_y), "episode start: the ball must lie inside the field lines");
   {
     const WalkEngine standing(params_.walk, s.robot);
     const Vec3 ball(s.ball_x, s.ball_y, params_.ball.radius);
@@ -173,14 +167,8 @@ StepResult World::step(const WalkCommand& command) {
     w.restart_at(w.phase_start + integrate_from);
   }
   auto check_field = [&](const Observation& o) {
-    const double half_l = params_.field.carpet_length / 2, half_w = params_.field.carpet_width / 2;
-    // The field's frame: the target goal line at x = 0, the field towards +x.
-    const double cx = params_.field.length / 2;
-    r.events.robot_off_field = r.events.robot_off_field || std::abs(o.robot.x - cx) > half_l ||
-                               std::abs(o.robot.y) > half_w;
-    r.events.ball_off_field = r.events.ball_off_field ||
-                              std::abs(o.ball.x - cx) > params_.field.length / 2 ||
-                              std::abs(o.ball.y) > params_.field.width / 2;
+    r.events.robot_off_field = r.events.robot_off_field || params_.field.off_carpet(o.robot.x, o.robot.y);
+    r.events.ball_off_field = r.events.ball_off_field || params_.field.off_lines(o.ball.x, o.ball.y);
   };
   Vec3d ball_before;  // where the ball was at the last report
   {

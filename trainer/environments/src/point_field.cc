@@ -86,13 +86,8 @@ void PointField::reset(RecordReader& start) {
     }
   }
   const sim::FieldParams field;
-  const double cx = field.length / 2;
-  if (std::abs(robot.x - cx) > field.carpet_length / 2 || std::abs(robot.y) > field.carpet_width / 2) {
-    throw Error("start: the robot is off the carpet");
-  }
-  if (std::abs(ball.x - cx) > field.length / 2 || std::abs(ball.y) > field.width / 2) {
-    throw Error("start: the ball is off the field");
-  }
+  if (field.off_carpet(robot.x, robot.y)) throw Error("start: the robot is off the carpet");
+  if (field.off_lines(ball.x, ball.y)) throw Error("start: the ball is off the field");
   start.finish();
   robot_ = robot, ball_ = ball, ball_start_ = ball, target_ = target;
   theta_ = theta;
@@ -138,9 +133,8 @@ void PointField::step(std::span<const double> command) {
   command_[0] = vx, command_[1] = vy, command_[2] = vtheta;
   time_ = ++steps_ * dt;  // counted, not summed: the limit falls on its step
   const sim::FieldParams field;
-  const double cx = field.length / 2;
-  robot_off_ = std::abs(robot_.x - cx) > field.carpet_length / 2 || std::abs(robot_.y) > field.carpet_width / 2;
-  ball_off_ = std::abs(ball_.x - cx) > field.length / 2 || std::abs(ball_.y) > field.width / 2;
+  robot_off_ = field.off_carpet(robot_.x, robot_.y);
+  ball_off_ = field.off_lines(ball_.x, ball_.y);
   timeout_ = time_ >= time_limit_ - 1e-9;
 }
 

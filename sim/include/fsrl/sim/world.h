@@ -12,6 +12,7 @@
 /// the same build, whatever episodes the World ran before. Thread safety: one World per thread. Not real-time: this is the trainer's.
 
 #include <array>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include "fsrl/error.h"
@@ -51,6 +52,14 @@ struct BallParams {
 struct FieldParams {
   double length = 9.0, width = 6.0;  ///< inside the lines [m]
   double carpet_length = 10.4, carpet_width = 7.4;
+  /// In the field's frame (the target goal line at x = 0, the field towards +x): whether a point
+  /// lies beyond the carpet's edge, or beyond the field lines (false for non-finite values).
+  bool off_carpet(double x, double y) const {
+    return std::abs(x - length / 2) > carpet_length / 2 || std::abs(y) > carpet_width / 2;
+  }
+  bool off_lines(double x, double y) const {
+    return std::abs(x - length / 2) > length / 2 || std::abs(y) > width / 2;
+  }
 };
 
 struct WorldParams {

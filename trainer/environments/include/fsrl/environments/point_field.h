@@ -2,7 +2,7 @@
 /// @file
 /// `point_field`: the authors' own dribbling world (dleottau/Thesis-DRL, Dribbling/mov.c and
 /// Episode.m at revision e52059d) as an environment, so fsrl's learners can be compared with
-/// their prototype in the world it learned in (docs/simulator.md, "The point field"). Not a
+/// their prototype in the world it learned in (docs/scenario-api.md, "point_field"). Not a
 /// stand-in for the Simbody world: a different, kinematic model, named as such.
 ///
 /// A point robot walks the command exactly: over each decision period dt (0.2 s, their Ts, unless
