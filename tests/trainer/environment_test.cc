@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <vector>
+
 namespace fsrl::trainer {
 namespace {
 
@@ -46,7 +48,9 @@ TEST(EnvironmentTest, WorldSettingsAreTakenOrRefusedByName) {
   const std::pair<EnvironmentOptions, const char*> bad[] = {
       {{.world = {{"half_step", 0.1}}}, "environment 'soccer_field': world.half_step must be in [0.15, 0.5], got 0.1"},
       {{.world = {{"half_step", 1e300}}}, "world.half_step must be in [0.15, 0.5], got 1e+300"},
-      {{.world = {{"gravity", 9.81}}}, "environment 'soccer_field' has no world setting 'gravity' (it knows: half_step)"},
+      {{.world = {{"gravity", 9.81}}}, "environment 'soccer_field' has no world setting 'gravity' (it knows: half_step, max_change)"},
+      {{.world = {{"max_change", 0}}}, "world.max_change must be in [0.05, 1], got 0"},
+      {{.world = {{"max_change", 1.5}}}, "world.max_change must be in [0.05, 1], got 1.5"},
   };
   for (const auto& [options, message] : bad) {
     EXPECT_THAT([&] { make_environment("soccer_field", options); },
@@ -60,6 +64,40 @@ TEST(EnvironmentTest, WorldSettingsAreTakenOrRefusedByName) {
               ::testing::ThrowsMessage<ScriptError>(HasSubstr("has no world setting 'half_step' (it knows: push_radius, friction)")));
   EXPECT_THAT([] { make_environment("mountain_car_3d", {.world = {{"x", 1}}}); },
               ::testing::ThrowsMessage<ScriptError>(HasSubstr("has no world setting 'x' (it knows: none)")));
+}
+
+// The gait's max_change: the largest change of each command component from one phase to the
+// next, as a fraction of its range (vx: 0.08 back to 0.12 forward). From rest, asked for full
+// speed forward, the body walks the first phase at a third of the 0.2 m/s range by default
+// (0.0667 m/s) and at the full 0.12 m/s with max_change = 1; the half-step is 0.2625 s.
+TEST(EnvironmentTest, TheGaitsMaxChangeLimitsTheFirstPhase) {
+  const auto first_phase = [](double max_change) {
+    EnvironmentOptions options;
+    if (max_change > 0) options.world = {{"max_change", max_change}};
+    const auto env = make_environment("soccer_field", options);
+    Record world("world");
+    env->describe(world);
+    EXPECT_EQ(world.get("max_change"), max_change > 0 ? max_change : 1.0 / 3.0);
+    Record start("start");
+    Record& robot = start.child("robot");
+    robot.number("x", 0);
+    robot.number("y", 0);
+    robot.number("theta", 0);
+    Record& ball = start.child("ball");
+    ball.number("x", 2);
+    ball.number("y", 1);
+    Record& target = start.child("target");
+    target.number("x", 4.5);
+    target.number("y", 0);
+    env->reset(start);
+    const std::vector<double> forward = {0.12, 0, 0};
+    env->step(forward);
+    Record obs("obs");
+    env->observe(obs);
+    return obs.sub("robot").get("x");
+  };
+  EXPECT_NEAR(first_phase(0), 0.2 / 3 * 0.2625, 1e-9);
+  EXPECT_NEAR(first_phase(1), 0.12 * 0.2625, 1e-9);
 }
 
 }  // namespace

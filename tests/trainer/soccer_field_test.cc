@@ -137,7 +137,7 @@ TEST(SoccerFieldTest, AScenarioSetsTheGaitsHalfStep) {
   EXPECT_EQ(steps, 50);  // 50 x 0.2 s = 10 s
   const std::pair<const char*, const char*> bad[] = {
       {"{ half_step = 0.01 }", "environment 'soccer_field': world.half_step must be in [0.15, 0.5], got 0.01"},
-      {"{ gait = 1 }", "environment 'soccer_field' has no world setting 'gait' (it knows: half_step)"},
+      {"{ gait = 1 }", "environment 'soccer_field' has no world setting 'gait' (it knows: half_step, max_change)"},
       {"{ half_step = 'fast' }", "scenario: world: half_step must be a finite number"},
       {"{ half_step = 0/0 }", "scenario: world: half_step must be a finite number"},
       {"{ }", "scenario: world: no entries"},

@@ -30,10 +30,13 @@ void vec(RecordWriter& parent, const char* key, const sim::Vec3d& v) {
 }
 
 // The world settings a scenario may give the kick world: the gait's half-step (the walk
-// engine's phase, 0.2625 s by default), in [0.15, 0.5] s.
+// engine's phase, 0.2625 s by default), in [0.15, 0.5] s, and its `max_change`, the largest
+// change of each command component from one phase to the next as a fraction of its range
+// (one third by default), in [0.05, 1].
 sim::WorldParams with_settings(sim::WorldParams p, const char* environment, const EnvironmentOptions& options) {
   WorldSettings world(environment, options);
   p.walk.half_step = world.take("half_step", p.walk.half_step, 0.15, 0.5);
+  p.walk.max_change_fraction = world.take("max_change", p.walk.max_change_fraction, 0.05, 1.0);
   world.finish();
   return p;
 }
@@ -183,6 +186,7 @@ void KickEnvironment::describe(RecordWriter& world) const {
   world.number("goal_width", kGoalWidth);
   world.number("ball_radius", p.ball.radius);
   world.number("half_step", p.walk.half_step);
+  world.number("max_change", p.walk.max_change_fraction);
   world.number("timeout", p.timeout);
 }
 
