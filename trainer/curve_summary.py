@@ -3,7 +3,8 @@
 its runs (dleottau/Thesis-DRL, Dribbling/RUN_SCRIPT.m at e52059d): per metric, the mean over
 trials of each trial's mean over the last fraction of its episodes (their 30 %), with the
 spread over trials; optionally the episodes until the trials' mean curve, smoothed, first falls below a threshold
-(their Tth: fitness below 20) and from which it stays there.
+(their Tth: fitness below 20) and from which it stays there, and the same first episode for
+each trial's own curve (median and range over the trials, and how many never get there).
 
 usage: curve_summary.py [--last 0.3] [--window 50] [--below fitness=20] [--metrics a,b]
                         LABEL=curves.h5 [LABEL=curves.h5 ...]
@@ -45,6 +46,18 @@ def stays_below(curve, threshold, window):
     return None if first >= s.size else int(first + window)
 
 
+def per_trial_first(trials, threshold, window):
+    """Each trial's first_below, summarised: the median and range over the trials that get
+    there, and how many never do."""
+    firsts = [first_below(t, threshold, window) for t in trials]
+    reached = np.array([e for e in firsts if e is not None])
+    never = len(firsts) - reached.size
+    if reached.size == 0:
+        return f"never in all {never} trials"
+    text = f"median episode {np.median(reached):g} ({reached.min()} to {reached.max()}) over {reached.size} trials"
+    return text + (f", never in {never}" if never else "")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--last", type=float, default=0.3, help="fraction of the episodes at the end (default 0.3)")
@@ -67,7 +80,8 @@ def main():
                 metric, _, value = a.below.partition("=")
                 if metric not in f:
                     p.error(f"{path} has no metric {metric}")
-                below_curve = np.asarray(f[metric][()], dtype=float).mean(axis=0)
+                below_trials = np.asarray(f[metric][()], dtype=float)
+                below_curve = below_trials.mean(axis=0)
             trials, episodes = next(iter(data.values())).shape
         start = episodes - max(1, int(round(a.last * episodes)))
         print(f"{label or path}: {trials} trials of {episodes} episodes, means over episodes {start + 1}..{episodes}")
@@ -82,6 +96,8 @@ def main():
             shown = lambda e: "never" if e is None else f"episode {e}"
             print(f"  {metric} of the trials' mean ({a.window}-episode average) first below {value}: {shown(first)}, "
                   f"below from then on: {shown(at)}")
+            print(f"  {metric} of each trial ({a.window}-episode average) first below {value}: "
+                  f"{per_trial_first(below_trials, float(value), a.window)}")
 
 
 if __name__ == "__main__":

@@ -60,6 +60,9 @@ def test_stays_below_is_the_episode_from_which_the_average_never_rises_again():
     assert m.first_below(curve, 20, 1) == 3
     assert m.first_below(curve, 20, 2) == 4        # (10 + 10) / 2 at episodes 3-4
     assert m.first_below(curve, 5, 1) is None
+    trials = np.array([curve, np.full(10, 30.0), [10] * 10, [30, 30, 30, 30, 10, 10, 10, 10, 10, 10]], dtype=float)
+    assert m.per_trial_first(trials, 20, 1) == "median episode 3 (1 to 5) over 3 trials, never in 1"
+    assert m.per_trial_first(trials[1:2], 20, 1) == "never in all 1 trials"
 
 
 def test_bad_arguments_are_refused(curves, tmp_path):
