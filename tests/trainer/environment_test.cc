@@ -1,6 +1,7 @@
 // The environment registry (fsrl/learning/environment.h): the built-ins register themselves.
 #include "fsrl/learning/environment.h"
 #include "fsrl/learning/record.h"
+#include "field_start.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -79,16 +80,7 @@ TEST(EnvironmentTest, TheGaitsMaxChangeLimitsTheFirstPhase) {
     env->describe(world);
     EXPECT_EQ(world.get("max_change"), max_change > 0 ? max_change : 1.0 / 3.0);
     Record start("start");
-    Record& robot = start.child("robot");
-    robot.number("x", 0);
-    robot.number("y", 0);
-    robot.number("theta", 0);
-    Record& ball = start.child("ball");
-    ball.number("x", 2);
-    ball.number("y", 1);
-    Record& target = start.child("target");
-    target.number("x", 4.5);
-    target.number("y", 0);
+    testing_env::write_field_start(start, {0, 0, 0}, {2, 1}, {4.5, 0});  // the ball off the path
     env->reset(start);
     const std::vector<double> forward = {0.12, 0, 0};
     env->step(forward);

@@ -14,6 +14,7 @@
 
 #include "fsrl/error.h"
 #include "fsrl/learning/record.h"
+#include "field_start.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -24,16 +25,7 @@ using ::testing::HasSubstr;
 // The paper's start (world_test.cc): goal centre at (0, 0), ball 1.5 m from it, the robot 1 m
 // behind the ball facing it, `lateral` to the side.
 void write_start(Record& start, double lateral = 0.05, double ball_x = 1.5) {
-  Record& robot = start.child("robot");
-  robot.number("x", 2.5);
-  robot.number("y", lateral);
-  robot.number("theta", M_PI);
-  Record& ball = start.child("ball");
-  ball.number("x", ball_x);
-  ball.number("y", 0);
-  Record& target = start.child("target");
-  target.number("x", 0);
-  target.number("y", 0);
+  testing_env::write_field_start(start, {2.5, lateral, M_PI}, {ball_x, 0}, {0, 0});
 }
 
 // Walks straight at 0.12 m/s until the episode ends; the number of steps.

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fsrl/learning/record.h"
+#include "field_start.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -24,16 +25,7 @@ const std::vector<CommandRange> kRanges = {{0, 0.12}, {-0.07, 0.07}, {-M_PI / 6,
 void start_at(KickEnvironment& env, double phi) {
   const double heading = M_PI - phi;  // robot -> ball direction
   Record start("start");
-  Record& robot = start.child("robot");
-  robot.number("x", 1.5 - std::cos(heading));
-  robot.number("y", -std::sin(heading));
-  robot.number("theta", heading);
-  Record& ball = start.child("ball");
-  ball.number("x", 1.5);
-  ball.number("y", 0);
-  Record& target = start.child("target");
-  target.number("x", 0);
-  target.number("y", 0);
+  testing_env::write_field_start(start, {1.5 - std::cos(heading), -std::sin(heading), heading}, {1.5, 0}, {0, 0});
   env.reset(start);
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fsrl/error.h"
+#include "field_start.h"
 
 namespace fsrl::trainer {
 namespace {
@@ -29,16 +30,7 @@ struct Start {
 
 void start(PointField& field, const Start& s) {
   Record r("start");
-  RecordWriter& robot = r.child("robot");
-  robot.number("x", s.x);
-  robot.number("y", s.y);
-  robot.number("theta", s.theta);
-  RecordWriter& ball = r.child("ball");
-  ball.number("x", s.bx);
-  ball.number("y", s.by);
-  RecordWriter& target = r.child("target");
-  target.number("x", -2);
-  target.number("y", 0);
+  testing_env::write_field_start(r, {s.x, s.y, s.theta}, {s.bx, s.by}, {-2, 0});
   if (s.time_limit) r.number("time_limit", *s.time_limit);
   if (s.noise) {
     RecordWriter& n = r.child("push_noise");
